@@ -1,0 +1,95 @@
+//! Anisotropic GGX / Trowbridge–Reitz microfacet model in the form of the glTF
+//! KHR_materials_anisotropy extension (Walter et al. 2007, "Microfacet models for
+//! refraction through rough surfaces"; anisotropic D of Burley 2012; height-correlated
+//! Smith visibility of Heitz 2014, "Understanding the masking-shadowing function"):
+//!
+//! f = kd/π + F D V,
+//! D = 1 / (π αx αy ((h·t/αx)² + (h·b/αy)² + (h·n)²)²),  h = (wi + wo)/|wi + wo|,
+//! V = 0.5 / (cos θi √((αx wo·t)² + (αy wo·b)² + cos²θo) + cos θo √((αx wi·t)² + (αy wi·b)² + cos²θi)),
+//! F = f0 + (1 − f0)(1 − h·wi)⁵,
+//!
+//! with h·wi = |wi + wo|/2 (equal for unit vectors; exactly reciprocal for the
+//! nearly-unit f32-rounded inputs). Roughnesses are clamped to
+//! [`ALPHA_MIN`](super::math::ALPHA_MIN), [`ALPHA_MAX`](super::math::ALPHA_MAX).
+
+use std::f64::consts::{FRAC_1_PI, PI};
+
+use glam::DVec3;
+
+use super::math::{clamp_alpha, schlick, DEN_MIN, HH_MIN};
+use super::Params;
+
+/// Anisotropic GGX (reciprocal).
+pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
+    let diffuse = p.kd * FRAC_1_PI;
+    let ht = wi + wo;
+    let hh = ht.length_squared();
+    if hh < HH_MIN {
+        // wi ≈ −wo at the horizon: h undefined; specular 0.
+        return diffuse;
+    }
+    let ax = clamp_alpha(p.alpha_x);
+    let ay = clamp_alpha(p.alpha_y);
+    let h = ht / hh.sqrt();
+    let bracket = (h.x / ax).powi(2) + (h.y / ay).powi(2) + h.z * h.z;
+    let lo = ((ax * wo.x).powi(2) + (ay * wo.y).powi(2) + wo.z * wo.z).sqrt();
+    let li = ((ax * wi.x).powi(2) + (ay * wi.y).powi(2) + wi.z * wi.z).sqrt();
+    // D V = 0.5 / (bracket² · π αx αy (cos θi Λo + cos θo Λi)).
+    // Guard: both cosines tiny, the second factor → 0 and the f32 quotient would overflow.
+    let den = (PI * ax * ay * (wi.z * lo + wo.z * li)).max(DEN_MIN);
+    let dv = 0.5 / (bracket * bracket * den);
+    diffuse + schlick(p.f0, 0.5 * hh.sqrt()) * dv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brdf::math::test_util::*;
+
+    fn params(ax: f64, ay: f64) -> Params {
+        Params {
+            kd: DVec3::splat(0.2),
+            f0: DVec3::splat(0.04),
+            alpha_x: ax,
+            alpha_y: ay,
+            ..Params::default()
+        }
+    }
+
+    #[test]
+    fn known_values() {
+        // wi = wo = n: h = n, bracket 1 → D = 1/(π αx αy); Λ = 1 → V = 1/4; F = f0.
+        let f = eval(&params(0.1, 0.3), dir(0.0, 0.0), dir(0.0, 0.0));
+        assert_close3(
+            f,
+            DVec3::splat(0.2 / PI + 0.04 / (4.0 * PI * 0.03)),
+            1e-14,
+            "normal",
+        );
+        // α = 1 (isotropic, bracket = 1 for any h): D = 1/π; Λ = 1 for unit w, so
+        // V = 0.5/(cos θi + cos θo). wi at 60° along t, wo = n: h at 30°, h·wi = cos 30°.
+        let c30 = 0.75f64.sqrt();
+        let f = eval(&params(1.0, 1.0), dir(60.0, 0.0), dir(0.0, 0.0));
+        let want = 0.2 / PI + (0.04 + 0.96 * (1.0 - c30).powi(5)) / PI * 0.5 / 1.5;
+        assert_close3(f, DVec3::splat(want), 1e-13, "α = 1");
+    }
+
+    /// The distribution D is normalized: ∫ D (h·n) dω_h = 1 (grid check via f with wi = wo).
+    #[test]
+    fn d_normalized() {
+        let (ax, ay) = (0.3, 0.6);
+        let (nt, np) = (2000, 200);
+        let mut sum = 0.0;
+        for i in 0..nt {
+            let th = (i as f64 + 0.5) / nt as f64 * PI / 2.0;
+            for j in 0..np {
+                let ph = (j as f64 + 0.5) / np as f64 * 2.0 * PI;
+                let h = DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
+                let b = (h.x / ax).powi(2) + (h.y / ay).powi(2) + h.z * h.z;
+                sum += h.z / (PI * ax * ay * b * b) * th.sin();
+            }
+        }
+        let total = sum * (PI / 2.0 / nt as f64) * (2.0 * PI / np as f64);
+        assert!((total - 1.0).abs() < 1e-3, "{total}");
+    }
+}

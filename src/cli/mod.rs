@@ -1,0 +1,60 @@
+//! The `burnish` command line.
+
+mod brdf;
+mod dev;
+mod render;
+
+use clap::{Parser, Subcommand};
+
+/// Anisotropic BRDFs shading a G-buffer in Vulkan compute shaders.
+///
+/// With no command, renders the built-in default scene (one sphere per BRDF) to
+/// out/default.exr and out/default.png.
+#[derive(Parser, Debug)]
+#[command(name = "burnish", version, about, long_about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a built-in scene to a linear EXR and a tone-mapped sRGB PNG.
+    Render(render::RenderArgs),
+    /// Tabulate a BRDF.
+    #[command(subcommand)]
+    Brdf(brdf::BrdfCommand),
+    /// Print the Vulkan device burnish would use.
+    Info,
+    /// Developer commands (regenerate committed artifacts).
+    #[command(subcommand, hide = true)]
+    Dev(dev::DevCommand),
+}
+
+/// Parses the arguments and runs; returns the process exit code.
+pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("burnish: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        None => render::run(&render::RenderArgs::default_scene()),
+        Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Brdf(cmd)) => brdf::run(cmd),
+        Some(Command::Info) => {
+            let ctx = crate::vk::Context::new(&Default::default())?;
+            println!("device: {}", ctx.device_name());
+            println!("driver: {}", ctx.driver_info());
+            println!("validation: {}", ctx.validation_enabled());
+            Ok(())
+        }
+        Some(Command::Dev(cmd)) => dev::run(cmd),
+    }
+}

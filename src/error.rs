@@ -1,0 +1,89 @@
+//! One error type for the whole library. Every variant names what went wrong and,
+//! where there is one, the thing it happened to (file, row, parameter, Vulkan call).
+
+use std::path::PathBuf;
+
+/// Result alias used throughout burnish.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can fail in burnish.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The Vulkan loader (libvulkan.so.1) could not be loaded.
+    #[error(
+        "no Vulkan loader found ({0}); install it with `sudo apt-get install libvulkan1 mesa-vulkan-drivers` \
+         (mesa-vulkan-drivers provides lavapipe, a CPU Vulkan driver)"
+    )]
+    NoVulkanLoader(String),
+    /// The loader works but no usable device (or none matching `BURNISH_DEVICE`) exists.
+    #[error("{0}; install a Vulkan driver, e.g. `sudo apt-get install mesa-vulkan-drivers` for lavapipe")]
+    NoDevice(String),
+    /// A Vulkan call returned an error code.
+    #[error("Vulkan call {call} failed: {result}")]
+    Vk {
+        /// The Vulkan function (or short description) that failed.
+        call: &'static str,
+        /// The error code it returned.
+        result: ash::vk::Result,
+    },
+    /// Device memory allocation failed.
+    #[error("GPU memory allocation for '{name}' failed: {source}")]
+    Alloc {
+        /// Debug name of the resource being allocated.
+        name: String,
+        /// The allocator's error.
+        source: gpu_allocator::AllocationError,
+    },
+    /// A shader failed to preprocess, parse, validate or compile.
+    #[error("shader {file}: {message}")]
+    Shader {
+        /// Shader file (relative to `shaders/`).
+        file: String,
+        /// What went wrong, with line numbers where known.
+        message: String,
+    },
+    /// A BRDF, parameter or option had a bad name or value.
+    #[error("{0}")]
+    InvalidArgument(String),
+    /// A CSV input was malformed.
+    #[error("{file}: row {row}: {message}")]
+    Csv {
+        /// The CSV file.
+        file: PathBuf,
+        /// 1-based row number, counting the header as row 1.
+        row: usize,
+        /// What is wrong with the row.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Encoding or decoding an image file failed.
+    #[error("{path}: {source}")]
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// The codec's error.
+        source: image::ImageError,
+    },
+    /// An external tool (glslangValidator, spirv-val) failed or is missing.
+    #[error("{0}")]
+    Tool(String),
+}
+
+/// Converts an `ash` error code into [`Error::Vk`] naming the call.
+pub(crate) trait VkResultExt<T> {
+    /// Attach the name of the Vulkan call that produced this result.
+    fn vk(self, call: &'static str) -> Result<T>;
+}
+
+impl<T> VkResultExt<T> for std::result::Result<T, ash::vk::Result> {
+    fn vk(self, call: &'static str) -> Result<T> {
+        self.map_err(|result| Error::Vk { call, result })
+    }
+}

@@ -1,0 +1,158 @@
+//! The G-buffer: what every shading pass reads, whoever filled it.
+//!
+//! # Layout
+//! | binding | attribute | format | contents |
+//! |---|---|---|---|
+//! | 0 | position | `R32G32B32A32_SFLOAT` | world position xyz, w unused |
+//! | 1 | normal | `R32G32B32A32_SFLOAT` | shading normal xyz (need not be unit), w unused |
+//! | 2 | tangent | `R32G32B32A32_SFLOAT` | tangent xyz (need not be unit or ⟂ n), w = handedness: bitangent = sign(w)·cross(n, t), w = 0 counts as +1 |
+//! | 3 | material | `R32_UINT` | index into the material table; [`BACKGROUND_ID`] marks background |
+//!
+//! All images stay in `GENERAL` layout. 32-bit floats throughout: the passes are
+//! tested against f64 references to 1e-3 and 16-bit attributes would use up that
+//! budget on quantization alone.
+//!
+//! # Invalid pixels
+//! A pixel whose position, normal or tangent has a NaN or infinite component, or whose
+//! normal or tangent has zero length, shades to radiance 0 (alpha 1); its neighbours are
+//! unaffected. A tangent parallel to the normal is replaced by a fallback tangent
+//! built from the normal alone (see `shaders/include/frame.glsl`). A material id that
+//! is neither background nor in the table shades to magenta (1, 0, 1).
+//!
+//! The analytic generator ([`analytic`]) fills it with exact test geometry; users
+//! with their own renderer can [`GBuffer::upload`] theirs or bind their own images
+//! of these formats.
+
+pub mod analytic;
+
+pub use crate::gpu::BACKGROUND_ID;
+use crate::vk::{raw, Context, Image};
+use crate::{Error, Result};
+
+/// The G-buffer's images on the device.
+pub struct GBuffer {
+    /// World position (binding 0).
+    pub position: Image,
+    /// Shading normal (binding 1).
+    pub normal: Image,
+    /// Tangent and handedness (binding 2).
+    pub tangent: Image,
+    /// Material id (binding 3).
+    pub material: Image,
+    width: u32,
+    height: u32,
+}
+
+/// A G-buffer in host memory, row-major with row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpuGBuffer {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// World positions.
+    pub position: Vec<[f32; 4]>,
+    /// Shading normals.
+    pub normal: Vec<[f32; 4]>,
+    /// Tangents, w = handedness.
+    pub tangent: Vec<[f32; 4]>,
+    /// Material ids.
+    pub material: Vec<u32>,
+}
+
+impl CpuGBuffer {
+    /// An all-background G-buffer.
+    pub fn background(width: u32, height: u32) -> CpuGBuffer {
+        let n = (width * height) as usize;
+        CpuGBuffer {
+            width,
+            height,
+            position: vec![[0.0; 4]; n],
+            normal: vec![[0.0; 4]; n],
+            tangent: vec![[0.0; 4]; n],
+            material: vec![BACKGROUND_ID; n],
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        let n = self.width as usize * self.height as usize;
+        let lens = [
+            self.position.len(),
+            self.normal.len(),
+            self.tangent.len(),
+            self.material.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(Error::InvalidArgument(format!(
+                "G-buffer of {}x{} needs {n} texels per attribute, got {lens:?} (position, normal, tangent, material)",
+                self.width, self.height
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl GBuffer {
+    /// Allocates a G-buffer of `width` × `height`.
+    pub fn new(ctx: &Context, width: u32, height: u32) -> Result<GBuffer> {
+        let rgba = raw::Format::R32G32B32A32_SFLOAT;
+        // Created in binding order; destroyed in reverse by `destroy`.
+        let position = Image::new_2d(ctx, width, height, rgba, "gbuffer.position")?;
+        let normal = Image::new_2d(ctx, width, height, rgba, "gbuffer.normal")?;
+        let tangent = Image::new_2d(ctx, width, height, rgba, "gbuffer.tangent")?;
+        let material = Image::new_2d(ctx, width, height, raw::Format::R32_UINT, "gbuffer.material")?;
+        Ok(GBuffer {
+            position,
+            normal,
+            tangent,
+            material,
+            width,
+            height,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Uploads a host G-buffer of the same size.
+    pub fn upload(&self, ctx: &Context, cpu: &CpuGBuffer) -> Result<()> {
+        cpu.check()?;
+        if (cpu.width, cpu.height) != (self.width, self.height) {
+            return Err(Error::InvalidArgument(format!(
+                "G-buffer is {}x{} but the data is {}x{}",
+                self.width, self.height, cpu.width, cpu.height
+            )));
+        }
+        self.position.upload(ctx, bytemuck::cast_slice(&cpu.position))?;
+        self.normal.upload(ctx, bytemuck::cast_slice(&cpu.normal))?;
+        self.tangent.upload(ctx, bytemuck::cast_slice(&cpu.tangent))?;
+        self.material.upload(ctx, bytemuck::cast_slice(&cpu.material))
+    }
+
+    /// Reads the G-buffer back to host memory.
+    pub fn download(&self, ctx: &Context) -> Result<CpuGBuffer> {
+        Ok(CpuGBuffer {
+            width: self.width,
+            height: self.height,
+            position: bytemuck::pod_collect_to_vec(&self.position.download(ctx)?),
+            normal: bytemuck::pod_collect_to_vec(&self.normal.download(ctx)?),
+            tangent: bytemuck::pod_collect_to_vec(&self.tangent.download(ctx)?),
+            material: bytemuck::pod_collect_to_vec(&self.material.download(ctx)?),
+        })
+    }
+
+    /// Destroys the images, in reverse creation order.
+    pub fn destroy(self, ctx: &Context) {
+        self.material.destroy(ctx);
+        self.tangent.destroy(ctx);
+        self.normal.destroy(ctx);
+        self.position.destroy(ctx);
+    }
+}

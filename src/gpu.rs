@@ -1,0 +1,217 @@
+//! Struct layouts shared by the CPU and the GPU, defined once.
+//!
+//! Each struct is `#[repr(C)]` + [`bytemuck::Pod`] with explicit padding, laid out so
+//! that its `repr(C)` layout equals GLSL's std430 layout: only `vec4`-sized (16-byte)
+//! or 4-byte scalar fields, every `vec4` at a 16-byte offset, sizes a multiple of 16.
+//! Compile-time asserts check sizes and offsets. The GLSL declarations in
+//! `shaders/include/layout.glsl` are generated from these definitions by
+//! [`glsl_layout`] (`burnish dev generate`), and a test fails when that file is stale.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Declares a GPU-shared struct and its GLSL text from one field list.
+macro_rules! gpu_struct {
+    (
+        $(#[$meta:meta])*
+        $name:ident {
+            $( $(#[$fmeta:meta])* $field:ident : $rty:ty => $glsl:literal ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+        pub struct $name {
+            $( $(#[$fmeta])* pub $field: $rty, )*
+        }
+
+        impl $name {
+            /// The GLSL declaration of this struct (std430-compatible).
+            pub const GLSL: &'static str = concat!(
+                "struct ", stringify!($name), " {\n",
+                $( "    ", $glsl, " ", stringify!($field), ";\n", )*
+                "};\n"
+            );
+        }
+
+        const _: () = {
+            assert!(std::mem::size_of::<$name>() % 16 == 0, "size must be a multiple of 16");
+            $(
+                assert!(
+                    std::mem::size_of::<$rty>() != 16
+                        || std::mem::offset_of!($name, $field) % 16 == 0,
+                    "vec4 fields must sit at 16-byte offsets"
+                );
+                assert!(
+                    std::mem::size_of::<$rty>() == 16 || std::mem::size_of::<$rty>() == 4,
+                    "only vec4 and 4-byte scalars are allowed"
+                );
+            )*
+        };
+    };
+}
+
+gpu_struct! {
+    /// One material-table entry. `kind` selects the BRDF ([`crate::brdf::BrdfKind`]);
+    /// the other fields hold that BRDF's parameters (unused ones are 0):
+    /// `diffuse` = kd (rd for Ashikhmin–Shirley), `specular` = ks (rs for
+    /// Ashikhmin–Shirley, f0 for GGX), `n` = Phong/Blinn-Phong/Banks exponent.
+    GpuMaterial {
+        /// Diffuse colour, rgb (w unused).
+        diffuse: [f32; 4] => "vec4",
+        /// Specular colour / reflectance at normal incidence, rgb (w unused).
+        specular: [f32; 4] => "vec4",
+        /// Cosine-lobe exponent.
+        n: f32 => "float",
+        /// Roughness along the tangent.
+        alpha_x: f32 => "float",
+        /// Roughness along the bitangent.
+        alpha_y: f32 => "float",
+        /// Ashikhmin–Shirley exponent along the tangent.
+        nu: f32 => "float",
+        /// Ashikhmin–Shirley exponent along the bitangent.
+        nv: f32 => "float",
+        /// BRDF kind index.
+        kind: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// A light. Point lights: `position.xyz`, radiant intensity `color` in W/sr.
+    /// Directional lights: `position.xyz` is the unit direction *towards* the light,
+    /// `color` the irradiance in W/m² on a surface facing it.
+    GpuLight {
+        /// xyz: position (point) or direction to the light (directional); w unused.
+        position: [f32; 4] => "vec4",
+        /// rgb: intensity (point, W/sr) or irradiance (directional, W/m²); w unused.
+        color: [f32; 4] => "vec4",
+        /// 0 = point, 1 = directional.
+        kind: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+        /// Padding.
+        pad2: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// The camera the shading passes need: where the viewer is.
+    /// `eye.w == 1`: pinhole, `eye.xyz` is the camera position.
+    /// `eye.w == 0`: orthographic, `eye.xyz` is the unit direction towards the viewer.
+    GpuView {
+        /// Viewer position or direction (see above).
+        eye: [f32; 4] => "vec4",
+        /// Image width in pixels.
+        width: u32 => "uint",
+        /// Image height in pixels.
+        height: u32 => "uint",
+        /// Number of lights in the light buffer.
+        light_count: u32 => "uint",
+        /// Number of materials in the material table.
+        material_count: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// An analytic primitive for the G-buffer generator.
+    GpuPrimitive {
+        /// Sphere: centre; plane/disc: a point on it. w: radius (sphere, disc) or half-size (plane square).
+        center: [f32; 4] => "vec4",
+        /// Plane/disc normal (unit); unused for spheres.
+        normal: [f32; 4] => "vec4",
+        /// Plane: constant tangent (unit, ⟂ normal); unused otherwise.
+        tangent: [f32; 4] => "vec4",
+        /// 0 = sphere, 1 = plane square, 2 = disc.
+        kind: u32 => "uint",
+        /// Material id written for this primitive.
+        material: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// Camera for the analytic G-buffer generator.
+    /// Orthographic (`kind` 0): rays start on the plane through `origin` spanned by
+    /// `right` and `up` (half-extents, world units) and travel along `forward`.
+    /// Pinhole (`kind` 1): rays start at `origin` and pass through
+    /// `forward + sx * right + sy * up`, with sx, sy in [-1, 1] across the image.
+    GpuCamera {
+        /// Camera origin.
+        origin: [f32; 4] => "vec4",
+        /// Viewing direction (unit).
+        forward: [f32; 4] => "vec4",
+        /// Half-extent vector across the image's width.
+        right: [f32; 4] => "vec4",
+        /// Half-extent vector up the image's height.
+        up: [f32; 4] => "vec4",
+        /// 0 = orthographic, 1 = pinhole.
+        kind: u32 => "uint",
+        /// Number of primitives.
+        primitive_count: u32 => "uint",
+        /// Image width.
+        width: u32 => "uint",
+        /// Image height.
+        height: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// One query of the BRDF evaluation pass: directions in the local shading frame.
+    GpuEvalQuery {
+        /// Incident direction (unit, local frame); w unused.
+        wi: [f32; 4] => "vec4",
+        /// Outgoing direction (unit, local frame); w unused.
+        wo: [f32; 4] => "vec4",
+        /// Index into the material table.
+        material: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+        /// Padding.
+        pad2: u32 => "uint",
+    }
+}
+
+/// Material id marking background pixels in the G-buffer.
+pub const BACKGROUND_ID: u32 = u32::MAX;
+
+/// The generated contents of `shaders/include/layout.glsl`.
+pub fn glsl_layout() -> String {
+    let mut s = String::from(
+        "// GENERATED by `burnish dev generate` from src/gpu.rs. Do not edit.\n\
+         // std430-compatible declarations of the structs shared with the CPU.\n\n\
+         #ifndef BURNISH_INCLUDE_LAYOUT_GLSL\n\
+         #define BURNISH_INCLUDE_LAYOUT_GLSL\n\n",
+    );
+    s.push_str(&format!("const uint BACKGROUND_ID = {}u;\n", BACKGROUND_ID));
+    for k in crate::brdf::BrdfKind::ALL {
+        s.push_str(&format!(
+            "const uint BRDF_{} = {}u;\n",
+            k.name().to_uppercase(),
+            k as u32
+        ));
+    }
+    s.push('\n');
+    for decl in [
+        GpuMaterial::GLSL,
+        GpuLight::GLSL,
+        GpuView::GLSL,
+        GpuPrimitive::GLSL,
+        GpuCamera::GLSL,
+        GpuEvalQuery::GLSL,
+    ] {
+        s.push_str(decl);
+        s.push('\n');
+    }
+    s.push_str("#endif // BURNISH_INCLUDE_LAYOUT_GLSL\n");
+    s
+}

@@ -1,0 +1,108 @@
+//! Shading passes over a G-buffer. Each pass is one compute shader
+//! (`shaders/pass/<name>.comp`) and one file here; none of them cares where its
+//! G-buffer came from.
+
+pub mod brdf_eval;
+pub mod direct;
+
+use crate::brdf::Material;
+use crate::gpu::{GpuLight, GpuMaterial};
+use crate::scene::Light;
+use crate::shader::{self, Variant};
+use crate::vk::{raw, BindingKind, Buffer, ComputePipeline, Context};
+use crate::Result;
+
+/// Workgroup edge of the 2-D passes (`local_size_x = local_size_y = 8`).
+pub const TILE: u32 = 8;
+
+/// Workgroup counts covering a `width` × `height` image with 8×8 groups.
+pub fn groups_2d(width: u32, height: u32) -> [u32; 3] {
+    [width.div_ceil(TILE), height.div_ceil(TILE), 1]
+}
+
+/// Where a pass's SPIR-V comes from.
+#[derive(Clone, Debug)]
+pub enum ShaderSource<'a> {
+    /// Compile `shaders/<pass>` with naga, resolving this variant's constants.
+    Naga(Variant),
+    /// Use these SPIR-V words as they are (e.g. a glslang build, for cross-checks).
+    Spirv(&'a [u32]),
+}
+
+/// Compiles a pass with naga and creates its pipeline.
+pub(crate) fn load_pipeline(
+    ctx: &Context,
+    pass: &str,
+    variant: &Variant,
+    bindings: &[BindingKind],
+    push_constant_size: u32,
+) -> Result<ComputePipeline> {
+    load_pipeline_from(ctx, pass, &ShaderSource::Naga(variant.clone()), bindings, push_constant_size)
+}
+
+/// Creates a pass's pipeline from the given source.
+pub(crate) fn load_pipeline_from(
+    ctx: &Context,
+    pass: &str,
+    source: &ShaderSource,
+    bindings: &[BindingKind],
+    push_constant_size: u32,
+) -> Result<ComputePipeline> {
+    let compiled;
+    let words = match source {
+        ShaderSource::Naga(variant) => {
+            compiled = shader::compile(pass, variant)?;
+            &compiled[..]
+        }
+        ShaderSource::Spirv(words) => words,
+    };
+    ComputePipeline::new(
+        ctx,
+        pass,
+        words,
+        shader::compile::ENTRY,
+        bindings,
+        push_constant_size,
+        &[],
+    )
+}
+
+/// The per-frame tables the shading passes read: materials and lights.
+pub struct SceneTables {
+    /// Material table (`GpuMaterial[]`), indexed by G-buffer material id.
+    pub materials: Buffer,
+    /// Light list (`GpuLight[]`).
+    pub lights: Buffer,
+}
+
+impl SceneTables {
+    /// Uploads a material table and a light list.
+    pub fn new(ctx: &Context, materials: &[Material], lights: &[Light]) -> Result<SceneTables> {
+        // Vulkan cannot bind an empty buffer; a zeroed entry stands in, and the
+        // counts in the view keep the shaders from reading it.
+        let mut m: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
+        if m.is_empty() {
+            m.push(GpuMaterial::default());
+        }
+        let mut l: Vec<GpuLight> = lights.iter().map(|l| l.to_gpu()).collect();
+        if l.is_empty() {
+            l.push(GpuLight::default());
+        }
+        let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
+        let materials = Buffer::from_slice(ctx, &m, usage, "scene.materials")?;
+        let lights = match Buffer::from_slice(ctx, &l, usage, "scene.lights") {
+            Ok(b) => b,
+            Err(e) => {
+                materials.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(SceneTables { materials, lights })
+    }
+
+    /// Frees both buffers, in reverse creation order.
+    pub fn destroy(self, ctx: &Context) {
+        self.lights.destroy(ctx);
+        self.materials.destroy(ctx);
+    }
+}

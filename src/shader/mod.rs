@@ -1,0 +1,40 @@
+//! Shaders: GLSL under `shaders/` is the single source of GPU code.
+//!
+//! The sources are embedded in the binary ([`sources`]), `#include`s are resolved by
+//! the project itself ([`preprocess`]), and naga compiles the result to SPIR-V at run
+//! time ([`compile`]), resolving specialization constants (naga overrides) per
+//! pipeline variant so dead code is gone before the driver sees it. [`tools`] wraps
+//! glslangValidator and spirv-val, used to cross-check naga's output.
+
+pub mod compile;
+pub mod preprocess;
+pub mod sources;
+pub mod tools;
+
+pub use compile::{compile, Variant};
+
+/// The compute passes, by file (relative to `shaders/`). Each has a committed SPIR-V
+/// build of its default variant in `spirv/<stem>.spv`.
+pub const PASSES: &[&str] = &[
+    "pass/brdf_eval.comp",
+    "pass/direct.comp",
+    "pass/gbuffer_analytic.comp",
+];
+
+/// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.
+pub fn committed_spirv_path(pass: &str) -> String {
+    let stem = pass
+        .rsplit('/')
+        .next()
+        .unwrap_or(pass)
+        .trim_end_matches(".comp");
+    format!("spirv/{stem}.spv")
+}
+
+/// `constant_id` of the BRDF selector in `shaders/include/brdf.glsl`: the default,
+/// `BRDF_ALL` (0xFFFFFFFF), dispatches on each material's kind (the uber shader); a
+/// BRDF index specializes the pass to that one model.
+pub const BRDF_CONSTANT_ID: u32 = 0;
+
+/// Value of [`BRDF_CONSTANT_ID`] meaning "every BRDF".
+pub const BRDF_ALL: u32 = u32::MAX;

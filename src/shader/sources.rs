@@ -1,0 +1,63 @@
+//! The GLSL sources, embedded at build time so the binary runs from anywhere.
+//!
+//! A test checks that this table lists exactly the files under `shaders/`.
+
+macro_rules! shader_table {
+    ($($path:literal),* $(,)?) => {
+        /// (path relative to `shaders/`, contents) of every shader file.
+        pub static SHADERS: &[(&str, &str)] = &[
+            $( ($path, include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/", $path))), )*
+        ];
+    };
+}
+
+shader_table!(
+    "include/layout.glsl",
+    "include/math.glsl",
+    "include/frame.glsl",
+    "include/brdf.glsl",
+    "include/gbuffer.glsl",
+    "brdf/lambert.glsl",
+    "brdf/phong.glsl",
+    "brdf/blinn_phong.glsl",
+    "brdf/banks.glsl",
+    "brdf/ward.glsl",
+    "brdf/ward_gmd.glsl",
+    "brdf/ashikhmin_shirley.glsl",
+    "brdf/ggx_aniso.glsl",
+    "pass/brdf_eval.comp",
+    "pass/direct.comp",
+    "pass/gbuffer_analytic.comp",
+);
+
+/// Looks up a shader file by its path relative to `shaders/`.
+pub fn get(path: &str) -> Option<(&'static str, &'static str)> {
+    SHADERS.iter().copied().find(|(p, _)| *p == path)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    fn walk(dir: &Path, root: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, root, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
+            }
+        }
+    }
+
+    #[test]
+    fn table_lists_every_shader_file() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+        let mut on_disk = Vec::new();
+        walk(&root, &root, &mut on_disk);
+        on_disk.sort();
+        let mut listed: Vec<String> = super::SHADERS.iter().map(|(p, _)| p.to_string()).collect();
+        listed.sort();
+        assert_eq!(on_disk, listed, "src/shader/sources.rs must list every file under shaders/");
+    }
+}

@@ -1,0 +1,798 @@
+//! The Vulkan instance, device, queue, allocator and command pool, plus the
+//! validation-message log and live-resource counter the tests use as canaries.
+
+use std::ffi::{c_void, CStr, CString};
+use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use crate::error::VkResultExt;
+use crate::{Error, Result};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Whether to enable the Khronos validation layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validation {
+    /// Never enable it.
+    Off,
+    /// Enable it when `VK_LAYER_KHRONOS_validation` is installed; run without it otherwise.
+    IfAvailable,
+    /// Enable it, and fail [`Context::new`] with [`Error::Tool`] when it is not installed.
+    Required,
+}
+
+/// How [`Context::new`] sets Vulkan up.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ContextOptions {
+    /// Whether to enable the validation layer.
+    pub validation: Validation,
+    /// Case-insensitive substring the device name must contain; `None` takes the first
+    /// usable device.
+    pub device_filter: Option<String>,
+}
+
+impl Default for ContextOptions {
+    /// Validation is [`Validation::IfAvailable`] in debug builds and [`Validation::Off`]
+    /// in release builds; `BURNISH_VALIDATION=1` forces it on ([`Validation::Required`],
+    /// since asking for it explicitly and silently not getting it would be misleading)
+    /// and `BURNISH_VALIDATION=0` forces it off. The device filter comes from
+    /// `BURNISH_DEVICE`.
+    fn default() -> Self {
+        let validation = match std::env::var("BURNISH_VALIDATION").as_deref() {
+            Ok("1") => Validation::Required,
+            Ok("0") => Validation::Off,
+            _ if cfg!(debug_assertions) => Validation::IfAvailable,
+            _ => Validation::Off,
+        };
+        Self {
+            validation,
+            device_filter: device_filter_from_env(),
+        }
+    }
+}
+
+impl ContextOptions {
+    /// Options for tests: validation whenever the layer is installed, and mandatory on CI
+    /// (env `CI` set to anything but empty, `0` or `false`) so that a CI image missing the
+    /// layer fails loudly instead of silently testing less. The device filter still
+    /// comes from `BURNISH_DEVICE`.
+    pub fn for_tests() -> Self {
+        let on_ci = std::env::var("CI")
+            .map(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+            .unwrap_or(false);
+        Self {
+            validation: if on_ci {
+                Validation::Required
+            } else {
+                Validation::IfAvailable
+            },
+            device_filter: device_filter_from_env(),
+        }
+    }
+}
+
+fn device_filter_from_env() -> Option<String> {
+    std::env::var("BURNISH_DEVICE")
+        .ok()
+        .filter(|s| !s.trim().is_empty())
+}
+
+/// Messages recorded by the debug messenger. Boxed so its address stays fixed while the
+/// messenger holds a raw pointer to it.
+type MessageLog = Mutex<Vec<String>>;
+
+/// The Vulkan device burnish runs on, with everything needed to create resources and
+/// submit work.
+///
+/// See the [module docs](crate::vk) for the lifetime rule: resources are destroyed
+/// explicitly, before the `Context` is dropped.
+pub struct Context {
+    // Field order is irrelevant for destruction: `Drop` tears everything down explicitly.
+    _entry: ash::Entry,
+    instance: ash::Instance,
+    debug_utils_instance: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    physical_device: vk::PhysicalDevice,
+    device: ash::Device,
+    debug_utils_device: Option<ash::ext::debug_utils::Device>,
+    push_descriptor: ash::khr::push_descriptor::Device,
+    queue_family: u32,
+    queue: vk::Queue,
+    /// Guards `queue` and `command_pool`, both of which Vulkan requires to be externally
+    /// synchronised; without it a `&Context` shared between threads could race.
+    submit_lock: Mutex<vk::CommandPool>,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    device_name: String,
+    driver_info: String,
+    limits: vk::PhysicalDeviceLimits,
+    max_push_descriptors: u32,
+    timestamp_valid_bits: u32,
+    validation_enabled: bool,
+    messages: Box<MessageLog>,
+    live_resources: AtomicUsize,
+}
+
+/// Records WARNING and ERROR messages into the context's log (and echoes them to stderr,
+/// since a validation error is a bug someone should see even outside the tests).
+///
+/// # Safety
+///
+/// Only the Vulkan loader calls this, with the arguments the debug-utils spec defines and
+/// the `user_data` pointer registered in [`Context::new`].
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
+    let label = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        "error"
+    } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
+        "warning"
+    } else {
+        return vk::FALSE;
+    };
+    // SAFETY: the layer passes a valid callback-data struct (or null, which we tolerate)
+    // whose message, when non-null, is a NUL-terminated string valid for this call.
+    let text = unsafe {
+        data.as_ref()
+            .filter(|d| !d.p_message.is_null())
+            .map(|d| CStr::from_ptr(d.p_message).to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let line = format!("[{label}] {text}");
+    eprintln!("burnish: vulkan {line}");
+    // SAFETY: `user_data` is the address of the `Box<MessageLog>` owned by the `Context`,
+    // which outlives the messenger and the instance (it is freed only after both are
+    // destroyed). Unwinding out of an `extern "system"` fn aborts, so a poisoned lock is
+    // recovered rather than unwrapped.
+    if let Some(log) = unsafe { (user_data as *const MessageLog).as_ref() } {
+        log.lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(line);
+    }
+    vk::FALSE
+}
+
+impl Context {
+    /// Loads Vulkan, picks a device and creates the queue, allocator and command pool.
+    ///
+    /// Fails with [`Error::NoVulkanLoader`] when libvulkan cannot be loaded,
+    /// [`Error::NoDevice`] when no device (or none matching the filter, or none with
+    /// `VK_KHR_push_descriptor`) exists, and [`Error::Tool`] when validation is
+    /// [`Validation::Required`] but the layer is not installed.
+    pub fn new(opts: &ContextOptions) -> Result<Context> {
+        // SAFETY: loading the system Vulkan loader runs its initialisation code; that is
+        // the documented, intended use of `Entry::load`.
+        let entry =
+            unsafe { ash::Entry::load() }.map_err(|e| Error::NoVulkanLoader(e.to_string()))?;
+
+        // SAFETY: plain global queries on a freshly loaded entry.
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }
+            .vk("vkEnumerateInstanceLayerProperties")?;
+        let layer_present = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
+        let validation_enabled = match opts.validation {
+            Validation::Off => false,
+            Validation::IfAvailable => layer_present,
+            Validation::Required if layer_present => true,
+            Validation::Required => {
+                return Err(Error::Tool(
+                    "VK_LAYER_KHRONOS_validation is required (CI) but not installed: \
+                     apt-get install vulkan-validationlayers"
+                        .into(),
+                ))
+            }
+        };
+
+        // VK_EXT_debug_utils comes from the loader, a driver or the validation layer; it is
+        // harmless without validation and gives objects names in tools like RenderDoc.
+        let has_debug_utils = |layer: Option<&CStr>| -> Result<bool> {
+            // SAFETY: global query; `layer` is a valid NUL-terminated name or None.
+            let exts = unsafe { entry.enumerate_instance_extension_properties(layer) }
+                .vk("vkEnumerateInstanceExtensionProperties")?;
+            Ok(exts
+                .iter()
+                .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::debug_utils::NAME)))
+        };
+        let debug_utils = has_debug_utils(None)?
+            || (validation_enabled && has_debug_utils(Some(VALIDATION_LAYER))?);
+
+        let messages: Box<MessageLog> = Box::default();
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(debug_callback))
+            .user_data(std::ptr::from_ref::<MessageLog>(&messages) as *mut c_void);
+
+        let app_info = vk::ApplicationInfo::default()
+            .application_name(c"burnish")
+            .application_version(0)
+            .engine_name(c"burnish")
+            .api_version(vk::API_VERSION_1_2);
+        let layer_ptrs: Vec<*const i8> = if validation_enabled {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            Vec::new()
+        };
+        let ext_ptrs: Vec<*const i8> = if debug_utils {
+            vec![ash::ext::debug_utils::NAME.as_ptr()]
+        } else {
+            Vec::new()
+        };
+        let mut instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&app_info)
+            .enabled_layer_names(&layer_ptrs)
+            .enabled_extension_names(&ext_ptrs);
+        if debug_utils {
+            // Chained so that messages about instance creation/destruction are caught too.
+            instance_info = instance_info.push_next(&mut messenger_info);
+        }
+
+        // SAFETY: all pointers in `instance_info` reference locals that outlive the call.
+        let instance = match unsafe { entry.create_instance(&instance_info, None) } {
+            Ok(i) => i,
+            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
+                return Err(Error::NoDevice("no Vulkan device found".into()))
+            }
+            Err(e) => {
+                return Err(Error::Vk {
+                    call: "vkCreateInstance",
+                    result: e,
+                })
+            }
+        };
+
+        // From here on a partially built context must be torn down on error; `Partial`
+        // does that in reverse order on drop unless it is disarmed.
+        let mut partial = Partial {
+            instance,
+            debug_utils: None,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+            device: None,
+            armed: true,
+        };
+
+        if debug_utils {
+            let du = ash::ext::debug_utils::Instance::new(&entry, &partial.instance);
+            // SAFETY: the extension is enabled on this instance; the user-data pointer is
+            // valid until after the instance is destroyed (see `debug_callback`).
+            partial.messenger = unsafe { du.create_debug_utils_messenger(&messenger_info, None) }
+                .vk("vkCreateDebugUtilsMessengerEXT")?;
+            partial.debug_utils = Some(du);
+        }
+
+        let chosen = pick_device(&partial.instance, opts.device_filter.as_deref())?;
+        let instance = partial.instance.clone();
+
+        // SAFETY: `chosen.physical` was enumerated from this instance.
+        let (props, driver_info, max_push_descriptors) = unsafe {
+            let props = instance.get_physical_device_properties(chosen.physical);
+            let mut push = vk::PhysicalDevicePushDescriptorPropertiesKHR::default();
+            let mut driver = vk::PhysicalDeviceDriverProperties::default();
+            let has_driver_props = props.api_version >= vk::API_VERSION_1_2;
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut push);
+            if has_driver_props {
+                props2 = props2.push_next(&mut driver);
+            }
+            instance.get_physical_device_properties2(chosen.physical, &mut props2);
+            let driver_info = if has_driver_props {
+                format!(
+                    "{} ({})",
+                    driver
+                        .driver_name_as_c_str()
+                        .unwrap_or_default()
+                        .to_string_lossy(),
+                    driver
+                        .driver_info_as_c_str()
+                        .unwrap_or_default()
+                        .to_string_lossy()
+                )
+            } else {
+                format!("driver version {:#x}", props.driver_version)
+            };
+            (props, driver_info, push.max_push_descriptors)
+        };
+
+        let priorities = [1.0_f32];
+        let queue_infos = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(chosen.queue_family)
+            .queue_priorities(&priorities)];
+        let device_exts = [ash::khr::push_descriptor::NAME.as_ptr()];
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_extension_names(&device_exts);
+        // SAFETY: the queue family and extension were checked by `pick_device`; pointers
+        // reference locals that outlive the call.
+        let device = unsafe { instance.create_device(chosen.physical, &device_info, None) }
+            .vk("vkCreateDevice")?;
+        partial.device = Some(device.clone());
+
+        // SAFETY: family `queue_family`, index 0 was requested at device creation.
+        let queue = unsafe { device.get_device_queue(chosen.queue_family, 0) };
+        let push_descriptor = ash::khr::push_descriptor::Device::new(&instance, &device);
+        let debug_utils_device =
+            debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: chosen.physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|source| Error::Alloc {
+            name: "allocator".into(),
+            source,
+        })?;
+
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)
+            .queue_family_index(chosen.queue_family);
+        // SAFETY: valid device and queue family.
+        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
+            Ok(pool) => pool,
+            Err(result) => {
+                // The allocator must go before `partial` destroys the device.
+                drop(allocator);
+                return Err(Error::Vk {
+                    call: "vkCreateCommandPool",
+                    result,
+                });
+            }
+        };
+
+        let (instance, debug_utils_instance, messenger) = partial.disarm();
+        let ctx = Context {
+            _entry: entry,
+            instance,
+            debug_utils_instance,
+            messenger,
+            physical_device: chosen.physical,
+            device,
+            debug_utils_device,
+            push_descriptor,
+            queue_family: chosen.queue_family,
+            queue,
+            submit_lock: Mutex::new(command_pool),
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            device_name: chosen.name,
+            driver_info,
+            limits: props.limits,
+            max_push_descriptors,
+            timestamp_valid_bits: chosen.timestamp_valid_bits,
+            validation_enabled,
+            messages,
+            live_resources: AtomicUsize::new(0),
+        };
+        ctx.set_name(ctx.device.handle(), "burnish device");
+        ctx.set_name(ctx.queue, "burnish compute queue");
+        ctx.set_name(command_pool, "burnish command pool");
+        Ok(ctx)
+    }
+
+    /// The logical device.
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    /// The Vulkan instance.
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance
+    }
+
+    /// The physical device in use.
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.physical_device
+    }
+
+    /// The compute queue all work is submitted to. Submitting to it directly bypasses the
+    /// context's queue lock; prefer [`Context::one_shot`].
+    pub fn queue(&self) -> vk::Queue {
+        self.queue
+    }
+
+    /// Index of the queue family of [`Context::queue`].
+    pub fn queue_family(&self) -> u32 {
+        self.queue_family
+    }
+
+    /// The device name, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)`.
+    pub fn device_name(&self) -> &str {
+        &self.device_name
+    }
+
+    /// Driver name and version string, e.g. `llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))`.
+    pub fn driver_info(&self) -> String {
+        self.driver_info.clone()
+    }
+
+    /// Nanoseconds per timestamp tick.
+    pub fn timestamp_period_ns(&self) -> f32 {
+        self.limits.timestamp_period
+    }
+
+    /// Valid bits of timestamps on the queue family in use; 0 means timestamps are
+    /// unsupported there.
+    pub fn timestamp_valid_bits(&self) -> u32 {
+        self.timestamp_valid_bits
+    }
+
+    /// The device's limits.
+    pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
+        &self.limits
+    }
+
+    /// Maximum number of descriptors one push-descriptor set may hold.
+    pub fn max_push_descriptors(&self) -> u32 {
+        self.max_push_descriptors
+    }
+
+    /// The `VK_KHR_push_descriptor` device functions.
+    pub fn push_descriptor(&self) -> &ash::khr::push_descriptor::Device {
+        &self.push_descriptor
+    }
+
+    /// The memory allocator. Do not hold the guard across another call that allocates.
+    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        // A panic while allocating leaves the allocator's bookkeeping intact enough to
+        // keep going; refusing all further allocations would be worse.
+        self.allocator
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Whether the validation layer is active.
+    pub fn validation_enabled(&self) -> bool {
+        self.validation_enabled
+    }
+
+    /// All WARNING and ERROR messages the debug messenger has recorded so far, as
+    /// `"[severity] message"`.
+    pub fn validation_messages(&self) -> Vec<String> {
+        self.messages
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
+    }
+
+    /// Like [`Context::validation_messages`], but also clears the log.
+    pub fn take_validation_messages(&self) -> Vec<String> {
+        std::mem::take(&mut *self.messages.lock().unwrap_or_else(PoisonError::into_inner))
+    }
+
+    /// Number of resources (buffers, images, pipelines, timers) created and not yet
+    /// destroyed.
+    pub fn live_resources(&self) -> usize {
+        self.live_resources.load(Ordering::SeqCst)
+    }
+
+    pub(crate) fn resource_created(&self) {
+        self.live_resources.fetch_add(1, Ordering::SeqCst);
+    }
+
+    pub(crate) fn resource_destroyed(&self) {
+        self.live_resources.fetch_sub(1, Ordering::SeqCst);
+    }
+
+    /// Gives `handle` a debug name (shown by validation messages and debuggers). A no-op
+    /// without `VK_EXT_debug_utils`; naming failures are ignored since names are cosmetic.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(du) = &self.debug_utils_device else {
+            return;
+        };
+        let name = CString::new(name.replace('\0', " ")).unwrap_or_default();
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: `handle` is a handle of this device (the callers name their own
+        // objects); the name outlives the call.
+        let _ = unsafe { du.set_debug_utils_object_name(&info) };
+    }
+
+    /// Records commands with `record` into a fresh primary command buffer, submits it and
+    /// waits for it to finish. The command buffer and fence are freed on every path.
+    ///
+    /// Submissions are serialised by a lock, so `record` must not call `one_shot` itself
+    /// (or anything that does, such as [`crate::vk::Image::new_2d`]).
+    pub fn one_shot<F>(&self, name: &str, record: F) -> Result<()>
+    where
+        F: FnOnce(vk::CommandBuffer) -> Result<()>,
+    {
+        let pool = self
+            .submit_lock
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        let alloc_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(*pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and is locked by `submit_lock`.
+        let cmd = unsafe { self.device.allocate_command_buffers(&alloc_info) }
+            .vk("vkAllocateCommandBuffers")?[0];
+        self.set_name(cmd, name);
+
+        // SAFETY: valid device.
+        let fence = match unsafe {
+            self.device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .vk("vkCreateFence")
+        {
+            Ok(f) => f,
+            Err(e) => {
+                // SAFETY: `cmd` came from `pool` and was never submitted.
+                unsafe { self.device.free_command_buffers(*pool, &[cmd]) };
+                return Err(e);
+            }
+        };
+        self.set_name(fence, name);
+
+        let result = self.record_and_submit(cmd, fence, record);
+
+        // SAFETY: either the submission completed (fence waited on) or it was never
+        // submitted, so neither object is in use by the device. If waiting itself failed
+        // the device is lost, in which case freeing is still permitted.
+        unsafe {
+            self.device.destroy_fence(fence, None);
+            self.device.free_command_buffers(*pool, &[cmd]);
+        }
+        result
+    }
+
+    fn record_and_submit<F>(
+        &self,
+        cmd: vk::CommandBuffer,
+        fence: vk::Fence,
+        record: F,
+    ) -> Result<()>
+    where
+        F: FnOnce(vk::CommandBuffer) -> Result<()>,
+    {
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: `cmd` is a freshly allocated primary command buffer.
+        unsafe { self.device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
+        record(cmd)?;
+        // SAFETY: `cmd` is in the recording state.
+        unsafe { self.device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer")?;
+        let cmds = [cmd];
+        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+        // SAFETY: the queue is externally synchronised by `submit_lock`, held by the
+        // caller; `cmd` is executable and `fence` unsignalled.
+        unsafe {
+            self.device
+                .queue_submit(self.queue, &[submit], fence)
+                .vk("vkQueueSubmit")?;
+            self.device
+                .wait_for_fences(&[fence], true, u64::MAX)
+                .vk("vkWaitForFences")
+        }
+    }
+
+    /// Records a global barrier making compute-shader and transfer writes visible to later
+    /// compute-shader and transfer reads and writes.
+    ///
+    /// `cmd` must be in the recording state, e.g. the one [`Context::one_shot`] passes.
+    pub fn compute_barrier(&self, cmd: vk::CommandBuffer) {
+        let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE
+                    | vk::AccessFlags::TRANSFER_READ
+                    | vk::AccessFlags::TRANSFER_WRITE,
+            );
+        // SAFETY: documented precondition: `cmd` is recording on this device.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                cmd,
+                stages,
+                stages,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+    }
+
+    /// Records a global barrier making compute-shader and transfer writes visible to the
+    /// host, needed before reading a host-visible buffer the GPU wrote (the fence wait
+    /// alone orders execution but does not make the writes visible).
+    ///
+    /// `cmd` must be in the recording state, e.g. the one [`Context::one_shot`] passes.
+    pub fn transfer_to_host_barrier(&self, cmd: vk::CommandBuffer) {
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        // SAFETY: documented precondition: `cmd` is recording on this device.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: waiting is always valid; afterwards nothing is in flight, so the objects
+        // below can be destroyed in reverse creation order. Errors are ignored: there is
+        // nobody to report them to in `drop`, and teardown must proceed regardless.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+        }
+        let live = self.live_resources();
+        if live > 0 {
+            eprintln!(
+                "burnish: warning: Vulkan context dropped with {live} live resource(s) \
+                 not destroyed (buffers, images, pipelines or timers leaked)"
+            );
+        }
+        let pool = *self
+            .submit_lock
+            .get_mut()
+            .unwrap_or_else(PoisonError::into_inner);
+        // SAFETY: see above; the allocator is dropped exactly once, here, before the
+        // device it allocates from; the message log outlives the instance because it is
+        // a field dropped after this function returns.
+        unsafe {
+            self.device.destroy_command_pool(pool, None);
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some(du) = &self.debug_utils_instance {
+                du.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// The device [`pick_device`] chose.
+struct ChosenDevice {
+    physical: vk::PhysicalDevice,
+    name: String,
+    queue_family: u32,
+    timestamp_valid_bits: u32,
+}
+
+fn pick_device(instance: &ash::Instance, filter: Option<&str>) -> Result<ChosenDevice> {
+    // SAFETY: valid instance.
+    let physicals =
+        unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    if physicals.is_empty() {
+        return Err(Error::NoDevice("no Vulkan device found".into()));
+    }
+    let filter_lc = filter.map(str::to_lowercase);
+    let mut seen = Vec::new();
+    let mut without_push_descriptor = Vec::new();
+    for physical in physicals {
+        // SAFETY: `physical` was enumerated from `instance`.
+        let (props, families, exts) = unsafe {
+            (
+                instance.get_physical_device_properties(physical),
+                instance.get_physical_device_queue_family_properties(physical),
+                instance
+                    .enumerate_device_extension_properties(physical)
+                    .vk("vkEnumerateDeviceExtensionProperties")?,
+            )
+        };
+        let name = props
+            .device_name_as_c_str()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|_| "<unnamed>".into());
+        seen.push(name.clone());
+        if let Some(f) = &filter_lc {
+            if !name.to_lowercase().contains(f.as_str()) {
+                continue;
+            }
+        }
+        // Prefer a compute family with timestamps; fall back to any compute family and
+        // let `GpuTimer::new` report the missing timestamps.
+        let compute: Vec<(u32, &vk::QueueFamilyProperties)> = (0u32..)
+            .zip(&families)
+            .filter(|(_, f)| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+            .collect();
+        let Some(&(queue_family, family)) = compute
+            .iter()
+            .find(|(_, f)| f.timestamp_valid_bits > 0)
+            .or_else(|| compute.first())
+        else {
+            continue;
+        };
+        let has_push_descriptor = exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(ash::khr::push_descriptor::NAME));
+        if !has_push_descriptor {
+            without_push_descriptor.push(name);
+            continue;
+        }
+        return Ok(ChosenDevice {
+            physical,
+            name,
+            queue_family,
+            timestamp_valid_bits: family.timestamp_valid_bits,
+        });
+    }
+    let found = seen.join(", ");
+    Err(Error::NoDevice(if !without_push_descriptor.is_empty() {
+        format!(
+            "Vulkan device(s) {} lack VK_KHR_push_descriptor, which burnish requires",
+            without_push_descriptor.join(", ")
+        )
+    } else if let Some(f) = filter {
+        format!(
+            "no Vulkan device with a compute queue matches BURNISH_DEVICE={f:?} (found: {found})"
+        )
+    } else {
+        format!("no Vulkan device with a compute queue found (found: {found})")
+    }))
+}
+
+/// Owns the objects created so far by [`Context::new`] and destroys them, in reverse
+/// order, if construction fails part-way.
+struct Partial {
+    instance: ash::Instance,
+    debug_utils: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    device: Option<ash::Device>,
+    armed: bool,
+}
+
+impl Partial {
+    /// Hands ownership of the instance-level objects to the caller; nothing is destroyed.
+    fn disarm(
+        mut self,
+    ) -> (
+        ash::Instance,
+        Option<ash::ext::debug_utils::Instance>,
+        vk::DebugUtilsMessengerEXT,
+    ) {
+        self.armed = false;
+        (
+            self.instance.clone(),
+            self.debug_utils.clone(),
+            self.messenger,
+        )
+    }
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        if !self.armed {
+            return;
+        }
+        // SAFETY: nothing has been submitted yet, so every object here is idle; each is
+        // destroyed once, children before parents.
+        unsafe {
+            if let Some(device) = &self.device {
+                device.destroy_device(None);
+            }
+            if let Some(du) = &self.debug_utils {
+                du.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}

@@ -1,0 +1,417 @@
+//! Compute pipelines whose single descriptor set (set 0) is a push-descriptor set, so a
+//! dispatch needs no descriptor pools or set allocation: the bindings are recorded
+//! straight into the command buffer.
+
+use std::ffi::CString;
+use std::time::{Duration, Instant};
+
+use ash::vk;
+
+use super::{Buffer, Context, Image};
+use crate::error::VkResultExt;
+use crate::{Error, Result};
+
+/// What kind of resource a binding slot of a [`ComputePipeline`] holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// A `buffer` block (std430), bound as `VK_DESCRIPTOR_TYPE_STORAGE_BUFFER`.
+    StorageBuffer,
+    /// A `uniform` block (std140), bound as `VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER`.
+    UniformBuffer,
+    /// An `image2D` etc., bound as `VK_DESCRIPTOR_TYPE_STORAGE_IMAGE` in layout GENERAL.
+    StorageImage,
+}
+
+impl BindingKind {
+    fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
+            BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+            BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+        }
+    }
+}
+
+/// A resource bound to one slot in [`ComputePipeline::dispatch`].
+#[derive(Clone, Copy, Debug)]
+pub enum Binding<'a> {
+    /// The whole buffer, for a [`BindingKind::StorageBuffer`] or
+    /// [`BindingKind::UniformBuffer`] slot.
+    Buffer(&'a Buffer),
+    /// The image's view in layout GENERAL, for a [`BindingKind::StorageImage`] slot.
+    Image(&'a Image),
+}
+
+/// A compute pipeline with its layouts. Destroy it with [`ComputePipeline::destroy`].
+#[derive(Debug)]
+pub struct ComputePipeline {
+    pipeline: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    bindings: Vec<BindingKind>,
+    push_constant_size: u32,
+    creation_time: Duration,
+    name: String,
+}
+
+impl ComputePipeline {
+    /// Builds a compute pipeline from SPIR-V words.
+    ///
+    /// Binding `i` of set 0 has kind `bindings[i]`; push constants occupy bytes
+    /// `0..push_constant_size` (none when 0); `specialization` lists
+    /// `(constant_id, value bits)` pairs for 4-byte specialization constants.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        spirv: &[u32],
+        entry: &str,
+        bindings: &[BindingKind],
+        push_constant_size: u32,
+        specialization: &[(u32, u32)],
+    ) -> Result<ComputePipeline> {
+        let invalid =
+            |what: String| Err(Error::InvalidArgument(format!("pipeline '{name}': {what}")));
+        if spirv.is_empty() {
+            return invalid("empty SPIR-V".into());
+        }
+        let Ok(entry) = CString::new(entry) else {
+            return invalid(format!("entry point {entry:?} contains a NUL byte"));
+        };
+        if bindings.len() > ctx.max_push_descriptors() as usize {
+            return invalid(format!(
+                "{} bindings exceed the device's maxPushDescriptors ({})",
+                bindings.len(),
+                ctx.max_push_descriptors()
+            ));
+        }
+        let max_push = ctx.limits().max_push_constants_size;
+        if !push_constant_size.is_multiple_of(4) || push_constant_size > max_push {
+            return invalid(format!(
+                "push constant size {push_constant_size} must be a multiple of 4 and at most {max_push}"
+            ));
+        }
+
+        let started = Instant::now();
+        let device = ctx.device();
+        let mut objects = Objects {
+            device: Some(device),
+            ..Objects::default()
+        };
+
+        let module_info = vk::ShaderModuleCreateInfo::default().code(spirv);
+        // SAFETY: valid device; `spirv` is a non-empty word slice. Its contents are the
+        // caller's responsibility, as for any SPIR-V consumer (validation checks it).
+        objects.module = unsafe { device.create_shader_module(&module_info, None) }
+            .vk("vkCreateShaderModule")?;
+        ctx.set_name(objects.module, name);
+
+        let layout_bindings: Vec<_> = (0u32..)
+            .zip(bindings)
+            .map(|(i, kind)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i)
+                    .descriptor_type(kind.descriptor_type())
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let set_layout_info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&layout_bindings);
+        // SAFETY: valid device; VK_KHR_push_descriptor is enabled by `Context::new`.
+        objects.set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
+            .vk("vkCreateDescriptorSetLayout")?;
+        ctx.set_name(objects.set_layout, name);
+
+        let set_layouts = [objects.set_layout];
+        let push_ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: push_constant_size,
+        }];
+        let push_ranges: &[vk::PushConstantRange] = if push_constant_size > 0 {
+            &push_ranges
+        } else {
+            &[]
+        };
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(push_ranges);
+        // SAFETY: valid device and set layout.
+        objects.layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+            .vk("vkCreatePipelineLayout")?;
+        ctx.set_name(objects.layout, name);
+
+        let map_entries: Vec<_> = (0u32..)
+            .zip(specialization)
+            .map(|(i, &(constant_id, _))| vk::SpecializationMapEntry {
+                constant_id,
+                offset: i * 4,
+                size: 4,
+            })
+            .collect();
+        let spec_data: Vec<u8> = specialization
+            .iter()
+            .flat_map(|&(_, bits)| bits.to_ne_bytes())
+            .collect();
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&map_entries)
+            .data(&spec_data);
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(objects.module)
+            .name(&entry);
+        if !specialization.is_empty() {
+            stage = stage.specialization_info(&spec_info);
+        }
+        let pipeline_info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(objects.layout);
+        // SAFETY: every referenced object and slice is alive for the call.
+        let pipeline = unsafe {
+            device.create_compute_pipelines(vk::PipelineCache::null(), &[pipeline_info], None)
+        }
+        .map_err(|(_, result)| result)
+        .vk("vkCreateComputePipelines")?[0];
+        let creation_time = started.elapsed();
+        ctx.set_name(pipeline, name);
+
+        // The module is only needed while compiling; `Objects` destroys it on drop.
+        let (set_layout, layout) = objects.keep_layouts();
+        ctx.resource_created();
+        Ok(ComputePipeline {
+            pipeline,
+            layout,
+            set_layout,
+            bindings: bindings.to_vec(),
+            push_constant_size,
+            creation_time,
+            name: name.into(),
+        })
+    }
+
+    /// Wall time `new` spent creating the shader module, layouts and pipeline (mostly
+    /// the driver's shader compilation).
+    pub fn creation_time(&self) -> Duration {
+        self.creation_time
+    }
+
+    /// The pipeline handle.
+    pub fn raw(&self) -> vk::Pipeline {
+        self.pipeline
+    }
+
+    /// The pipeline layout handle.
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout
+    }
+
+    /// The debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Records a dispatch of `groups` workgroups into `cmd` (which must be recording,
+    /// e.g. the one [`Context::one_shot`] passes) with `bindings` pushed as set 0 and
+    /// `push_constants` as the push-constant block.
+    ///
+    /// Returns [`Error::InvalidArgument`] without recording anything when the bindings do
+    /// not match the layout in number or kind, a buffer lacks the usage its slot needs or
+    /// exceeds the device's range limit, `push_constants` is not exactly the declared
+    /// size, or `groups` exceeds the device limit.
+    pub fn dispatch(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        bindings: &[Binding<'_>],
+        push_constants: &[u8],
+        groups: [u32; 3],
+    ) -> Result<()> {
+        self.check_dispatch(ctx, bindings, push_constants, groups)?;
+
+        // The write structs point into these, so they are filled completely first.
+        let buffer_infos: Vec<vk::DescriptorBufferInfo> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Buffer(buf) => vk::DescriptorBufferInfo {
+                    buffer: buf.raw(),
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                },
+                Binding::Image(_) => vk::DescriptorBufferInfo::default(),
+            })
+            .collect();
+        let image_infos: Vec<vk::DescriptorImageInfo> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Image(img) => vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: img.view(),
+                    image_layout: vk::ImageLayout::GENERAL,
+                },
+                Binding::Buffer(_) => vk::DescriptorImageInfo::default(),
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet<'_>> = (0u32..)
+            .zip(bindings.iter().zip(&self.bindings))
+            .map(|(i, (binding, kind))| {
+                let write = vk::WriteDescriptorSet::default()
+                    .dst_binding(i)
+                    .descriptor_type(kind.descriptor_type());
+                let slot = i as usize;
+                match binding {
+                    Binding::Buffer(_) => {
+                        write.buffer_info(std::slice::from_ref(&buffer_infos[slot]))
+                    }
+                    Binding::Image(_) => write.image_info(std::slice::from_ref(&image_infos[slot])),
+                }
+            })
+            .collect();
+
+        let device = ctx.device();
+        // SAFETY: `cmd` is recording (documented precondition); the bindings were checked
+        // against the layout above and reference live resources.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
+            if !writes.is_empty() {
+                ctx.push_descriptor().cmd_push_descriptor_set(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    self.layout,
+                    0,
+                    &writes,
+                );
+            }
+            if !push_constants.is_empty() {
+                device.cmd_push_constants(
+                    cmd,
+                    self.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push_constants,
+                );
+            }
+            device.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+        }
+        Ok(())
+    }
+
+    fn check_dispatch(
+        &self,
+        ctx: &Context,
+        bindings: &[Binding<'_>],
+        push_constants: &[u8],
+        groups: [u32; 3],
+    ) -> Result<()> {
+        let name = &self.name;
+        let invalid = |what: String| {
+            Err(Error::InvalidArgument(format!(
+                "dispatch of '{name}': {what}"
+            )))
+        };
+        if bindings.len() != self.bindings.len() {
+            return invalid(format!(
+                "{} bindings given, the layout has {}",
+                bindings.len(),
+                self.bindings.len()
+            ));
+        }
+        let limits = ctx.limits();
+        for (i, (binding, kind)) in bindings.iter().zip(&self.bindings).enumerate() {
+            let (usage, max_range) = match (binding, kind) {
+                (Binding::Buffer(_), BindingKind::StorageBuffer) => (
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                    limits.max_storage_buffer_range,
+                ),
+                (Binding::Buffer(_), BindingKind::UniformBuffer) => (
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    limits.max_uniform_buffer_range,
+                ),
+                (Binding::Image(_), BindingKind::StorageImage) => continue,
+                (b, k) => {
+                    let given = match b {
+                        Binding::Buffer(buf) => format!("buffer '{}'", buf.name()),
+                        Binding::Image(img) => format!("image '{}'", img.name()),
+                    };
+                    return invalid(format!("binding {i} is {k:?} but {given} was given"));
+                }
+            };
+            if let Binding::Buffer(buf) = binding {
+                if !buf.usage().contains(usage) {
+                    return invalid(format!(
+                        "binding {i} ({kind:?}): buffer '{}' lacks usage {usage:?}",
+                        buf.name()
+                    ));
+                }
+                if buf.size() > u64::from(max_range) {
+                    return invalid(format!(
+                        "binding {i} ({kind:?}): buffer '{}' of {} bytes exceeds the device limit of {max_range}",
+                        buf.name(),
+                        buf.size()
+                    ));
+                }
+            }
+        }
+        if push_constants.len() != self.push_constant_size as usize {
+            return invalid(format!(
+                "{} bytes of push constants given, the layout declares {}",
+                push_constants.len(),
+                self.push_constant_size
+            ));
+        }
+        let max = limits.max_compute_work_group_count;
+        if groups.iter().zip(&max).any(|(g, m)| g > m) {
+            return invalid(format!(
+                "{groups:?} workgroups exceed the device limit {max:?}"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Destroys the pipeline and its layouts. The GPU must be done with it.
+    pub fn destroy(self, ctx: &Context) {
+        let device = ctx.device();
+        // SAFETY: the caller guarantees no pending work uses the pipeline; children go
+        // before the layouts they were created from.
+        unsafe {
+            device.destroy_pipeline(self.pipeline, None);
+            device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_descriptor_set_layout(self.set_layout, None);
+        }
+        ctx.resource_destroyed();
+    }
+}
+
+/// Intermediate objects of [`ComputePipeline::new`], destroyed on drop (in reverse
+/// creation order) unless handed over with [`Objects::keep_layouts`]. Null handles are
+/// skipped by Vulkan's destroy functions, so partially filled values are fine.
+#[derive(Default)]
+struct Objects<'a> {
+    device: Option<&'a ash::Device>,
+    module: vk::ShaderModule,
+    set_layout: vk::DescriptorSetLayout,
+    layout: vk::PipelineLayout,
+}
+
+impl Objects<'_> {
+    /// Takes the layouts out (so drop destroys only the shader module).
+    fn keep_layouts(mut self) -> (vk::DescriptorSetLayout, vk::PipelineLayout) {
+        (
+            std::mem::take(&mut self.set_layout),
+            std::mem::take(&mut self.layout),
+        )
+    }
+}
+
+impl Drop for Objects<'_> {
+    fn drop(&mut self) {
+        let Some(device) = self.device else { return };
+        // SAFETY: these objects are not referenced by any pending work (pipeline creation
+        // has returned); destroying a null handle is a no-op.
+        unsafe {
+            device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_descriptor_set_layout(self.set_layout, None);
+            device.destroy_shader_module(self.module, None);
+        }
+    }
+}

@@ -1,0 +1,89 @@
+//! Shared test support: a Vulkan context whose validation canary is checked when
+//! it goes out of scope, deterministic random numbers, and error metrics.
+#![allow(dead_code)]
+
+use std::ops::Deref;
+
+use burnish::vk::{Context, ContextOptions};
+
+/// A context for one test. On drop (unless the test is already failing) it asserts
+/// that the validation layer reported nothing and that every resource was destroyed.
+pub struct Gpu {
+    ctx: Option<Context>,
+}
+
+impl Gpu {
+    /// Creates the context with validation on (required when `CI` is set).
+    pub fn new() -> Gpu {
+        let ctx = Context::new(&ContextOptions::for_tests()).unwrap_or_else(|e| panic!("{e}"));
+        if !ctx.validation_enabled() {
+            eprintln!("warning: VK_LAYER_KHRONOS_validation not installed; validation canary inactive");
+        }
+        Gpu { ctx: Some(ctx) }
+    }
+}
+
+impl Deref for Gpu {
+    type Target = Context;
+    fn deref(&self) -> &Context {
+        self.ctx.as_ref().expect("context present until drop")
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let Some(ctx) = self.ctx.take() else { return };
+        if std::thread::panicking() {
+            return;
+        }
+        let messages = ctx.validation_messages();
+        let live = ctx.live_resources();
+        drop(ctx);
+        assert!(messages.is_empty(), "validation messages:\n{}", messages.join("\n"));
+        assert_eq!(live, 0, "{live} Vulkan resources were not destroyed");
+    }
+}
+
+/// SplitMix64: small, deterministic, good enough for test inputs.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [a, b).
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    /// Log-uniform in [a, b].
+    pub fn log_range(&mut self, a: f64, b: f64) -> f64 {
+        (a.ln() + (b.ln() - a.ln()) * self.uniform()).exp()
+    }
+}
+
+/// Writes an RGBA32F frame as EXR under target/test-artifacts/ (for failing golden
+/// comparisons) and returns the path.
+pub fn write_artifact(name: &str, width: u32, height: u32, pixels: &[[f32; 4]]) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("artifacts");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.exr"));
+    let frame = burnish::render::Frame {
+        width,
+        height,
+        pixels: pixels.to_vec(),
+        shading_ns: 0.0,
+    };
+    burnish::output::write_exr(&path, &frame).unwrap();
+    path
+}
