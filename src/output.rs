@@ -13,7 +13,10 @@ use crate::{Error, Result};
 pub fn write_exr(path: &Path, frame: &Frame) -> Result<()> {
     let data: Vec<f32> = frame.pixels.iter().flatten().copied().collect();
     let img = image::Rgba32FImage::from_raw(frame.width, frame.height, data).ok_or_else(|| {
-        Error::InvalidArgument(format!("frame buffer does not match {}x{}", frame.width, frame.height))
+        Error::InvalidArgument(format!(
+            "frame buffer does not match {}x{}",
+            frame.width, frame.height
+        ))
     })?;
     create_parent(path)?;
     img.save_with_format(path, image::ImageFormat::OpenExr)
@@ -38,7 +41,10 @@ pub fn write_png(path: &Path, frame: &Frame, exposure: f32) -> Result<()> {
         })
         .collect();
     let img = image::RgbaImage::from_raw(frame.width, frame.height, data).ok_or_else(|| {
-        Error::InvalidArgument(format!("frame buffer does not match {}x{}", frame.width, frame.height))
+        Error::InvalidArgument(format!(
+            "frame buffer does not match {}x{}",
+            frame.width, frame.height
+        ))
     })?;
     create_parent(path)?;
     img.save_with_format(path, image::ImageFormat::Png)

@@ -106,7 +106,13 @@ impl Renderer {
                 return Err(e);
             }
         };
-        let output = match Image::new_2d(ctx, w, h, raw::Format::R32G32B32A32_SFLOAT, "frame.radiance") {
+        let output = match Image::new_2d(
+            ctx,
+            w,
+            h,
+            raw::Format::R32G32B32A32_SFLOAT,
+            "frame.radiance",
+        ) {
             Ok(i) => i,
             Err(e) => {
                 geometry.destroy(ctx);
@@ -122,7 +128,8 @@ impl Renderer {
                     ctx.compute_barrier(cmd);
                 }
                 self.timer.write(ctx, cmd, 0)?;
-                self.direct.record(ctx, cmd, gbuffer, &tables, &view, &output)?;
+                self.direct
+                    .record(ctx, cmd, gbuffer, &tables, &view, &output)?;
                 self.timer.write(ctx, cmd, 1)?;
                 Ok(())
             })?;

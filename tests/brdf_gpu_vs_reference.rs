@@ -14,7 +14,11 @@ const TUPLES_PER_BRDF: usize = 12_000;
 const MAX_THETA_DEG: f64 = 89.9;
 
 fn direction(theta: f64, phi: f64) -> DVec3 {
-    DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+    DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
 }
 
 /// A random direction in the upper hemisphere: a third uniform in cos θ, a third
@@ -58,7 +62,11 @@ fn near_peak(wi: DVec3, m: &Material, rng: &mut Rng) -> DVec3 {
         _ => 1.0 / p.n.max(1.0).sqrt(),
     };
     let mirror = DVec3::new(-wi.x, -wi.y, wi.z);
-    let jitter = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+    let jitter = DVec3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    );
     let wo = (mirror + jitter * width * 2.0 * rng.uniform()).normalize();
     if wo.z <= 1e-3 {
         DVec3::new(wo.x, wo.y, 1e-3).normalize()
@@ -87,7 +95,11 @@ fn every_glsl_brdf_matches_its_f64_reference() {
         for i in 0..TUPLES_PER_BRDF {
             let m = random_material(kind, &mut rng);
             let wi = random_direction(&mut rng);
-            let wo = if i % 3 == 0 { near_peak(wi, &m, &mut rng) } else { random_direction(&mut rng) };
+            let wo = if i % 3 == 0 {
+                near_peak(wi, &m, &mut rng)
+            } else {
+                random_direction(&mut rng)
+            };
             // Swap roles sometimes, so grazing wo and grazing wi are both covered.
             let (wi, wo) = if i % 2 == 0 { (wi, wo) } else { (wo, wi) };
             materials.push(m);
@@ -137,8 +149,16 @@ fn every_glsl_brdf_matches_its_f64_reference() {
             above
         );
         // A lobe test that never sees large values would prove nothing.
-        assert!(above > TUPLES_PER_BRDF, "{}: too few values ≥ 1e-4 ({above})", kind.name());
+        assert!(
+            above > TUPLES_PER_BRDF,
+            "{}: too few values ≥ 1e-4 ({above})",
+            kind.name()
+        );
     }
     pass.destroy(&gpu);
-    assert!(failures.is_empty(), "GPU vs f64 mismatches:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "GPU vs f64 mismatches:\n{}",
+        failures.join("\n")
+    );
 }

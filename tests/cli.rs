@@ -20,7 +20,10 @@ fn assert_clean_failure(o: &Output, needle: &str) {
     let err = stderr(o);
     assert!(!o.status.success(), "expected failure; stderr: {err}");
     assert!(!err.contains("panicked"), "must not panic: {err}");
-    assert!(err.contains(needle), "stderr should mention '{needle}': {err}");
+    assert!(
+        err.contains(needle),
+        "stderr should mention '{needle}': {err}"
+    );
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -45,7 +48,15 @@ fn brdf_eval_gpu_matches_cpu() {
         for device in ["gpu", "cpu"] {
             let output = dir.path().join(format!("{brdf}_{device}.csv"));
             let o = burnish(&[
-                "brdf", "eval", "--brdf", brdf, "--device", device, "--input", &input, "--output",
+                "brdf",
+                "eval",
+                "--brdf",
+                brdf,
+                "--device",
+                device,
+                "--input",
+                &input,
+                "--output",
                 output.to_str().unwrap(),
             ]);
             assert!(o.status.success(), "{brdf} {device}: {}", stderr(&o));
@@ -57,7 +68,10 @@ fn brdf_eval_gpu_matches_cpu() {
             out.push(values);
         }
         for (g, c) in out[0].iter().zip(&out[1]) {
-            assert!((g - c).abs() <= 1e-3 * c.abs() + 1e-5, "{brdf}: gpu {g} vs cpu {c}");
+            assert!(
+                (g - c).abs() <= 1e-3 * c.abs() + 1e-5,
+                "{brdf}: gpu {g} vs cpu {c}"
+            );
         }
         assert_eq!(out[1][4], 0.0, "{brdf}: wi below the horizon gives 0");
         assert!(out[1][1] > 0.0, "{brdf}: mirror configuration is lit");
@@ -70,13 +84,26 @@ fn brdf_eval_takes_parameters() {
     let input = write(dir.path(), "in.csv", GOOD_CSV);
     let output = dir.path().join("out.csv");
     let o = burnish(&[
-        "brdf", "eval", "--brdf", "lambert", "--param", "kd=0.5", "--device", "cpu", "--input", &input,
-        "--output", output.to_str().unwrap(),
+        "brdf",
+        "eval",
+        "--brdf",
+        "lambert",
+        "--param",
+        "kd=0.5",
+        "--device",
+        "cpu",
+        "--input",
+        &input,
+        "--output",
+        output.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&output).unwrap();
     let first: f64 = text.lines().nth(1).unwrap().parse().unwrap();
-    assert!((first - 0.5 / std::f64::consts::PI).abs() < 1e-7, "kd/π = {first}");
+    assert!(
+        (first - 0.5 / std::f64::consts::PI).abs() < 1e-7,
+        "kd/π = {first}"
+    );
 }
 
 #[test]
@@ -86,17 +113,31 @@ fn bad_brdf_arguments_get_clear_errors() {
     let out = dir.path().join("o.csv");
     let out = out.to_str().unwrap();
     let eval = |extra: &[&str]| {
-        let mut args = vec!["brdf", "eval", "--device", "cpu", "--input", &input, "--output", out];
+        let mut args = vec![
+            "brdf", "eval", "--device", "cpu", "--input", &input, "--output", out,
+        ];
         args.extend_from_slice(extra);
         burnish(&args)
     };
     assert_clean_failure(&eval(&["--brdf", "velvet"]), "unknown BRDF 'velvet'");
-    assert_clean_failure(&eval(&["--brdf", "ward", "--param", "alpha_x=0"]), "alpha_x");
-    assert_clean_failure(&eval(&["--brdf", "ward", "--param", "alpha_y=-1"]), "alpha_y");
+    assert_clean_failure(
+        &eval(&["--brdf", "ward", "--param", "alpha_x=0"]),
+        "alpha_x",
+    );
+    assert_clean_failure(
+        &eval(&["--brdf", "ward", "--param", "alpha_y=-1"]),
+        "alpha_y",
+    );
     assert_clean_failure(&eval(&["--brdf", "phong", "--param", "n=-2"]), "exponent");
     assert_clean_failure(&eval(&["--brdf", "phong", "--param", "n=NaN"]), "finite");
-    assert_clean_failure(&eval(&["--brdf", "phong", "--param", "alpha_x=0.1"]), "has no parameter 'alpha_x'");
-    assert_clean_failure(&eval(&["--brdf", "phong", "--param", "shininess=3"]), "unknown parameter 'shininess'");
+    assert_clean_failure(
+        &eval(&["--brdf", "phong", "--param", "alpha_x=0.1"]),
+        "has no parameter 'alpha_x'",
+    );
+    assert_clean_failure(
+        &eval(&["--brdf", "phong", "--param", "shininess=3"]),
+        "unknown parameter 'shininess'",
+    );
     assert_clean_failure(&eval(&["--brdf", "phong", "--param", "n"]), "KEY=VALUE");
 }
 
@@ -105,17 +146,41 @@ fn malformed_csv_rows_are_reported_with_their_row() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o.csv");
     let cases = [
-        ("bad_number.csv", "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0,1\n0,0,abc,0,0,1\n", "row 3"),
-        ("short.csv", "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0\n", "row 2"),
-        ("not_unit.csv", "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0,1\n0,0,1,0,0,2\n", "row 3: wo has length 2"),
-        ("nan.csv", "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\nNaN,0,1,0,0,1\n", "row 2"),
+        (
+            "bad_number.csv",
+            "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0,1\n0,0,abc,0,0,1\n",
+            "row 3",
+        ),
+        (
+            "short.csv",
+            "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0\n",
+            "row 2",
+        ),
+        (
+            "not_unit.csv",
+            "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\n0,0,1,0,0,1\n0,0,1,0,0,2\n",
+            "row 3: wo has length 2",
+        ),
+        (
+            "nan.csv",
+            "wi_x,wi_y,wi_z,wo_x,wo_y,wo_z\nNaN,0,1,0,0,1\n",
+            "row 2",
+        ),
         ("header.csv", "a,b,c\n0,0,1\n", "row 1"),
     ];
     for (name, text, needle) in cases {
         let input = write(dir.path(), name, text);
         for device in ["cpu", "gpu"] {
             let o = burnish(&[
-                "brdf", "eval", "--brdf", "lambert", "--device", device, "--input", &input, "--output",
+                "brdf",
+                "eval",
+                "--brdf",
+                "lambert",
+                "--device",
+                device,
+                "--input",
+                &input,
+                "--output",
                 out.to_str().unwrap(),
             ]);
             assert_clean_failure(&o, needle);
@@ -124,7 +189,13 @@ fn malformed_csv_rows_are_reported_with_their_row() {
     }
     let missing = dir.path().join("missing.csv");
     let o = burnish(&[
-        "brdf", "eval", "--brdf", "lambert", "--input", missing.to_str().unwrap(), "--output",
+        "brdf",
+        "eval",
+        "--brdf",
+        "lambert",
+        "--input",
+        missing.to_str().unwrap(),
+        "--output",
         out.to_str().unwrap(),
     ]);
     assert_clean_failure(&o, "missing.csv");
@@ -136,7 +207,16 @@ fn no_vulkan_device_is_a_clear_error() {
     let input = write(dir.path(), "in.csv", GOOD_CSV);
     let out = dir.path().join("o.csv");
     let o = Command::new(env!("CARGO_BIN_EXE_burnish"))
-        .args(["brdf", "eval", "--brdf", "ward", "--input", &input, "--output", out.to_str().unwrap()])
+        .args([
+            "brdf",
+            "eval",
+            "--brdf",
+            "ward",
+            "--input",
+            &input,
+            "--output",
+            out.to_str().unwrap(),
+        ])
         // Point the loader at a driver list that does not exist: no device at all.
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
@@ -151,21 +231,44 @@ fn render_writes_exr_and_png() {
     let dir = tempfile::tempdir().unwrap();
     for (scene, extra) in [
         ("default", vec![]),
-        ("disc", vec!["--brdf", "ashikhmin_shirley", "--param", "nu=500"]),
+        (
+            "disc",
+            vec!["--brdf", "ashikhmin_shirley", "--param", "nu=500"],
+        ),
         ("plane", vec!["--brdf", "ward"]),
     ] {
         let out = dir.path().join(format!("{scene}.exr"));
-        let mut args = vec!["render", "--scene", scene, "--size", "96x64", "--output", out.to_str().unwrap()];
+        let mut args = vec![
+            "render",
+            "--scene",
+            scene,
+            "--size",
+            "96x64",
+            "--output",
+            out.to_str().unwrap(),
+        ];
         args.extend(extra);
         let o = burnish(&args);
         assert!(o.status.success(), "{scene}: {}", stderr(&o));
         let exr = image::open(&out).unwrap().into_rgba32f();
         assert_eq!(exr.dimensions(), (96, 64));
-        assert!(exr.pixels().any(|p| p.0[0] > 0.0), "{scene}: something is lit");
+        assert!(
+            exr.pixels().any(|p| p.0[0] > 0.0),
+            "{scene}: something is lit"
+        );
         let png = image::open(out.with_extension("png")).unwrap();
         assert_eq!((png.width(), png.height()), (96, 64));
     }
-    assert_clean_failure(&burnish(&["render", "--scene", "teapot"]), "unknown scene 'teapot'");
-    assert_clean_failure(&burnish(&["render", "--scene", "sphere", "--size", "0x4"]), "image size");
-    assert_clean_failure(&burnish(&["render", "--scene", "sphere", "--size", "big"]), "WxH");
+    assert_clean_failure(
+        &burnish(&["render", "--scene", "teapot"]),
+        "unknown scene 'teapot'",
+    );
+    assert_clean_failure(
+        &burnish(&["render", "--scene", "sphere", "--size", "0x4"]),
+        "image size",
+    );
+    assert_clean_failure(
+        &burnish(&["render", "--scene", "sphere", "--size", "big"]),
+        "WxH",
+    );
 }

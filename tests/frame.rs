@@ -15,7 +15,10 @@ use glam::DVec3;
 /// floor at 1e-3 of the frame's peak so that pixels at the terminator, where both
 /// are ~0, do not dominate.
 fn rms_relative(gpu: &[[f32; 4]], reference: &[DVec3], mask: &[bool]) -> (f64, f64) {
-    let peak = reference.iter().map(|r| r.max_element()).fold(0.0, f64::max);
+    let peak = reference
+        .iter()
+        .map(|r| r.max_element())
+        .fold(0.0, f64::max);
     let floor = 1e-3 * peak;
     let (mut sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
     for ((g, r), &m) in gpu.iter().zip(reference).zip(mask) {
@@ -46,11 +49,23 @@ fn sphere_frame_matches_f64_shading_for_every_brdf() {
             irradiance: DVec3::new(0.5, 0.4, 0.3),
         });
         let r = renderer.render(&gpu, &scene).unwrap();
-        let reference = direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
-        let mask: Vec<bool> = r.gbuffer.material.iter().map(|&m| m != BACKGROUND_ID).collect();
-        assert!(mask.iter().filter(|&&m| m).count() > 192 * 192 / 2, "sphere covers the frame");
+        let reference =
+            direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
+        let mask: Vec<bool> = r
+            .gbuffer
+            .material
+            .iter()
+            .map(|&m| m != BACKGROUND_ID)
+            .collect();
+        assert!(
+            mask.iter().filter(|&&m| m).count() > 192 * 192 / 2,
+            "sphere covers the frame"
+        );
         let (rms, worst) = rms_relative(&r.frame.pixels, &reference, &mask);
-        println!("{:>18}: RMS relative error {rms:.2e}, worst {worst:.2e}", kind.name());
+        println!(
+            "{:>18}: RMS relative error {rms:.2e}, worst {worst:.2e}",
+            kind.name()
+        );
         if rms > 1e-3 {
             let diff: Vec<[f32; 4]> = r
                 .frame
@@ -62,7 +77,12 @@ fn sphere_frame_matches_f64_shading_for_every_brdf() {
                     [d(0), d(1), d(2), 1.0]
                 })
                 .collect();
-            let a = write_artifact(&format!("sphere_{}_gpu", kind.name()), 192, 192, &r.frame.pixels);
+            let a = write_artifact(
+                &format!("sphere_{}_gpu", kind.name()),
+                192,
+                192,
+                &r.frame.pixels,
+            );
             let d = write_artifact(&format!("sphere_{}_diff", kind.name()), 192, 192, &diff);
             panic!(
                 "{}: RMS relative error {rms:.3e} > 1e-3 (actual: {}, difference: {})",
@@ -81,13 +101,18 @@ fn naga_and_glslang_builds_of_the_shading_pass_agree() {
     let dir = tempfile::tempdir().unwrap();
     let glslang = burnish::shader::tools::glslang_compile(direct::SHADER, dir.path()).unwrap();
     let naga_renderer = Renderer::new(&gpu).unwrap();
-    let glslang_renderer = Renderer::with_direct_source(&gpu, &ShaderSource::Spirv(&glslang)).unwrap();
+    let glslang_renderer =
+        Renderer::with_direct_source(&gpu, &ShaderSource::Spirv(&glslang)).unwrap();
     let mut scene = Scene::builtin("default", None).unwrap();
     scene.width = 256;
     scene.height = 128;
     let a = naga_renderer.render(&gpu, &scene).unwrap().frame;
     let b = glslang_renderer.render(&gpu, &scene).unwrap().frame;
-    let peak = a.pixels.iter().flat_map(|p| p[..3].iter()).fold(0.0f32, |m, &v| m.max(v));
+    let peak = a
+        .pixels
+        .iter()
+        .flat_map(|p| p[..3].iter())
+        .fold(0.0f32, |m, &v| m.max(v));
     let mut worst = 0.0f32;
     for (x, y) in a.pixels.iter().zip(&b.pixels) {
         for c in 0..4 {
@@ -99,7 +124,10 @@ fn naga_and_glslang_builds_of_the_shading_pass_agree() {
     println!("naga vs glslang: worst relative difference {worst:.2e}");
     naga_renderer.destroy(&gpu);
     glslang_renderer.destroy(&gpu);
-    assert!(worst <= 1e-5, "naga and glslang builds differ by {worst:e} (relative)");
+    assert!(
+        worst <= 1e-5,
+        "naga and glslang builds differ by {worst:e} (relative)"
+    );
 }
 
 /// A 6×6 G-buffer of a flat square facing +Z, material 0, for invalid-pixel tests.
@@ -161,11 +189,22 @@ fn invalid_gbuffer_pixels_shade_to_zero_and_leave_neighbours_alone() {
     renderer.destroy(&gpu);
 
     for (i, what) in &poisoned {
-        assert_eq!(&b.pixels[*i][..3], &[0.0; 3], "pixel {i} ({what}) must shade to 0");
+        assert_eq!(
+            &b.pixels[*i][..3],
+            &[0.0; 3],
+            "pixel {i} ({what}) must shade to 0"
+        );
     }
     let fallback = b.pixels[21];
-    assert!(fallback[..3].iter().all(|v| v.is_finite() && *v > 0.0), "fallback frame shades: {fallback:?}");
-    assert_eq!(&b.pixels[33][..3], &[1.0, 0.0, 1.0], "unknown material id shows the error colour");
+    assert!(
+        fallback[..3].iter().all(|v| v.is_finite() && *v > 0.0),
+        "fallback frame shades: {fallback:?}"
+    );
+    assert_eq!(
+        &b.pixels[33][..3],
+        &[1.0, 0.0, 1.0],
+        "unknown material id shows the error colour"
+    );
     for i in 0..a.pixels.len() {
         if poisoned.iter().any(|(p, _)| *p == i) || i == 21 || i == 33 {
             continue;
@@ -173,7 +212,10 @@ fn invalid_gbuffer_pixels_shade_to_zero_and_leave_neighbours_alone() {
         assert_eq!(a.pixels[i], b.pixels[i], "neighbour pixel {i} changed");
         assert!(a.pixels[i][..3].iter().all(|v| v.is_finite() && *v > 0.0));
     }
-    assert!(b.pixels.iter().flatten().all(|v| v.is_finite()), "no NaN or Inf in the output");
+    assert!(
+        b.pixels.iter().flatten().all(|v| v.is_finite()),
+        "no NaN or Inf in the output"
+    );
 }
 
 #[test]
@@ -194,8 +236,15 @@ fn default_scene_renders_every_brdf_visibly() {
             .zip(&r.frame.pixels)
             .filter(|(m, p)| **m == id && p[0] + p[1] + p[2] > 0.01)
             .count();
-        assert!(lit > 50, "sphere {id} ({}) has {lit} lit pixels", BrdfKind::ALL[id as usize].name());
+        assert!(
+            lit > 50,
+            "sphere {id} ({}) has {lit} lit pixels",
+            BrdfKind::ALL[id as usize].name()
+        );
     }
     assert!(r.frame.pixels.iter().flatten().all(|v| v.is_finite()));
-    assert!(r.frame.shading_ns > 0.0, "timestamps measured the shading pass");
+    assert!(
+        r.frame.shading_ns > 0.0,
+        "timestamps measured the shading pass"
+    );
 }

@@ -43,7 +43,8 @@ fn committed_spirv_is_fresh_and_valid() {
 fn glslang_compiles_every_pass_and_its_output_validates() {
     let dir = tempfile::tempdir().unwrap();
     for pass in shader::PASSES {
-        let words = tools::glslang_compile(pass, dir.path()).unwrap_or_else(|e| panic!("{pass}: {e}"));
+        let words =
+            tools::glslang_compile(pass, dir.path()).unwrap_or_else(|e| panic!("{pass}: {e}"));
         let path = dir.path().join("check.spv");
         std::fs::write(&path, words_to_bytes(&words)).unwrap();
         tools::spirv_val(&path).unwrap_or_else(|e| panic!("{pass} (glslang): {e}"));
@@ -57,7 +58,12 @@ fn every_brdf_variant_compiles_and_validates() {
         let variant = Variant::default().with(burnish::shader::BRDF_CONSTANT_ID, kind as u32);
         let words = shader::compile("pass/direct.comp", &variant).unwrap();
         let default = shader::compile("pass/direct.comp", &Variant::default()).unwrap();
-        assert_ne!(words, default, "{}: the variant must differ from the uber shader", kind.name());
+        assert_ne!(
+            words,
+            default,
+            "{}: the variant must differ from the uber shader",
+            kind.name()
+        );
         let path = dir.path().join(format!("{}.spv", kind.name()));
         std::fs::write(&path, words_to_bytes(&words)).unwrap();
         tools::spirv_val(&path).unwrap_or_else(|e| panic!("{}: {e}", kind.name()));
@@ -66,6 +72,8 @@ fn every_brdf_variant_compiles_and_validates() {
 
 #[test]
 fn shader_errors_name_the_file() {
-    let err = shader::compile("pass/no_such.comp", &Variant::default()).unwrap_err().to_string();
+    let err = shader::compile("pass/no_such.comp", &Variant::default())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("no_such.comp"), "{err}");
 }

@@ -130,9 +130,7 @@ impl ParamName {
         }
         match self {
             ParamName::AlphaX | ParamName::AlphaY if v <= 0.0 => bad("roughness must be > 0"),
-            ParamName::N | ParamName::Nu | ParamName::Nv if v < 0.0 => {
-                bad("exponent must be ≥ 0")
-            }
+            ParamName::N | ParamName::Nu | ParamName::Nv if v < 0.0 => bad("exponent must be ≥ 0"),
             ParamName::Kd | ParamName::Ks if v < 0.0 => bad("coefficient must be ≥ 0"),
             ParamName::Rd | ParamName::Rs | ParamName::F0 if !(0.0..=1.0).contains(&v) => {
                 bad("reflectance must be in [0, 1]")
@@ -171,13 +169,16 @@ impl BrdfKind {
 
     /// Parses a model name; the error lists the known names.
     pub fn from_name(s: &str) -> Result<BrdfKind> {
-        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
-            let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
-            Error::InvalidArgument(format!(
-                "unknown BRDF '{s}'; known BRDFs: {}",
-                names.join(", ")
-            ))
-        })
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
+                Error::InvalidArgument(format!(
+                    "unknown BRDF '{s}'; known BRDFs: {}",
+                    names.join(", ")
+                ))
+            })
     }
 
     /// The parameters this model takes.

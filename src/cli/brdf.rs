@@ -56,7 +56,8 @@ const HEADER: [&str; 6] = ["wi_x", "wi_y", "wi_z", "wo_x", "wo_y", "wo_z"];
 pub fn run(cmd: BrdfCommand) -> anyhow::Result<()> {
     match cmd {
         BrdfCommand::Eval(args) => {
-            let material = Material::from_key_values(BrdfKind::from_name(&args.brdf)?, &args.params)?;
+            let material =
+                Material::from_key_values(BrdfKind::from_name(&args.brdf)?, &args.params)?;
             let pairs = read_pairs(&args.input)?;
             let values = match args.device {
                 Device::Cpu => {
@@ -128,15 +129,27 @@ pub fn read_pairs(path: &Path) -> Result<Vec<EvalQuery>> {
         let row = i + 2;
         let record = record.map_err(|e| csv_err(path, row, e.to_string()))?;
         if record.len() != 6 {
-            return Err(csv_err(path, row, format!("expected 6 fields, found {}", record.len())));
+            return Err(csv_err(
+                path,
+                row,
+                format!("expected 6 fields, found {}", record.len()),
+            ));
         }
         let mut v = [0.0f64; 6];
         for (j, field) in record.iter().enumerate() {
             v[j] = field.parse().map_err(|_| {
-                csv_err(path, row, format!("{} = '{field}' is not a number", HEADER[j]))
+                csv_err(
+                    path,
+                    row,
+                    format!("{} = '{field}' is not a number", HEADER[j]),
+                )
             })?;
             if !v[j].is_finite() {
-                return Err(csv_err(path, row, format!("{} = {field} is not finite", HEADER[j])));
+                return Err(csv_err(
+                    path,
+                    row,
+                    format!("{} = {field} is not finite", HEADER[j]),
+                ));
             }
         }
         let unit = |d: DVec3, name: &str| -> Result<[f32; 3]> {

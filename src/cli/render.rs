@@ -51,19 +51,29 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .with_context(|| format!("--size '{s}' is not of the form WxH (e.g. 512x512)"))?;
-    let w: u32 = w.trim().parse().with_context(|| format!("--size '{s}': bad width"))?;
-    let h: u32 = h.trim().parse().with_context(|| format!("--size '{s}': bad height"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--size '{s}': bad width"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--size '{s}': bad height"))?;
     Ok((w, h))
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let material = match (&args.brdf, args.params.is_empty()) {
-        (Some(name), _) => Some(Material::from_key_values(BrdfKind::from_name(name)?, &args.params)?),
-        (None, false) if args.scene != "default" => Some(Material::from_key_values(
-            BrdfKind::GgxAniso,
+        (Some(name), _) => Some(Material::from_key_values(
+            BrdfKind::from_name(name)?,
             &args.params,
         )?),
-        (None, false) => anyhow::bail!("--param needs --brdf (the default scene has one sphere per BRDF)"),
+        (None, false) if args.scene != "default" => {
+            Some(Material::from_key_values(BrdfKind::GgxAniso, &args.params)?)
+        }
+        (None, false) => {
+            anyhow::bail!("--param needs --brdf (the default scene has one sphere per BRDF)")
+        }
         (None, true) => None,
     };
     let mut scene = Scene::builtin(&args.scene, material)?;

@@ -3,7 +3,7 @@
 
 use super::GBuffer;
 use crate::gpu::{GpuCamera, GpuPrimitive};
-use crate::pass::{load_pipeline, groups_2d};
+use crate::pass::{groups_2d, load_pipeline};
 use crate::scene::Scene;
 use crate::shader::Variant;
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context};

@@ -100,7 +100,13 @@ impl GBuffer {
         let position = Image::new_2d(ctx, width, height, rgba, "gbuffer.position")?;
         let normal = Image::new_2d(ctx, width, height, rgba, "gbuffer.normal")?;
         let tangent = Image::new_2d(ctx, width, height, rgba, "gbuffer.tangent")?;
-        let material = Image::new_2d(ctx, width, height, raw::Format::R32_UINT, "gbuffer.material")?;
+        let material = Image::new_2d(
+            ctx,
+            width,
+            height,
+            raw::Format::R32_UINT,
+            "gbuffer.material",
+        )?;
         Ok(GBuffer {
             position,
             normal,
@@ -130,10 +136,13 @@ impl GBuffer {
                 self.width, self.height, cpu.width, cpu.height
             )));
         }
-        self.position.upload(ctx, bytemuck::cast_slice(&cpu.position))?;
+        self.position
+            .upload(ctx, bytemuck::cast_slice(&cpu.position))?;
         self.normal.upload(ctx, bytemuck::cast_slice(&cpu.normal))?;
-        self.tangent.upload(ctx, bytemuck::cast_slice(&cpu.tangent))?;
-        self.material.upload(ctx, bytemuck::cast_slice(&cpu.material))
+        self.tangent
+            .upload(ctx, bytemuck::cast_slice(&cpu.tangent))?;
+        self.material
+            .upload(ctx, bytemuck::cast_slice(&cpu.material))
     }
 
     /// Reads the G-buffer back to host memory.

@@ -54,7 +54,10 @@ impl BrdfEvalPass {
         if queries.is_empty() {
             return Ok(Vec::new());
         }
-        if let Some(q) = queries.iter().find(|q| q.material as usize >= materials.len()) {
+        if let Some(q) = queries
+            .iter()
+            .find(|q| q.material as usize >= materials.len())
+        {
             return Err(Error::InvalidArgument(format!(
                 "query uses material {} but only {} are given",
                 q.material,
@@ -126,7 +129,12 @@ impl BrdfEvalPass {
             .and_then(|_| out.read::<[f32; 4]>());
         out.destroy(ctx);
         qbuf.destroy(ctx);
-        results.extend(read?.into_iter().take(queries.len()).map(|v| [v[0], v[1], v[2]]));
+        results.extend(
+            read?
+                .into_iter()
+                .take(queries.len())
+                .map(|v| [v[0], v[1], v[2]]),
+        );
         Ok(())
     }
 

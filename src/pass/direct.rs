@@ -12,11 +12,11 @@ use crate::Result;
 pub const SHADER: &str = "pass/direct.comp";
 
 const BINDINGS: [BindingKind; 7] = [
-    BindingKind::StorageImage, // G-buffer position
-    BindingKind::StorageImage, // normal
-    BindingKind::StorageImage, // tangent
-    BindingKind::StorageImage, // material id
-    BindingKind::StorageImage, // output radiance, RGBA32F
+    BindingKind::StorageImage,  // G-buffer position
+    BindingKind::StorageImage,  // normal
+    BindingKind::StorageImage,  // tangent
+    BindingKind::StorageImage,  // material id
+    BindingKind::StorageImage,  // output radiance, RGBA32F
     BindingKind::StorageBuffer, // materials
     BindingKind::StorageBuffer, // lights
 ];

@@ -37,7 +37,13 @@ pub(crate) fn load_pipeline(
     bindings: &[BindingKind],
     push_constant_size: u32,
 ) -> Result<ComputePipeline> {
-    load_pipeline_from(ctx, pass, &ShaderSource::Naga(variant.clone()), bindings, push_constant_size)
+    load_pipeline_from(
+        ctx,
+        pass,
+        &ShaderSource::Naga(variant.clone()),
+        bindings,
+        push_constant_size,
+    )
 }
 
 /// Creates a pass's pipeline from the given source.

@@ -352,7 +352,11 @@ impl Scene {
                 }
                 let primitives = (0..8)
                     .map(|i| Primitive::Sphere {
-                        center: Vec3::new(-1.5 + (i % 4) as f32, if i < 4 { 0.5 } else { -0.5 }, 0.0),
+                        center: Vec3::new(
+                            -1.5 + (i % 4) as f32,
+                            if i < 4 { 0.5 } else { -0.5 },
+                            0.0,
+                        ),
                         radius: 0.45,
                         material: i,
                     })
@@ -360,7 +364,10 @@ impl Scene {
                 Scene {
                     primitives,
                     camera: front_ortho(2.0, 1.0),
-                    materials: BrdfKind::ALL.iter().map(|&k| showcase_material(k)).collect(),
+                    materials: BrdfKind::ALL
+                        .iter()
+                        .map(|&k| showcase_material(k))
+                        .collect(),
                     lights: default_lights(),
                     width: 1024,
                     height: 512,

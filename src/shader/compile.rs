@@ -70,7 +70,12 @@ pub fn compile(pass: &str, variant: &Variant) -> Result<Vec<u32>> {
         Some((naga::ShaderStage::Compute, ENTRY)),
         &constants,
     )
-    .map_err(|e| shader_error(pass, format!("resolving specialization constants {variant:?}: {e}")))?;
+    .map_err(|e| {
+        shader_error(
+            pass,
+            format!("resolving specialization constants {variant:?}: {e}"),
+        )
+    })?;
 
     let options = spv::Options {
         // SPIR-V 1.3 is core in Vulkan 1.1; burnish targets Vulkan 1.2.
@@ -106,7 +111,10 @@ fn validation_message<'a>(
     for (span, label) in spans {
         if span.is_defined() {
             let loc = span.location(&src.text);
-            msg.push_str(&format!("\n  {}: {label}", src.origin(loc.line_number as usize)));
+            msg.push_str(&format!(
+                "\n  {}: {label}",
+                src.origin(loc.line_number as usize)
+            ));
         }
     }
     msg
@@ -126,7 +134,7 @@ pub fn words_to_bytes(words: &[u32]) -> Vec<u8> {
 
 /// Parses `.spv` bytes into words, checking the magic number.
 pub fn bytes_to_words(bytes: &[u8]) -> Result<Vec<u32>> {
-    if bytes.len() % 4 != 0 || bytes.len() < 20 {
+    if !bytes.len().is_multiple_of(4) || bytes.len() < 20 {
         return Err(Error::InvalidArgument(format!(
             "not a SPIR-V module: {} bytes",
             bytes.len()
@@ -137,7 +145,9 @@ pub fn bytes_to_words(bytes: &[u8]) -> Result<Vec<u32>> {
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
     if words[0] != 0x0723_0203 {
-        return Err(Error::InvalidArgument("not a SPIR-V module: bad magic number".into()));
+        return Err(Error::InvalidArgument(
+            "not a SPIR-V module: bad magic number".into(),
+        ));
     }
     Ok(words)
 }

@@ -2,7 +2,7 @@
 //!
 //! The sources are embedded in the binary ([`sources`]), `#include`s are resolved by
 //! the project itself ([`preprocess`]), and naga compiles the result to SPIR-V at run
-//! time ([`compile`]), resolving specialization constants (naga overrides) per
+//! time ([`compile()`]), resolving specialization constants (naga overrides) per
 //! pipeline variant so dead code is gone before the driver sees it. [`tools`] wraps
 //! glslangValidator and spirv-val, used to cross-check naga's output.
 

@@ -67,7 +67,10 @@ fn expand_into(
         if let Some(rest) = trimmed.strip_prefix("#include") {
             let target = parse_include(rest).ok_or_else(|| Error::Shader {
                 file: name.to_string(),
-                message: format!("{name}:{}: malformed #include (want #include \"path\")", i + 1),
+                message: format!(
+                    "{name}:{}: malformed #include (want #include \"path\")",
+                    i + 1
+                ),
             })?;
             let resolved = join(name, target);
             expand_into(&resolved, Some((name, i + 1)), seen, out)?;
@@ -77,7 +80,10 @@ fn expand_into(
         } else if trimmed.starts_with("#version") && included_from.is_some() {
             return Err(Error::Shader {
                 file: name.to_string(),
-                message: format!("{name}:{}: #version is only allowed in a pass, not in an include", i + 1),
+                message: format!(
+                    "{name}:{}: #version is only allowed in a pass, not in an include",
+                    i + 1
+                ),
             });
         } else {
             out.text.push_str(line);
@@ -117,8 +123,14 @@ mod tests {
 
     #[test]
     fn join_resolves_relative_paths() {
-        assert_eq!(join("pass/direct.comp", "../include/brdf.glsl"), "include/brdf.glsl");
-        assert_eq!(join("include/brdf.glsl", "../brdf/ward.glsl"), "brdf/ward.glsl");
+        assert_eq!(
+            join("pass/direct.comp", "../include/brdf.glsl"),
+            "include/brdf.glsl"
+        );
+        assert_eq!(
+            join("include/brdf.glsl", "../brdf/ward.glsl"),
+            "brdf/ward.glsl"
+        );
         assert_eq!(join("include/brdf.glsl", "math.glsl"), "include/math.glsl");
     }
 
@@ -136,7 +148,10 @@ mod tests {
             assert_eq!(e.text.lines().count(), e.lines.len());
             assert!(!e.text.contains("#include"), "{pass} still has an #include");
             // layout.glsl is included by several files but must appear once.
-            assert!(e.text.matches("struct GpuMaterial {").count() <= 1, "{pass}");
+            assert!(
+                e.text.matches("struct GpuMaterial {").count() <= 1,
+                "{pass}"
+            );
         }
     }
 
@@ -146,7 +161,10 @@ mod tests {
             "include/does_not_exist.glsl",
             Some(("pass/direct.comp", 7)),
             &mut HashSet::new(),
-            &mut Expanded { text: String::new(), lines: Vec::new() },
+            &mut Expanded {
+                text: String::new(),
+                lines: Vec::new(),
+            },
         )
         .unwrap_err()
         .to_string();

@@ -45,7 +45,12 @@ mod tests {
             if p.is_dir() {
                 walk(&p, root, out);
             } else {
-                out.push(p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
+                out.push(
+                    p.strip_prefix(root)
+                        .unwrap()
+                        .to_string_lossy()
+                        .replace('\\', "/"),
+                );
             }
         }
     }
@@ -58,6 +63,9 @@ mod tests {
         on_disk.sort();
         let mut listed: Vec<String> = super::SHADERS.iter().map(|(p, _)| p.to_string()).collect();
         listed.sort();
-        assert_eq!(on_disk, listed, "src/shader/sources.rs must list every file under shaders/");
+        assert_eq!(
+            on_disk, listed,
+            "src/shader/sources.rs must list every file under shaders/"
+        );
     }
 }

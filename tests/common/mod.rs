@@ -17,7 +17,9 @@ impl Gpu {
     pub fn new() -> Gpu {
         let ctx = Context::new(&ContextOptions::for_tests()).unwrap_or_else(|e| panic!("{e}"));
         if !ctx.validation_enabled() {
-            eprintln!("warning: VK_LAYER_KHRONOS_validation not installed; validation canary inactive");
+            eprintln!(
+                "warning: VK_LAYER_KHRONOS_validation not installed; validation canary inactive"
+            );
         }
         Gpu { ctx: Some(ctx) }
     }
@@ -39,7 +41,11 @@ impl Drop for Gpu {
         let messages = ctx.validation_messages();
         let live = ctx.live_resources();
         drop(ctx);
-        assert!(messages.is_empty(), "validation messages:\n{}", messages.join("\n"));
+        assert!(
+            messages.is_empty(),
+            "validation messages:\n{}",
+            messages.join("\n")
+        );
         assert_eq!(live, 0, "{live} Vulkan resources were not destroyed");
     }
 }
@@ -74,7 +80,12 @@ impl Rng {
 
 /// Writes an RGBA32F frame as EXR under target/test-artifacts/ (for failing golden
 /// comparisons) and returns the path.
-pub fn write_artifact(name: &str, width: u32, height: u32, pixels: &[[f32; 4]]) -> std::path::PathBuf {
+pub fn write_artifact(
+    name: &str,
+    width: u32,
+    height: u32,
+    pixels: &[[f32; 4]],
+) -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("artifacts");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("{name}.exr"));
