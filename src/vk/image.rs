@@ -1,13 +1,22 @@
-//! 2D storage images.
+//! 2D images, optionally with a mip chain, used as storage and sampled images.
 //!
-//! burnish's storage images always live in `VK_IMAGE_LAYOUT_GENERAL`: [`Image::new_2d`]
-//! transitions them there once, and every other recorded command (dispatches, clears,
+//! burnish's images always live in `VK_IMAGE_LAYOUT_GENERAL`, every mip level:
+//! [`Image::new_2d`] / [`Image::new_2d_mipped`] transition them there once, and every other recorded command (dispatches, clears,
 //! barriers) keeps them there. GENERAL is the layout storage images must be in for
 //! shader access anyway, so keeping one layout removes a whole class of layout-tracking
-//! bugs. The one exception is internal: [`Image::upload`] and [`Image::download`] move
-//! the image to `TRANSFER_DST_OPTIMAL`/`TRANSFER_SRC_OPTIMAL` for the copy and back to
+//! bugs. Sampled reads ([`super::Binding::SampledImage`]) use GENERAL too: it is valid
+//! for every access, and on the compute-only workloads burnish runs it costs nothing
+//! measurable, while SHADER_READ_ONLY_OPTIMAL would need a transition before every pass
+//! that writes a level (the mip-chain builder) and after it. The one exception is
+//! internal: [`Image::upload_level`] and [`Image::download_level`] move the copied level to `TRANSFER_DST_OPTIMAL`/`TRANSFER_SRC_OPTIMAL` for the copy and back to
 //! GENERAL within their own submission (the validation layer flags copies in GENERAL as
 //! a performance warning), so outside those calls the image is always in GENERAL.
+//!
+//! # Views
+//!
+//! [`Image::view`] covers every mip level (for sampling); [`Image::mip_view`] covers one
+//! level (for storage access, which Vulkan allows only on single-level views).
+//! [`super::Binding::Image`] binds level 0 and [`super::Binding::ImageLevel`] any level.
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -27,13 +36,16 @@ const USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
         | vk::ImageUsageFlags::SAMPLED.as_raw(),
 );
 
-const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
-    aspect_mask: vk::ImageAspectFlags::COLOR,
-    base_mip_level: 0,
-    level_count: 1,
-    base_array_layer: 0,
-    layer_count: 1,
-};
+/// The colour subresource range of `level_count` levels starting at `base`.
+const fn color_range(base: u32, level_count: u32) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: base,
+        level_count,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
 
 /// Every access burnish makes to an image, for barriers that order against "whatever
 /// came before / comes after".
@@ -50,13 +62,17 @@ const ANY_STAGE: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(
     vk::PipelineStageFlags::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags::TRANSFER.as_raw(),
 );
 
-/// A single-mip 2D image with a view, usable as a storage image, sampled image and
-/// transfer source/destination, always in layout GENERAL. Destroy it with
+/// A 2D image with one or more mip levels and views, usable as a storage image, sampled
+/// image and transfer source/destination, always in layout GENERAL. Destroy it with
 /// [`Image::destroy`].
 #[derive(Debug)]
 pub struct Image {
     raw: vk::Image,
     view: vk::ImageView,
+    /// One single-level view per mip level when `mip_levels > 1` (empty otherwise: `view`
+    /// is then already single-level).
+    level_views: Vec<vk::ImageView>,
+    mip_levels: u32,
     allocation: Allocation,
     format: vk::Format,
     width: u32,
@@ -75,9 +91,43 @@ impl Image {
         format: vk::Format,
         name: &str,
     ) -> Result<Image> {
+        Self::new_2d_mipped(ctx, width, height, format, 1, name)
+    }
+
+    /// The number of levels of a full mip chain for a `width`×`height` image, down to
+    /// 1×1: `floor(log2(max(width, height))) + 1` (level `k` is
+    /// `max(1, width >> k)` × `max(1, height >> k)`).
+    pub fn full_mip_count(width: u32, height: u32) -> u32 {
+        32 - width.max(height).max(1).leading_zeros()
+    }
+
+    /// Extent of mip level `level` of a `width`×`height` image: each dimension halves,
+    /// rounding down, and stops at 1 (Vulkan's rule).
+    pub fn mip_extent(width: u32, height: u32, level: u32) -> (u32, u32) {
+        let shrink = |d: u32| d.checked_shr(level).unwrap_or(0).max(1);
+        (shrink(width), shrink(height))
+    }
+
+    /// Like [`Image::new_2d`] with `mip_levels` levels (1 ..= [`Image::full_mip_count`]).
+    /// Every level is in layout GENERAL with undefined contents; fill them with
+    /// [`Image::upload_level`] or a compute pass writing [`Image::mip_view`]s.
+    pub fn new_2d_mipped(
+        ctx: &Context,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        mip_levels: u32,
+        name: &str,
+    ) -> Result<Image> {
         if width == 0 || height == 0 {
             return Err(Error::InvalidArgument(format!(
                 "image '{name}' has zero extent {width}x{height}"
+            )));
+        }
+        let max_levels = Self::full_mip_count(width, height);
+        if mip_levels == 0 || mip_levels > max_levels {
+            return Err(Error::InvalidArgument(format!(
+                "image '{name}' ({width}x{height}) cannot have {mip_levels} mip levels (1..={max_levels})"
             )));
         }
         check_format(ctx, width, height, format, name)?;
@@ -91,7 +141,7 @@ impl Image {
                 height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(mip_levels)
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -123,30 +173,57 @@ impl Image {
         let bound =
             unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
                 .vk("vkBindImageMemory");
-        let view = bound.and_then(|()| {
+        let make_view = |range: vk::ImageSubresourceRange| {
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(raw)
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format)
-                .subresource_range(COLOR_RANGE);
+                .subresource_range(range);
             // SAFETY: `raw` is bound to memory; the view matches its format and range.
             unsafe { device.create_image_view(&view_info, None) }.vk("vkCreateImageView")
-        });
-        let view = match view {
-            Ok(v) => v,
-            Err(e) => {
-                // SAFETY: `raw` is unused; it is destroyed before its memory is freed.
-                unsafe { device.destroy_image(raw, None) };
-                let _ = ctx.allocator().free(allocation);
-                return Err(e);
-            }
         };
+        let mut views = Vec::new();
+        let mut status = bound;
+        if status.is_ok() {
+            // views[0] covers every level; views[1 + k] level k (only for mip chains).
+            let single = (0..mip_levels).filter(|_| mip_levels > 1);
+            for range in
+                std::iter::once(color_range(0, mip_levels)).chain(single.map(|k| color_range(k, 1)))
+            {
+                match make_view(range) {
+                    Ok(v) => views.push(v),
+                    Err(e) => {
+                        status = Err(e);
+                        break;
+                    }
+                }
+            }
+        }
+        if let Err(e) = status {
+            // SAFETY: nothing uses the views or the image yet; views go before the image,
+            // which goes before its memory is freed.
+            unsafe {
+                for &v in &views {
+                    device.destroy_image_view(v, None);
+                }
+                device.destroy_image(raw, None);
+            }
+            let _ = ctx.allocator().free(allocation);
+            return Err(e);
+        }
+        let view = views[0];
+        let level_views = views.split_off(1);
         ctx.set_name(raw, name);
         ctx.set_name(view, &format!("{name} view"));
+        for (k, &v) in level_views.iter().enumerate() {
+            ctx.set_name(v, &format!("{name} mip {k} view"));
+        }
         ctx.resource_created();
         let image = Image {
             raw,
             view,
+            level_views,
+            mip_levels,
             allocation,
             format,
             width,
@@ -163,7 +240,7 @@ impl Image {
                 .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
                 .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
                 .image(image.raw)
-                .subresource_range(COLOR_RANGE);
+                .subresource_range(image.all_levels());
             // SAFETY: `cmd` is recording; the barrier references a live image.
             unsafe {
                 device.cmd_pipeline_barrier(
@@ -200,14 +277,30 @@ impl Image {
         }
     }
 
-    /// Size in bytes of the tightly packed texel data.
-    fn byte_size(&self) -> Result<u64> {
-        Ok(u64::from(self.width)
-            * u64::from(self.height)
-            * u64::from(Self::texel_size(self.format)?))
+    /// Size in bytes of the tightly packed texel data of mip level `level`.
+    fn byte_size(&self, level: u32) -> Result<u64> {
+        let (w, h) = self.level_extent(level)?;
+        Ok(u64::from(w) * u64::from(h) * u64::from(Self::texel_size(self.format)?))
     }
 
-    fn copy_region(&self) -> vk::BufferImageCopy {
+    /// The extent of mip level `level`, or [`Error::InvalidArgument`] if it does not exist.
+    pub fn level_extent(&self, level: u32) -> Result<(u32, u32)> {
+        if level >= self.mip_levels {
+            return Err(Error::InvalidArgument(format!(
+                "image '{}' has {} mip levels, level {level} does not exist",
+                self.name, self.mip_levels
+            )));
+        }
+        Ok(Self::mip_extent(self.width, self.height, level))
+    }
+
+    /// The subresource range of every level.
+    fn all_levels(&self) -> vk::ImageSubresourceRange {
+        color_range(0, self.mip_levels)
+    }
+
+    fn copy_region(&self, level: u32) -> vk::BufferImageCopy {
+        let (width, height) = Self::mip_extent(self.width, self.height, level);
         vk::BufferImageCopy {
             buffer_offset: 0,
             // Zero means "tightly packed" for both.
@@ -215,24 +308,25 @@ impl Image {
             buffer_image_height: 0,
             image_subresource: vk::ImageSubresourceLayers {
                 aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
+                mip_level: level,
                 base_array_layer: 0,
                 layer_count: 1,
             },
             image_offset: vk::Offset3D::default(),
             image_extent: vk::Extent3D {
-                width: self.width,
-                height: self.height,
+                width,
+                height,
                 depth: 1,
             },
         }
     }
 
-    /// A barrier on this image, moving it between the given layouts.
+    /// A barrier on the levels `range` of this image, moving them between the given layouts.
     fn barrier(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
+        range: vk::ImageSubresourceRange,
         (src_stage, src_access, old_layout): (
             vk::PipelineStageFlags,
             vk::AccessFlags,
@@ -252,7 +346,7 @@ impl Image {
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .image(self.raw)
-            .subresource_range(COLOR_RANGE);
+            .subresource_range(range);
         // SAFETY: callers pass a recording command buffer; the image is live.
         unsafe {
             ctx.device().cmd_pipeline_barrier(
@@ -267,9 +361,14 @@ impl Image {
         }
     }
 
-    /// Copies the image back to the CPU as tightly packed rows (row 0 first).
+    /// Copies mip level 0 back to the CPU as tightly packed rows (row 0 first).
     pub fn download(&self, ctx: &Context) -> Result<Vec<u8>> {
-        let size = self.byte_size()?;
+        self.download_level(ctx, 0)
+    }
+
+    /// Copies mip level `level` back to the CPU as tightly packed rows (row 0 first).
+    pub fn download_level(&self, ctx: &Context, level: u32) -> Result<Vec<u8>> {
+        let size = self.byte_size(level)?;
         let staging = Buffer::new(
             ctx,
             size,
@@ -277,11 +376,13 @@ impl Image {
             MemoryLocation::GpuToCpu,
             &format!("{} download", self.name),
         )?;
+        let range = color_range(level, 1);
         let copied = ctx.one_shot(&format!("{} download", self.name), |cmd| {
             let src_layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
             self.barrier(
                 ctx,
                 cmd,
+                range,
                 (ANY_STAGE, WRITES, LAYOUT),
                 (
                     vk::PipelineStageFlags::TRANSFER,
@@ -289,7 +390,7 @@ impl Image {
                     src_layout,
                 ),
             );
-            // SAFETY: `cmd` is recording; the image is in TRANSFER_SRC_OPTIMAL and the
+            // SAFETY: `cmd` is recording; the level is in TRANSFER_SRC_OPTIMAL and the
             // staging buffer holds exactly the tightly packed extent.
             unsafe {
                 ctx.device().cmd_copy_image_to_buffer(
@@ -297,10 +398,10 @@ impl Image {
                     self.raw,
                     src_layout,
                     staging.raw(),
-                    &[self.copy_region()],
+                    &[self.copy_region(level)],
                 );
             }
-            self.back_to_general(ctx, cmd, vk::AccessFlags::TRANSFER_READ, src_layout);
+            self.back_to_general(ctx, cmd, range, vk::AccessFlags::TRANSFER_READ, src_layout);
             ctx.transfer_to_host_barrier(cmd);
             Ok(())
         });
@@ -311,13 +412,19 @@ impl Image {
         Ok(bytes)
     }
 
-    /// Replaces the image contents with `bytes`, tightly packed rows of
+    /// Replaces the contents of mip level 0 with `bytes`, tightly packed rows of
     /// `width × texel_size` bytes; the length must be exactly `width × height × texel_size`.
     pub fn upload(&self, ctx: &Context, bytes: &[u8]) -> Result<()> {
-        let size = self.byte_size()?;
+        self.upload_level(ctx, 0, bytes)
+    }
+
+    /// Replaces the contents of mip level `level` (extent [`Image::level_extent`]) with
+    /// `bytes`, tightly packed rows; other levels are untouched.
+    pub fn upload_level(&self, ctx: &Context, level: u32, bytes: &[u8]) -> Result<()> {
+        let size = self.byte_size(level)?;
         if bytes.len() as u64 != size {
             return Err(Error::InvalidArgument(format!(
-                "uploading {} bytes to image '{}' ({}x{} {:?}) which needs exactly {size}",
+                "uploading {} bytes to level {level} of image '{}' ({}x{} {:?}) which needs exactly {size}",
                 bytes.len(),
                 self.name,
                 self.width,
@@ -331,13 +438,15 @@ impl Image {
             vk::BufferUsageFlags::TRANSFER_SRC,
             &format!("{} upload", self.name),
         )?;
+        let range = color_range(level, 1);
         let copied = ctx.one_shot(&format!("{} upload", self.name), |cmd| {
-            // Earlier reads and writes of the image must finish before it is overwritten;
-            // the old contents are discarded.
+            // Earlier reads and writes of the level must finish before it is overwritten;
+            // its old contents are discarded.
             let dst_layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
             self.barrier(
                 ctx,
                 cmd,
+                range,
                 (ANY_STAGE, WRITES, vk::ImageLayout::UNDEFINED),
                 (
                     vk::PipelineStageFlags::TRANSFER,
@@ -345,7 +454,7 @@ impl Image {
                     dst_layout,
                 ),
             );
-            // SAFETY: `cmd` is recording; the image is in TRANSFER_DST_OPTIMAL and the
+            // SAFETY: `cmd` is recording; the level is in TRANSFER_DST_OPTIMAL and the
             // staging buffer holds exactly the extent.
             unsafe {
                 ctx.device().cmd_copy_buffer_to_image(
@@ -353,22 +462,24 @@ impl Image {
                     staging.raw(),
                     self.raw,
                     dst_layout,
-                    &[self.copy_region()],
+                    &[self.copy_region(level)],
                 );
             }
-            self.back_to_general(ctx, cmd, vk::AccessFlags::TRANSFER_WRITE, dst_layout);
+            self.back_to_general(ctx, cmd, range, vk::AccessFlags::TRANSFER_WRITE, dst_layout);
             Ok(())
         });
         staging.destroy(ctx);
         copied
     }
 
-    /// Sets every texel to zero.
+    /// Sets every texel of every level to zero.
     pub fn clear(&self, ctx: &Context) -> Result<()> {
+        let range = self.all_levels();
         ctx.one_shot(&format!("{} clear", self.name), |cmd| {
             self.barrier(
                 ctx,
                 cmd,
+                range,
                 (ANY_STAGE, WRITES, LAYOUT),
                 (
                     vk::PipelineStageFlags::TRANSFER,
@@ -384,26 +495,28 @@ impl Image {
                     self.raw,
                     LAYOUT,
                     &vk::ClearColorValue::default(),
-                    &[COLOR_RANGE],
+                    &[range],
                 );
             }
-            self.back_to_general(ctx, cmd, vk::AccessFlags::TRANSFER_WRITE, LAYOUT);
+            self.back_to_general(ctx, cmd, range, vk::AccessFlags::TRANSFER_WRITE, LAYOUT);
             Ok(())
         })
     }
 
-    /// Returns the image to GENERAL after a transfer, making the transfer's accesses
+    /// Returns `range` to GENERAL after a transfer, making the transfer's accesses
     /// visible to (or, for reads, ordered before) whatever comes next.
     fn back_to_general(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
+        range: vk::ImageSubresourceRange,
         transfer_access: vk::AccessFlags,
         from: vk::ImageLayout,
     ) {
         self.barrier(
             ctx,
             cmd,
+            range,
             (vk::PipelineStageFlags::TRANSFER, transfer_access, from),
             (ANY_STAGE, ANY_ACCESS, LAYOUT),
         );
@@ -414,9 +527,25 @@ impl Image {
         self.raw
     }
 
-    /// The 2D view covering the whole image.
+    /// The 2D view covering every mip level (what a sampled-image binding uses).
     pub fn view(&self) -> vk::ImageView {
         self.view
+    }
+
+    /// A 2D view of mip level `level` alone (what a storage-image binding uses), or
+    /// [`Error::InvalidArgument`] if the level does not exist.
+    pub fn mip_view(&self, level: u32) -> Result<vk::ImageView> {
+        self.level_extent(level)?;
+        Ok(if self.mip_levels == 1 {
+            self.view
+        } else {
+            self.level_views[level as usize]
+        })
+    }
+
+    /// Number of mip levels.
+    pub fn mip_levels(&self) -> u32 {
+        self.mip_levels
     }
 
     /// Width in texels.
@@ -439,12 +568,15 @@ impl Image {
         &self.name
     }
 
-    /// Destroys the view and image and frees their memory. The GPU must be done with the
+    /// Destroys the views and image and frees their memory. The GPU must be done with the
     /// image (every [`Context::one_shot`] using it has returned).
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: the caller guarantees the GPU no longer uses the image; the view goes
         // before the image, and both before the memory.
         unsafe {
+            for &v in self.level_views.iter().rev() {
+                ctx.device().destroy_image_view(v, None);
+            }
             ctx.device().destroy_image_view(self.view, None);
             ctx.device().destroy_image(self.raw, None);
         }

@@ -1,9 +1,10 @@
-//! The Vulkan core: device setup, buffers, images, compute pipelines and GPU timers.
+//! The Vulkan core: device setup, buffers, images, samplers, compute pipelines and GPU
+//! timers.
 //!
 //! # Lifetime rule
 //!
-//! Every resource ([`Buffer`], [`Image`], [`ComputePipeline`], [`GpuTimer`]) owns its
-//! Vulkan handles and memory and is released explicitly with `destroy(self, &Context)`,
+//! Every resource ([`Buffer`], [`Image`], [`Sampler`], [`ComputePipeline`],
+//! [`GpuTimer`]) owns its Vulkan handles and memory and is released explicitly with `destroy(self, &Context)`,
 //! the way ash, gpu-allocator and wgpu-hal work: resources hold no reference to the
 //! [`Context`] (so no lifetimes or reference counts leak into the rest of burnish), and
 //! dropping one without `destroy` leaks it rather than freeing it at an arbitrary time.
@@ -24,6 +25,7 @@ mod buffer;
 mod context;
 mod image;
 mod pipeline;
+mod sampler;
 mod timing;
 
 pub use ash::vk as raw;
@@ -32,6 +34,7 @@ pub use context::{Context, ContextOptions, Validation};
 pub use gpu_allocator::MemoryLocation;
 pub use image::Image;
 pub use pipeline::{Binding, BindingKind, ComputePipeline};
+pub use sampler::{AddressMode, Sampler};
 pub use timing::GpuTimer;
 
 #[cfg(test)]
@@ -74,6 +77,7 @@ mod tests {
         assert_send_sync::<Context>();
         assert_send_sync::<Buffer>();
         assert_send_sync::<Image>();
+        assert_send_sync::<Sampler>();
         assert_send_sync::<ComputePipeline>();
         assert_send_sync::<GpuTimer>();
     }
@@ -240,7 +244,8 @@ void main() {
 
     /// Compiles GLSL compute source with glslangValidator, or `None` when it is missing.
     fn compile_glsl(source: &str, stem: &str) -> Option<Vec<u32>> {
-        let dir = std::env::temp_dir().join(format!("burnish-vk-test-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("burnish-vk-test-{}-{stem}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
         let src = dir.join(format!("{stem}.comp"));
         let spv = dir.join(format!("{stem}.spv"));
@@ -335,6 +340,140 @@ void main() {
         image.destroy(&ctx);
         buf.destroy(&ctx);
         pipeline.destroy(&ctx);
+        finish(ctx);
+    }
+
+    const SAMPLE_GLSL: &str = r"#version 450
+layout(local_size_x = 1) in;
+layout(set = 0, binding = 0) uniform texture2D tex;
+layout(set = 0, binding = 1) uniform sampler smp;
+layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D level1;
+layout(set = 0, binding = 3, std430) buffer Out { vec4 values[]; };
+void main() {
+    // Texel (1, 0) of level 0 at its centre, the same u one period later (repeat),
+    // v beyond the bottom edge (clamp), level 1 texel (0, 0), and halfway between levels.
+    vec2 c = vec2(1.5 / 4.0, 0.5 / 2.0);
+    values[0] = textureLod(sampler2D(tex, smp), c, 0.0);
+    values[1] = textureLod(sampler2D(tex, smp), c + vec2(1.0, 0.0), 0.0);
+    values[2] = textureLod(sampler2D(tex, smp), vec2(c.x, 7.0), 0.0);
+    values[3] = textureLod(sampler2D(tex, smp), vec2(0.25, 0.5), 1.0);
+    values[4] = textureLod(sampler2D(tex, smp), c, 0.5);
+    imageStore(level1, ivec2(1, 0), vec4(42.0));
+}
+";
+
+    #[test]
+    fn mipped_image_levels_sampling_and_level_storage() {
+        let Some(ctx) = context() else { return };
+        let format = vk::Format::R32G32B32A32_SFLOAT;
+        assert_eq!(Image::full_mip_count(4, 2), 3);
+        assert_eq!(Image::full_mip_count(1, 1), 1);
+        assert_eq!(Image::full_mip_count(1024, 512), 11);
+        assert_eq!(Image::mip_extent(5, 3, 1), (2, 1));
+        assert_eq!(Image::mip_extent(5, 3, 7), (1, 1));
+        assert!(matches!(
+            Image::new_2d_mipped(&ctx, 4, 2, format, 4, "too many"),
+            Err(Error::InvalidArgument(_))
+        ));
+        let image = Image::new_2d_mipped(&ctx, 4, 2, format, 3, "mipped").expect("image");
+        assert_eq!(image.mip_levels(), 3);
+        assert_eq!(image.level_extent(1).expect("level 1"), (2, 1));
+        assert!(image.mip_view(3).is_err());
+        assert_ne!(image.mip_view(0).expect("view"), image.view());
+        // Level 0: texel i has value i in every channel; level 1: 100 + i; level 2: 200.
+        let level0: Vec<f32> = (0..8).flat_map(|i| [i as f32; 4]).collect();
+        let level1: Vec<f32> = (0..2).flat_map(|i| [100.0 + i as f32; 4]).collect();
+        image
+            .upload_level(&ctx, 0, bytemuck::cast_slice(&level0))
+            .expect("upload 0");
+        image
+            .upload_level(&ctx, 1, bytemuck::cast_slice(&level1))
+            .expect("upload 1");
+        image
+            .upload_level(&ctx, 2, bytemuck::cast_slice(&[200.0f32; 4]))
+            .expect("upload 2");
+        assert!(matches!(
+            image.upload_level(&ctx, 1, bytemuck::cast_slice(&level0)),
+            Err(Error::InvalidArgument(_))
+        ));
+        let read = |level| -> Vec<f32> {
+            bytemuck::pod_collect_to_vec(&image.download_level(&ctx, level).expect("download"))
+        };
+        assert_eq!(read(0), level0);
+        assert_eq!(read(1), level1);
+
+        let sampler = Sampler::equirect(&ctx, "test sampler").expect("sampler");
+        let Some(spirv) = compile_glsl(SAMPLE_GLSL, "sample") else {
+            sampler.destroy(&ctx);
+            image.destroy(&ctx);
+            return finish(ctx);
+        };
+        let kinds = [
+            BindingKind::SampledImage,
+            BindingKind::Sampler,
+            BindingKind::StorageImage,
+            BindingKind::StorageBuffer,
+        ];
+        let pipeline =
+            ComputePipeline::new(&ctx, "sample", &spirv, "main", &kinds, 0, &[]).expect("pipeline");
+        let out = Buffer::from_slice(
+            &ctx,
+            &[0f32; 20],
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "sample out",
+        )
+        .expect("buffer");
+        ctx.one_shot("wrong bindings", |cmd| {
+            let swapped = [
+                Binding::Sampler(&sampler),
+                Binding::SampledImage(&image),
+                Binding::ImageLevel(&image, 1),
+                Binding::Buffer(&out),
+            ];
+            let e = pipeline.dispatch(&ctx, cmd, &swapped, &[], [1, 1, 1]);
+            assert!(matches!(e, Err(Error::InvalidArgument(_))));
+            let bad_level = [
+                Binding::SampledImage(&image),
+                Binding::Sampler(&sampler),
+                Binding::ImageLevel(&image, 3),
+                Binding::Buffer(&out),
+            ];
+            let e = pipeline.dispatch(&ctx, cmd, &bad_level, &[], [1, 1, 1]);
+            assert!(matches!(e, Err(Error::InvalidArgument(m)) if m.contains("level 3")));
+            Ok(())
+        })
+        .expect("one_shot");
+        ctx.one_shot("sample", |cmd| {
+            let bindings = [
+                Binding::SampledImage(&image),
+                Binding::Sampler(&sampler),
+                Binding::ImageLevel(&image, 1),
+                Binding::Buffer(&out),
+            ];
+            pipeline.dispatch(&ctx, cmd, &bindings, &[], [1, 1, 1])?;
+            ctx.transfer_to_host_barrier(cmd);
+            Ok(())
+        })
+        .expect("dispatch");
+        let got = out.read::<f32>().expect("read");
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * b.abs().max(1.0);
+        assert!(close(got[0], 1.0), "centre {}", got[0]);
+        assert!(close(got[4], 1.0), "repeat {}", got[4]);
+        assert!(close(got[8], 5.0), "clamp {}", got[8]);
+        assert!(close(got[12], 100.0), "level 1 {}", got[12]);
+        // Halfway between level 0 (1.0) and level 1 at the same uv (bilinear of 100, 101).
+        let lod1 = 100.0 + (1.5f32 / 4.0 * 2.0 - 0.5);
+        assert!(close(got[16], 0.5 * (1.0 + lod1)), "trilinear {}", got[16]);
+        assert_eq!(
+            read(1),
+            vec![100.0, 100.0, 100.0, 100.0, 42.0, 42.0, 42.0, 42.0]
+        );
+        assert_eq!(read(0), level0, "writing level 1 must not touch level 0");
+
+        out.destroy(&ctx);
+        pipeline.destroy(&ctx);
+        sampler.destroy(&ctx);
+        image.destroy(&ctx);
         finish(ctx);
     }
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use ash::vk;
 
-use super::{Buffer, Context, Image};
+use super::{Buffer, Context, Image, Sampler};
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 
@@ -20,6 +20,12 @@ pub enum BindingKind {
     UniformBuffer,
     /// An `image2D` etc., bound as `VK_DESCRIPTOR_TYPE_STORAGE_IMAGE` in layout GENERAL.
     StorageImage,
+    /// A `texture2D`, bound as `VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE` in layout GENERAL
+    /// (see [`super::Image`] for why GENERAL), all mip levels visible.
+    SampledImage,
+    /// A `sampler`, bound as `VK_DESCRIPTOR_TYPE_SAMPLER`; GLSL combines it with a
+    /// `texture2D` as `sampler2D(tex, smp)`.
+    Sampler,
 }
 
 impl BindingKind {
@@ -28,6 +34,8 @@ impl BindingKind {
             BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
             BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
             BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+            BindingKind::SampledImage => vk::DescriptorType::SAMPLED_IMAGE,
+            BindingKind::Sampler => vk::DescriptorType::SAMPLER,
         }
     }
 }
@@ -38,8 +46,30 @@ pub enum Binding<'a> {
     /// The whole buffer, for a [`BindingKind::StorageBuffer`] or
     /// [`BindingKind::UniformBuffer`] slot.
     Buffer(&'a Buffer),
-    /// The image's view in layout GENERAL, for a [`BindingKind::StorageImage`] slot.
+    /// Mip level 0 of the image in layout GENERAL, for a [`BindingKind::StorageImage`]
+    /// slot.
     Image(&'a Image),
+    /// One mip level of the image ([`Image::mip_view`]) in layout GENERAL, for a
+    /// [`BindingKind::StorageImage`] slot.
+    ImageLevel(&'a Image, u32),
+    /// The image's view of every mip level in layout GENERAL, for a
+    /// [`BindingKind::SampledImage`] slot.
+    SampledImage(&'a Image),
+    /// A sampler, for a [`BindingKind::Sampler`] slot.
+    Sampler(&'a Sampler),
+}
+
+impl Binding<'_> {
+    /// What is bound, for error messages.
+    fn describe(&self) -> String {
+        match self {
+            Binding::Buffer(buf) => format!("buffer '{}'", buf.name()),
+            Binding::Image(img) => format!("image '{}'", img.name()),
+            Binding::ImageLevel(img, level) => format!("level {level} of image '{}'", img.name()),
+            Binding::SampledImage(img) => format!("sampled image '{}'", img.name()),
+            Binding::Sampler(smp) => format!("sampler '{}'", smp.name()),
+        }
+    }
 }
 
 /// A compute pipeline with its layouts. Destroy it with [`ComputePipeline::destroy`].
@@ -238,18 +268,30 @@ impl ComputePipeline {
                     offset: 0,
                     range: vk::WHOLE_SIZE,
                 },
-                Binding::Image(_) => vk::DescriptorBufferInfo::default(),
+                _ => vk::DescriptorBufferInfo::default(),
             })
             .collect();
         let image_infos: Vec<vk::DescriptorImageInfo> = bindings
             .iter()
-            .map(|b| match b {
-                Binding::Image(img) => vk::DescriptorImageInfo {
-                    sampler: vk::Sampler::null(),
-                    image_view: img.view(),
+            .map(|b| {
+                let (image_view, sampler) = match b {
+                    // Levels were checked in `check_dispatch`.
+                    Binding::Image(img) => {
+                        (img.mip_view(0).unwrap_or_default(), vk::Sampler::null())
+                    }
+                    Binding::ImageLevel(img, level) => (
+                        img.mip_view(*level).unwrap_or_default(),
+                        vk::Sampler::null(),
+                    ),
+                    Binding::SampledImage(img) => (img.view(), vk::Sampler::null()),
+                    Binding::Sampler(smp) => (vk::ImageView::null(), smp.raw()),
+                    Binding::Buffer(_) => return vk::DescriptorImageInfo::default(),
+                };
+                vk::DescriptorImageInfo {
+                    sampler,
+                    image_view,
                     image_layout: vk::ImageLayout::GENERAL,
-                },
-                Binding::Buffer(_) => vk::DescriptorImageInfo::default(),
+                }
             })
             .collect();
         let writes: Vec<vk::WriteDescriptorSet<'_>> = (0u32..)
@@ -263,7 +305,7 @@ impl ComputePipeline {
                     Binding::Buffer(_) => {
                         write.buffer_info(std::slice::from_ref(&buffer_infos[slot]))
                     }
-                    Binding::Image(_) => write.image_info(std::slice::from_ref(&image_infos[slot])),
+                    _ => write.image_info(std::slice::from_ref(&image_infos[slot])),
                 }
             })
             .collect();
@@ -327,12 +369,17 @@ impl ComputePipeline {
                     vk::BufferUsageFlags::UNIFORM_BUFFER,
                     limits.max_uniform_buffer_range,
                 ),
-                (Binding::Image(_), BindingKind::StorageImage) => continue,
+                (Binding::Image(_), BindingKind::StorageImage)
+                | (Binding::SampledImage(_), BindingKind::SampledImage)
+                | (Binding::Sampler(_), BindingKind::Sampler) => continue,
+                (Binding::ImageLevel(img, level), BindingKind::StorageImage) => {
+                    if let Err(e) = img.mip_view(*level) {
+                        return invalid(format!("binding {i}: {e}"));
+                    }
+                    continue;
+                }
                 (b, k) => {
-                    let given = match b {
-                        Binding::Buffer(buf) => format!("buffer '{}'", buf.name()),
-                        Binding::Image(img) => format!("image '{}'", img.name()),
-                    };
+                    let given = b.describe();
                     return invalid(format!("binding {i} is {k:?} but {given} was given"));
                 }
             };
