@@ -17,6 +17,7 @@ shader_table!(
     "include/frame.glsl",
     "include/brdf.glsl",
     "include/gbuffer.glsl",
+    "include/shading.glsl",
     "brdf/lambert.glsl",
     "brdf/phong.glsl",
     "brdf/blinn_phong.glsl",
