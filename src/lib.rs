@@ -14,6 +14,7 @@ pub mod gpu;
 pub mod output;
 pub mod pass;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shader;
 pub mod vk;

@@ -11,12 +11,15 @@
 //! - h·wi = h·wo = |wi + wo|/2 for unit vectors, used so the model is exactly
 //!   reciprocal for the nearly-unit f32-rounded inputs too.
 
-use std::f64::consts::{FRAC_1_PI, PI};
+use std::f64::consts::{FRAC_1_PI, PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::math::{lobe, pow5, schlick, DEN_MIN, HH_MIN};
-use super::Params;
+use super::warp::{
+    cosine_hemisphere, cosine_pdf, finish, pick, power_cos, reflect, spec_probability,
+};
+use super::{Params, Sample};
 
 /// Ashikhmin–Shirley (reciprocal: symmetric in cos θi, cos θo and h·wi = h·wo).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -43,6 +46,59 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     // Guard: both cosines tiny, the denominator → 0 and the f32 quotient would overflow.
     let den = (h_dot_k * wi.z.max(wo.z)).max(DEN_MIN);
     diffuse + schlick(p.rs, h_dot_k) * (norm * lobe(h.z, e) / den)
+}
+
+/// The probability of sampling the specular lobe: p_s = mean F(cos θo)/(mean F(cos θo)
+/// + mean rd (1 − rs)) with F Schlick's Fresnel of rs ([`spec_probability`]).
+pub fn spec_prob(p: &Params, wo: DVec3) -> f64 {
+    spec_probability(p.rd * (DVec3::ONE - p.rs), schlick(p.rs, wo.z))
+}
+
+/// Ashikhmin & Shirley 2000, §5 (eqs. 9–10): φh from the quadrant formula
+/// φ = atan(√((nu+1)/(nv+1)) tan(π ξ/2)) — written without atan over the whole circle
+/// as (cos φ, sin φ) ∝ (√(nv+1) cos 2πu₁, √(nu+1) sin 2πu₁), the same distribution —
+/// and cos θh = u₂^(1/(nu cos²φ + nv sin²φ + 1)); p_h(h) = √((nu+1)(nv+1))/(2π)
+/// (n·h)^(nu cos²φ + nv sin²φ), pdf(wi) = p_h/(4 h·wo). Mixed with cosine sampling for
+/// the diffuse term (probability 1 − [`spec_prob`]). h·wo ≤ 0 or wi below the horizon
+/// fails.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_prob(p, wo));
+    let wi = if spec {
+        let (s, c) = (TAU * ux).sin_cos();
+        let (x, y) = ((p.nv + 1.0).sqrt() * c, (p.nu + 1.0).sqrt() * s);
+        let l = (x * x + y * y).sqrt();
+        let (cp, sp) = (x / l, y / l);
+        let e = p.nu * cp * cp + p.nv * sp * sp;
+        let (ct, st) = power_cos(u.y, e);
+        reflect(wo, DVec3::new(st * cp, st * sp, ct))?
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s p_h/(4 h·wo), h·wo = |wi + wo|/2; the exponent is evaluated
+/// as in [`eval`] (and is 0 at h = n, where the lobe factor is 1).
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_prob(p, wo);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    let ht = wi + wo;
+    let hh = ht.length_squared();
+    // Guard: h undefined (wi ≈ −wo at the horizon): no specular density.
+    if ps > 0.0 && hh >= HH_MIN {
+        let l = hh.sqrt();
+        let h = ht / l;
+        let sxy = h.x * h.x + h.y * h.y;
+        // Guard h = n: 0/0 exponent; the base is 1, take 0.
+        let e = if sxy > 0.0 {
+            (p.nu * h.x * h.x + p.nv * h.y * h.y) / sxy
+        } else {
+            0.0
+        };
+        let norm = ((p.nu + 1.0) * (p.nv + 1.0)).sqrt() * 0.5 * FRAC_1_PI;
+        pdf += ps * norm * lobe(h.z, e) / (2.0 * l);
+    }
+    pdf
 }
 
 #[cfg(test)]

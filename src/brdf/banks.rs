@@ -11,12 +11,13 @@
 //! [−1, 1] so that non-unit inputs keep the square roots real); √(1 − a²) is taken
 //! literally, which makes it exact in f64 for f32 inputs.
 
-use std::f64::consts::FRAC_1_PI;
+use std::f64::consts::{FRAC_1_PI, PI};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-use super::math::lobe;
-use super::Params;
+use super::math::{lobe, DEN_MIN};
+use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, spec_probability};
+use super::{Params, Sample};
 
 /// Banks / Heidrich–Seidel (specular part reciprocal, diffuse part not).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -27,6 +28,116 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     let sc = (1.0 - c * c).sqrt();
     // n = 0: lobe 1 everywhere (0⁰ = 1); x ≤ 0 with n > 0: lobe 0.
     (p.kd * sa + p.ks * lobe(sa * sc - a * c, p.n)) * FRAC_1_PI
+}
+
+/// Scale of the logistic in θ that samples the specular lobe: cosⁿ δ ≈ exp(−n δ²/2) has
+/// variance 1/n, and the logistic's is s²π²/3, so s = √(3/n)/π, capped at
+/// [`LOGISTIC_S_MAX`] (n → 0: a nearly flat density in θ).
+pub fn logistic_scale(n: f64) -> f64 {
+    if n > 0.0 {
+        ((3.0 / n).sqrt() * FRAC_1_PI).min(LOGISTIC_S_MAX)
+    } else {
+        LOGISTIC_S_MAX
+    }
+}
+
+/// Largest logistic scale (radians); see [`logistic_scale`].
+pub const LOGISTIC_S_MAX: f64 = 1.0;
+
+/// Logistic CDF 1/(1 + e^(−x/s)), with e^(−x/s) capped (an overflowing exponential
+/// gives the limit 0 anyway; the cap keeps the f32 twin away from inf).
+fn logistic_cdf(x: f64, s: f64) -> f64 {
+    1.0 / (1.0 + (-x / s).min(80.0).exp())
+}
+
+/// The lobe geometry for wo: c = wo·t, √(1 − c²), θ* = atan2(√(1 − c²), −c) (the angle
+/// from t of the lobe's cone, wi·t = −wo·t), and the truncated logistic's
+/// F(−θ*), 1 − F(π − θ*) and Z = F(π − θ*) − F(−θ*).
+struct Cone {
+    c: f64,
+    sc: f64,
+    theta: f64,
+    s: f64,
+    f_lo: f64,
+    g_hi: f64,
+    z: f64,
+}
+
+fn cone(p: &Params, wo: DVec3) -> Cone {
+    // Clamp: |wo·t| may exceed 1 for non-unit inputs (as in eval).
+    let c = wo.x.clamp(-1.0, 1.0);
+    let sc = (1.0 - c * c).sqrt();
+    let theta = sc.atan2(-c);
+    let s = logistic_scale(p.n);
+    let f_lo = logistic_cdf(-theta, s);
+    let g_hi = logistic_cdf(-(PI - theta), s);
+    Cone {
+        c,
+        sc,
+        theta,
+        s,
+        f_lo,
+        g_hi,
+        z: 1.0 - f_lo - g_hi,
+    }
+}
+
+/// Banks has no closed-form sampler. Documented choice: a mixture of cosine sampling
+/// (the diffuse term, probability 1 − p_s, p_s = mean ks/(mean kd + mean ks),
+/// [`spec_probability`]) and a lobe sampler in spherical coordinates about the tangent:
+/// wi = (cos θ, sin θ cos ψ, sin θ sin ψ) with
+/// - θ = θ* + δ, δ from a logistic of scale s ([`logistic_scale`]) truncated to
+///   θ ∈ [0, π] (inverse CDF, closed form: δ = s ln(v/(1 − v)), v = F(−θ*) + u₁ Z, with
+///   1 − v formed as a positive sum); the specular lobe is exactly cosⁿ(θ − θ*), a
+///   function of θ alone, peaking on the cone wi·t = −wo·t;
+/// - ψ ∈ (0, π) with density sin ψ/2 (cos ψ = 1 − 2u₂): the upper half of each cone,
+///   weighted by the cos θi = sin θ sin ψ factor of the integrand.
+///
+/// Its density in solid angle (dω = sin θ dθ dψ) is
+/// pdf_s = p_log(δ)/Z · sin ψ/(2 sin θ) = p_log(δ) wi.z/(2 Z (1 − (wi·t)²)).
+/// **Unbiased:** pdf_s > 0 on the whole open upper hemisphere (the logistic and sin ψ
+/// densities are positive on their open domains) and so is the cosine pdf, hence the
+/// mixture's pdf is positive wherever f cos θi is, and E\[weight\] = ∫ f cos θi dωi.
+/// The lobe never loses mass below the horizon.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let wi = if spec {
+        let k = cone(p, wo);
+        let v = k.f_lo + ux * k.z;
+        let w = k.g_hi + (1.0 - ux) * k.z;
+        let d = (k.s * (v.ln() - w.ln())).clamp(-k.theta, PI - k.theta);
+        let (sd, cd) = d.sin_cos();
+        // cos θ, sin θ of θ = θ* + δ, with cos θ* = −c, sin θ* = √(1 − c²).
+        let a = -k.c * cd - k.sc * sd;
+        let st = (k.sc * cd - k.c * sd).max(0.0);
+        let cpsi = 1.0 - 2.0 * u.y;
+        let spsi = 2.0 * (u.y * (1.0 - u.y)).sqrt();
+        DVec3::new(a, st * cpsi, st * spsi)
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s p_log(δ) wi.z/(2 Z (1 − (wi·t)²)), with
+/// δ = atan2(−(sa c + a sc), sa sc − a c) (a = wi·t, sa = √(1 − a²)) and
+/// p_log(δ) = e/(s (1 + e)²), e = exp(−|δ|/s).
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_probability(p.kd, p.ks);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    if ps > 0.0 {
+        let k = cone(p, wo);
+        // Clamp: |wi·t| may exceed 1 for non-unit inputs.
+        let a = wi.x.clamp(-1.0, 1.0);
+        let sa2 = 1.0 - a * a;
+        let sa = sa2.sqrt();
+        let d = (-(sa * k.c + a * k.sc)).atan2(sa * k.sc - a * k.c);
+        let e = (-d.abs() / k.s).exp();
+        let plog = e / (k.s * (1.0 + e) * (1.0 + e));
+        // Guard: wi ∥ ±t (sin θ = 0, only at the horizon): the 1/sin²θ would overflow.
+        pdf += ps * plog * wi.z.max(0.0) / (2.0 * k.z * sa2.max(DEN_MIN));
+    }
+    pdf
 }
 
 #[cfg(test)]

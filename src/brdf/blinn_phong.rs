@@ -4,12 +4,15 @@
 //!
 //! f(wi, wo) = kd/π + ks (n+8)/(8π) (n·h)^n,  h = (wi + wo)/|wi + wo|.
 
-use std::f64::consts::FRAC_1_PI;
+use std::f64::consts::{FRAC_1_PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::math::{lobe, HH_MIN};
-use super::Params;
+use super::warp::{
+    around, cosine_hemisphere, cosine_pdf, finish, pick, power_cos, reflect, spec_probability,
+};
+use super::{Params, Sample};
 
 /// Normalized Blinn-Phong (reciprocal).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -22,6 +25,37 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     }
     let n_dot_h = ht.z / hh.sqrt();
     diffuse + p.ks * ((p.n + 8.0) * 0.125 * FRAC_1_PI * lobe(n_dot_h, p.n))
+}
+
+/// Mixture of cosine sampling (kd part, probability 1 − p_s) and the half-vector lobe
+/// (probability p_s = mean ks/(mean kd + mean ks), [`spec_probability`]).
+/// Half-vector lobe (Walter 2005, "Notes on the Ward BRDF", §4; Ashikhmin & Shirley
+/// 2000): p_h(h) = (n+1)/(2π) (n·h)ⁿ, cos θh = u^(1/(n+1)), φh = 2π u₂; wi is the
+/// reflection of wo about h and pdf(wi) = p_h/(4 h·wo). h·wo ≤ 0 or wi below the horizon
+/// fails.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let wi = if spec {
+        let (c, s) = power_cos(ux, p.n);
+        reflect(wo, around(DVec3::Z, c, s, TAU * u.y))?
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s (n+1)/(2π) (n·h)ⁿ/(4 h·wo), with h·wo = |wi + wo|/2.
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_probability(p.kd, p.ks);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    let ht = wi + wo;
+    let hh = ht.length_squared();
+    // Guard: h undefined (wi ≈ −wo at the horizon): no specular density.
+    if ps > 0.0 && hh >= HH_MIN {
+        let l = hh.sqrt();
+        pdf += ps * (p.n + 1.0) * 0.5 * FRAC_1_PI * lobe(ht.z / l, p.n) / (2.0 * l);
+    }
+    pdf
 }
 
 #[cfg(test)]

@@ -12,12 +12,13 @@
 //! nearly-unit f32-rounded inputs). Roughnesses are clamped to
 //! [`ALPHA_MIN`](super::math::ALPHA_MIN), [`ALPHA_MAX`](super::math::ALPHA_MAX).
 
-use std::f64::consts::{FRAC_1_PI, PI};
+use std::f64::consts::{FRAC_1_PI, PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::math::{clamp_alpha, schlick, DEN_MIN, HH_MIN};
-use super::Params;
+use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, reflect, spec_probability};
+use super::{Params, Sample};
 
 /// Anisotropic GGX (reciprocal).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -39,6 +40,64 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     let den = (PI * ax * ay * (wi.z * lo + wo.z * li)).max(DEN_MIN);
     let dv = 0.5 / (bracket * bracket * den);
     diffuse + schlick(p.f0, 0.5 * hh.sqrt()) * dv
+}
+
+/// The probability of sampling the specular lobe: p_s = mean F(cos θo)/(mean F(cos θo)
+/// + mean kd), F Schlick's Fresnel of f0 ([`spec_probability`]).
+pub fn spec_prob(p: &Params, wo: DVec3) -> f64 {
+    spec_probability(p.kd, schlick(p.f0, wo.z))
+}
+
+/// Heitz 2018, "Sampling the GGX distribution of visible normals" (JCGT 7(4)), Listing 1:
+/// wo is stretched to the hemisphere configuration Vh = normalize(αx wo.x, αy wo.y, wo.z),
+/// a point of the projected disk is sampled (r = √u₁, φ = 2π u₂, warped by
+/// s = (1 + Vh.z)/2) and lifted to Nh, and the normal is unstretched:
+/// h = normalize(αx Nh.x, αy Nh.y, max(0, Nh.z)). Its density is the visible-normal
+/// distribution D_wo(h) = G1(wo) max(0, wo·h) D(h)/cos θo, so pdf(wi) = D_wo/(4 wo·h)
+/// = D(h)/(2 (cos θo + Λo)) with Λo = √((αx wo.x)² + (αy wo.y)² + cos²θo) (as in V).
+/// Mixed with cosine sampling (probability 1 − [`spec_prob`]); wi below the horizon fails.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_prob(p, wo));
+    let wi = if spec {
+        let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
+        let vh = DVec3::new(ax * wo.x, ay * wo.y, wo.z).normalize();
+        let lensq = vh.x * vh.x + vh.y * vh.y;
+        // Guard: wo ∥ n (Vh = n): any tangent will do.
+        let t1 = if lensq > 0.0 {
+            DVec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
+        } else {
+            DVec3::X
+        };
+        let t2 = vh.cross(t1);
+        let r = ux.sqrt();
+        let (sp, cp) = (TAU * u.y).sin_cos();
+        let p1 = r * cp;
+        let s = 0.5 * (1.0 + vh.z);
+        let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * sp;
+        let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
+        let h = DVec3::new(ax * nh.x, ay * nh.y, nh.z.max(0.0)).normalize();
+        reflect(wo, h)?
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s D(h)/(2 (cos θo + Λo)).
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_prob(p, wo);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    let ht = wi + wo;
+    let hh = ht.length_squared();
+    // Guard: h undefined (wi ≈ −wo at the horizon): no specular density.
+    if ps > 0.0 && hh >= HH_MIN {
+        let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
+        let (tx, ty) = (ht.x / ax, ht.y / ay);
+        let r = hh / (tx * tx + ty * ty + ht.z * ht.z);
+        let lo = ((ax * wo.x).powi(2) + (ay * wo.y).powi(2) + wo.z * wo.z).sqrt();
+        pdf += ps * r * r / (2.0 * PI * ax * ay * (wo.z + lo));
+    }
+    pdf
 }
 
 #[cfg(test)]

@@ -4,13 +4,26 @@
 
 use std::f64::consts::FRAC_1_PI;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-use super::Params;
+use super::warp::{cosine_hemisphere, cosine_pdf, finish};
+use super::{Params, Sample};
 
 /// f(wi, wo) = kd/π (reciprocal).
 pub fn eval(p: &Params, _wi: DVec3, _wo: DVec3) -> DVec3 {
     p.kd * FRAC_1_PI
+}
+
+/// Cosine-weighted hemisphere sampling (Malley's method; Pharr, Jakob & Humphreys,
+/// *PBRT* 3rd ed. §13.6.3): pdf(wi) = cos θi/π, so weight = kd exactly.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let wi = cosine_hemisphere(u);
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// pdf(wi) = cos θi/π.
+pub fn pdf(_p: &Params, _wo: DVec3, wi: DVec3) -> f64 {
+    cosine_pdf(wi)
 }
 
 #[cfg(test)]

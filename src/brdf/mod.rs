@@ -14,10 +14,30 @@
 //! - **Precision.** The references compute in f64 from the same f32-rounded inputs the
 //!   GPU sees; they are the ground truth the GLSL is tested against.
 //!
+//! # Sampling conventions (stated once, used by every sampler here and in GLSL)
+//! - **`sample(p, wo, u)`** maps a uniform point u ∈ (0, 1)² (kept inside
+//!   [[`U_MIN`](crate::sampling::U_MIN), [`U_MAX`](crate::sampling::U_MAX)] by the
+//!   sequences) to a [`Sample`]: an incident direction wi, its pdf and its weight.
+//! - **pdf measure.** `pdf(p, wo, wi)` is the density of the sampled wi in **solid
+//!   angle** (1/sr) over wi, for fixed wo. `sample`'s pdf equals `pdf(p, wo, wi)` at the
+//!   returned wi. It is 0 below the horizon; where a lobe puts mass below the horizon
+//!   the pdf integrates to less than 1 over the upper hemisphere (that mass is failures).
+//! - **weight** = f(wi, wo) · cos θi / pdf(wo, wi) per channel: the cosine is included,
+//!   so ∫ f cos θi dωi is estimated by the mean weight (failures count as weight 0).
+//! - **Mixtures.** Models with a diffuse and a specular part choose the specular lobe
+//!   with a documented probability p_s (a function of wo and the parameters only,
+//!   see [`warp::spec_probability`]) by splitting u.x ([`warp::pick`]); the returned pdf
+//!   is always that of the mixture, (1 − p_s) pdf_d + p_s pdf_s, and so is
+//!   `pdf(p, wo, wi)`.
+//! - **Failure.** A sample that lands at or below the horizon, whose pdf is not positive
+//!   and finite, or whose weight is not finite is `None` (GLSL: `ok = false`), never a NaN
+//!   or a zero-pdf direction with a weight. [`Material::sample`] also fails for wo at or
+//!   below the horizon, and [`Material::pdf`] is 0 there.
+//!
 //! Parameters use the names kd, ks, n, alpha_x, alpha_y, nu, nv, rd, rs, f0
 //! (see [`ParamName`]); each model takes the subset listed by [`BrdfKind::params`].
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use crate::gpu::GpuMaterial;
 use crate::{Error, Result};
@@ -32,6 +52,18 @@ pub mod math;
 pub mod phong;
 pub mod ward;
 pub mod ward_gmd;
+pub mod warp;
+
+/// One importance sample (see the sampling conventions in the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Sampled incident direction (unit, local frame, z > 0).
+    pub wi: DVec3,
+    /// Its density in solid angle, > 0.
+    pub pdf: f64,
+    /// f(wi, wo) cos θi / pdf, per channel.
+    pub weight: DVec3,
+}
 
 /// The BRDF models. The discriminant is the `kind` index shared with GLSL
 /// (`BRDF_<NAME>` in `shaders/include/layout.glsl`).
@@ -338,6 +370,48 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::eval(p, wi, wo),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::eval(p, wi, wo),
             BrdfKind::GgxAniso => ggx_aniso::eval(p, wi, wo),
+        }
+    }
+
+    /// Importance-samples wi for wo (see the sampling conventions); `None` for a failed
+    /// sample or wo at or below the horizon.
+    pub fn sample(&self, wo: DVec3, u: DVec2) -> Option<Sample> {
+        // Horizon rule (also catches a NaN cosine).
+        if wo.z.is_nan() || wo.z <= 0.0 {
+            return None;
+        }
+        let p = &self.params;
+        let s = match self.kind {
+            BrdfKind::Lambert => lambert::sample(p, wo, u),
+            BrdfKind::Phong => phong::sample(p, wo, u),
+            BrdfKind::BlinnPhong => blinn_phong::sample(p, wo, u),
+            BrdfKind::Banks => banks::sample(p, wo, u),
+            BrdfKind::Ward => ward::sample(p, wo, u),
+            BrdfKind::WardGmd => ward_gmd::sample(p, wo, u),
+            BrdfKind::AshikhminShirley => ashikhmin_shirley::sample(p, wo, u),
+            BrdfKind::GgxAniso => ggx_aniso::sample(p, wo, u),
+        }?;
+        // The per-model samplers end in warp::finish; this re-check keeps the contract
+        // in one place.
+        (s.wi.z > 0.0 && s.pdf > 0.0 && s.pdf.is_finite() && s.weight.is_finite()).then_some(s)
+    }
+
+    /// The solid-angle density of [`Material::sample`] at wi, 0 when wi or wo is at or
+    /// below the horizon.
+    pub fn pdf(&self, wo: DVec3, wi: DVec3) -> f64 {
+        if !(wi.z > 0.0 && wo.z > 0.0) {
+            return 0.0;
+        }
+        let p = &self.params;
+        match self.kind {
+            BrdfKind::Lambert => lambert::pdf(p, wo, wi),
+            BrdfKind::Phong => phong::pdf(p, wo, wi),
+            BrdfKind::BlinnPhong => blinn_phong::pdf(p, wo, wi),
+            BrdfKind::Banks => banks::pdf(p, wo, wi),
+            BrdfKind::Ward => ward::pdf(p, wo, wi),
+            BrdfKind::WardGmd => ward_gmd::pdf(p, wo, wi),
+            BrdfKind::AshikhminShirley => ashikhmin_shirley::pdf(p, wo, wi),
+            BrdfKind::GgxAniso => ggx_aniso::pdf(p, wo, wi),
         }
     }
 

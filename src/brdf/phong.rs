@@ -9,12 +9,15 @@
 //! ~1e-7, which x^n amplifies n-fold (1e-3 at n = 1e4), while the deficit form is a
 //! sum of squares the GPU gets to a few ulp (see `shaders/brdf/phong.glsl`).
 
-use std::f64::consts::FRAC_1_PI;
+use std::f64::consts::{FRAC_1_PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::math::lobe;
-use super::Params;
+use super::warp::{
+    around, cosine_hemisphere, cosine_pdf, finish, pick, power_cos, spec_probability,
+};
+use super::{Params, Sample};
 
 /// Normalized Phong (reciprocal: |r(wi) − wo| = |r(wo) − wi|).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -22,6 +25,47 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     let r_dot_wo = 1.0 - 0.5 * d.length_squared();
     // n = 0: lobe 1 everywhere (0⁰ = 1); r·wo ≤ 0 with n > 0: lobe 0.
     p.kd * FRAC_1_PI + p.ks * ((p.n + 2.0) * 0.5 * FRAC_1_PI * lobe(r_dot_wo, p.n))
+}
+
+/// The probability of sampling the cosⁿ lobe: mean ks/(mean kd + mean ks)
+/// ([`spec_probability`]), and 0 for n = 0, where the "lobe" is the constant ks (n+2)/(2π)
+/// over the whole hemisphere, which only cosine sampling covers.
+pub fn spec_prob(p: &Params) -> f64 {
+    if p.n > 0.0 {
+        spec_probability(p.kd, p.ks)
+    } else {
+        0.0
+    }
+}
+
+/// Mixture of cosine sampling (kd part) and the normalized lobe (n+1)/(2π) cosⁿ α about the
+/// mirror direction r = (−wo.x, −wo.y, wo.z) (Lafortune & Willems 1994, "Using the
+/// modified Phong reflectance model for physically based rendering"):
+/// cos α = u^(1/(n+1)), φ = 2π u₂ about r ([`power_cos`]); lobe directions below the
+/// horizon fail.
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_prob(p));
+    let wi = if spec {
+        let r = DVec3::new(-wo.x, -wo.y, wo.z);
+        let (c, s) = power_cos(ux, p.n);
+        around(r, c, s, TAU * u.y)
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s (n+1)/(2π) max(0, r·wi)ⁿ, with r·wi = 1 − |r − wi|²/2 as in
+/// [`eval`].
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_prob(p);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    if ps > 0.0 {
+        let d = DVec3::new(-wi.x - wo.x, -wi.y - wo.y, wi.z - wo.z);
+        let x = 1.0 - 0.5 * d.length_squared();
+        pdf += ps * (p.n + 1.0) * 0.5 * FRAC_1_PI * lobe(x, p.n);
+    }
+    pdf
 }
 
 #[cfg(test)]

@@ -7,12 +7,13 @@
 //! Roughnesses are clamped to [`ALPHA_MIN`](super::math::ALPHA_MIN),
 //! [`ALPHA_MAX`](super::math::ALPHA_MAX).
 
-use std::f64::consts::{FRAC_1_PI, PI};
+use std::f64::consts::{FRAC_1_PI, PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::math::{clamp_alpha, ward_exp, DEN_MIN};
-use super::Params;
+use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, reflect, spec_probability};
+use super::{Params, Sample};
 
 /// Ward 1992 (reciprocal).
 pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
@@ -22,6 +23,52 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
     // Guard: both cosines tiny (√(cos θi cos θo) → 0): the quotient would overflow f32.
     let den = (4.0 * PI * ax * ay * (wi.z * wo.z).sqrt()).max(DEN_MIN);
     p.kd * FRAC_1_PI + p.ks * (e / den)
+}
+
+/// Walter 2005, "Notes on the Ward BRDF" (Tech. Rep. PCG-05-06), eqs. (6)–(9): the
+/// half vector has slopes (αx √s cos 2πu₂, αy √s sin 2πu₂), s = −ln u₁ (Walter's
+/// φh = atan(αy/αx tan 2πu₂), tan²θh = −ln u₁/(cos²φh/αx² + sin²φh/αy²), written without
+/// atan: the slope is an anisotropic Gaussian), with density
+/// p_h = exp(−tan²θh (cos²φh/αx² + sin²φh/αy²))/(π αx αy cos³θh); wi reflects wo about h,
+/// pdf(wi) = p_h/(4 h·wo). h·wo ≤ 0 or wi below the horizon fails.
+pub(crate) fn sample_half(p: &Params, wo: DVec3, u: DVec2) -> Option<DVec3> {
+    let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
+    let r = (-u.x.ln()).sqrt();
+    let (s, c) = (TAU * u.y).sin_cos();
+    let h = DVec3::new(ax * r * c, ay * r * s, 1.0).normalize();
+    reflect(wo, h)
+}
+
+/// p_h/(4 h·wo) = exp(−q) |h̃|²/(2π αx αy (h̃·n)³) for the unnormalized h̃ = wi + wo.
+pub(crate) fn pdf_half(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
+    let ht = wi + wo;
+    let e = ward_exp(ht, ax, ay);
+    // Guard: both cosines tiny, (h̃·n)³ → 0 (underflows in f32): the quotient would overflow.
+    let den = (2.0 * PI * ax * ay * ht.z * ht.z * ht.z).max(DEN_MIN);
+    ht.length_squared() * e / den
+}
+
+/// Mixture of cosine sampling (probability 1 − p_s) and Walter's half-vector sampling
+/// (p_s = mean ks/(mean kd + mean ks), [`spec_probability`]).
+pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
+    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let wi = if spec {
+        sample_half(p, wo, DVec2::new(ux, u.y))?
+    } else {
+        cosine_hemisphere(DVec2::new(ux, u.y))
+    };
+    finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
+}
+
+/// (1 − p_s) cos θi/π + p_s p_h/(4 h·wo).
+pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
+    let ps = spec_probability(p.kd, p.ks);
+    let mut pdf = (1.0 - ps) * cosine_pdf(wi);
+    if ps > 0.0 {
+        pdf += ps * pdf_half(p, wo, wi);
+    }
+    pdf
 }
 
 #[cfg(test)]

@@ -1,0 +1,222 @@
+//! 2-D point sequences for importance sampling, the f32-exact twin of
+//! `shaders/include/sequence.glsl` (same integer operations, same bits).
+//!
+//! Every coordinate is first a 24-bit fixed-point fraction `b` in [0, 2²⁴), then the
+//! float `max(b, 1) · 2⁻²⁴`: exact in f32 on both sides, and inside
+//! [[`U_MIN`], [`U_MAX`]] = [2⁻²⁴, 1 − 2⁻²⁴], so `log(u)`, `log(1 − u)` and `u^(1/k)`
+//! stay finite.
+//!
+//! - **Hammersley** point i of N: (i/N, Φ₂(i)), with i/N as the exact 24-bit quotient
+//!   floor(i · 2²⁴ / N) (integer long division) and the base-2 radical inverse
+//!   Φ₂(i) = bit-reverse(i) · 2⁻³² truncated to 24 bits.
+//! - **Folded Hammersley** (the "folded radical inverse" Φ₂⁺ of the Hammersley–Zaremba
+//!   set, used by Colbert & Křivánek, *GPU Gems 3* ch. 20): digit l of i is replaced by
+//!   (a_l + l) mod 2 before reversing, i.e. Φ₂⁺(i) = bit-reverse(i ⊕ 0xAAAAAAAA). The
+//!   digits beyond log₂ N add a constant offset below 1/N.
+//! - **Random**: the PCG hash of Jarzynski & Olano 2020 ("Hash functions for GPU
+//!   rendering", JCGT 9(3)) of (index, seed); iid-like, for statistical tests.
+//! - **Cranley–Patterson rotation** (optional, per seed, e.g. per pixel): a hashed
+//!   offset added modulo 1 in 24-bit fixed point, (b + o) mod 2²⁴, exact.
+
+/// Smallest uniform number produced: 2⁻²⁴.
+pub const U_MIN: f64 = 1.0 / 16_777_216.0;
+/// Largest uniform number produced: 1 − 2⁻²⁴.
+pub const U_MAX: f64 = 1.0 - U_MIN;
+
+/// Which point set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum SequenceKind {
+    /// Hammersley (i/N, Φ₂(i)).
+    Hammersley = 0,
+    /// Hammersley with the folded radical inverse Φ₂⁺.
+    FoldedHammersley = 1,
+    /// Hashed pseudo-random numbers (PCG hash of index and seed).
+    Random = 2,
+}
+
+impl SequenceKind {
+    /// Every kind, in index order (the index the GPU receives).
+    pub const ALL: [SequenceKind; 3] = [
+        SequenceKind::Hammersley,
+        SequenceKind::FoldedHammersley,
+        SequenceKind::Random,
+    ];
+}
+
+/// A 2-D point sequence: a kind, the point count N (Hammersley's i/N) and whether a
+/// per-seed Cranley–Patterson rotation is applied.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Sequence {
+    /// Which point set.
+    pub kind: SequenceKind,
+    /// Number of points N (Hammersley's first coordinate is i/N); ≥ 1.
+    pub count: u32,
+    /// Apply the per-seed Cranley–Patterson rotation.
+    pub rotate: bool,
+}
+
+/// PCG hash (Jarzynski & Olano 2020, `pcg` in their listing).
+pub fn pcg_hash(v: u32) -> u32 {
+    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
+    (word >> 22) ^ word
+}
+
+/// floor(i · 2²⁴ / n) for i < n by 24 steps of binary long division (exact; no
+/// 64-bit arithmetic, which the GPU side lacks). Requires 1 ≤ n ≤ 2³¹.
+pub fn frac24(i: u32, n: u32) -> u32 {
+    let mut r = i % n;
+    let mut q = 0u32;
+    for _ in 0..24 {
+        r <<= 1; // r < n ≤ 2³¹: no overflow
+        q <<= 1;
+        if r >= n {
+            r -= n;
+            q |= 1;
+        }
+    }
+    q
+}
+
+/// The base-2 radical inverse of i as a 24-bit fraction.
+pub fn radical_inverse24(i: u32) -> u32 {
+    i.reverse_bits() >> 8
+}
+
+/// The folded base-2 radical inverse of i as a 24-bit fraction.
+pub fn folded_radical_inverse24(i: u32) -> u32 {
+    (i ^ 0xAAAA_AAAA).reverse_bits() >> 8
+}
+
+/// A 24-bit fraction as a float in [U_MIN, U_MAX] (exact in f32).
+pub fn to_unit(b: u32) -> f32 {
+    (b & 0x00FF_FFFF).max(1) as f32 * (1.0 / 16_777_216.0)
+}
+
+impl Sequence {
+    /// The 24-bit fixed-point coordinates of point `index` for `seed`.
+    pub fn bits(&self, index: u32, seed: u32) -> [u32; 2] {
+        let b = match self.kind {
+            SequenceKind::Hammersley => {
+                [frac24(index, self.count.max(1)), radical_inverse24(index)]
+            }
+            SequenceKind::FoldedHammersley => [
+                frac24(index, self.count.max(1)),
+                folded_radical_inverse24(index),
+            ],
+            SequenceKind::Random => {
+                let h0 = pcg_hash(index.wrapping_add(pcg_hash(seed)));
+                let h1 = pcg_hash(h0 ^ 0x9E37_79B9);
+                [h0 >> 8, h1 >> 8]
+            }
+        };
+        if self.rotate {
+            let o0 = pcg_hash(seed ^ 0x5BD1_E995);
+            let o1 = pcg_hash(o0);
+            [
+                b[0].wrapping_add(o0 >> 8) & 0x00FF_FFFF,
+                b[1].wrapping_add(o1 >> 8) & 0x00FF_FFFF,
+            ]
+        } else {
+            b
+        }
+    }
+
+    /// Point `index` for `seed`, in [U_MIN, U_MAX]², exactly the f32 values the GPU uses.
+    pub fn point(&self, index: u32, seed: u32) -> [f32; 2] {
+        let b = self.bits(index, seed);
+        [to_unit(b[0]), to_unit(b[1])]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_values() {
+        assert_eq!(frac24(1, 2), 1 << 23);
+        assert_eq!(frac24(1, 3), 0x55_5555);
+        assert_eq!(frac24(0, 7), 0);
+        assert_eq!(
+            frac24(u32::MAX - 1, u32::MAX >> 1),
+            frac24((u32::MAX - 1) % (u32::MAX >> 1), u32::MAX >> 1)
+        );
+        assert_eq!(radical_inverse24(1), 1 << 23);
+        assert_eq!(radical_inverse24(2), 1 << 22);
+        assert_eq!(radical_inverse24(3), 3 << 22);
+        assert_eq!(to_unit(0), U_MIN as f32);
+        assert_eq!(to_unit(0x00FF_FFFF) as f64, U_MAX);
+        assert_eq!(to_unit(1 << 23), 0.5);
+    }
+
+    /// Long division agrees with 64-bit arithmetic.
+    #[test]
+    fn frac24_matches_u64() {
+        let mut x = 12345u32;
+        for _ in 0..100_000 {
+            x = pcg_hash(x);
+            let n = (x >> 1).max(1);
+            let i = pcg_hash(x) % n;
+            assert_eq!(frac24(i, n) as u64, ((i as u64) << 24) / n as u64);
+        }
+    }
+
+    /// Hammersley with N = 2^k is a (0, k, 2)-net: each of the 2^k elementary boxes of
+    /// shape 2^-a × 2^-(k-a) holds exactly one point.
+    #[test]
+    fn hammersley_is_a_net() {
+        for kind in [SequenceKind::Hammersley, SequenceKind::FoldedHammersley] {
+            let k = 10u32;
+            let seq = Sequence {
+                kind,
+                count: 1 << k,
+                rotate: false,
+            };
+            for a in 0..=k {
+                let mut seen = vec![false; 1 << k];
+                for i in 0..(1u32 << k) {
+                    let b = seq.bits(i, 0);
+                    let cell = ((b[0] >> (24 - a)) << (k - a)) | (b[1] >> (24 - (k - a)));
+                    assert!(!seen[cell as usize], "{kind:?} a = {a}");
+                    seen[cell as usize] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn points_in_range_and_rotation_wraps() {
+        for kind in SequenceKind::ALL {
+            for rotate in [false, true] {
+                let seq = Sequence {
+                    kind,
+                    count: 1000,
+                    rotate,
+                };
+                for i in 0..1000 {
+                    for s in [0, 1, 77] {
+                        for u in seq.point(i, s) {
+                            assert!((U_MIN..=U_MAX).contains(&(u as f64)));
+                        }
+                    }
+                }
+            }
+        }
+        let plain = Sequence {
+            kind: SequenceKind::Hammersley,
+            count: 16,
+            rotate: false,
+        };
+        let rot = Sequence {
+            rotate: true,
+            ..plain
+        };
+        let o = rot.bits(0, 5);
+        for i in 0..16 {
+            let (a, b) = (plain.bits(i, 5), rot.bits(i, 5));
+            assert_eq!(b[0], (a[0] + o[0]) & 0xFF_FFFF);
+        }
+    }
+}
