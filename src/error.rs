@@ -71,6 +71,14 @@ pub enum Error {
         /// The codec's error.
         source: image::ImageError,
     },
+    /// An environment map file decoded but is unusable (wrong format, no texels).
+    #[error("environment map {path}: {message}")]
+    EnvMap {
+        /// The map file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// An external tool (glslangValidator, spirv-val) failed or is missing.
     #[error("{0}")]
     Tool(String),

@@ -181,6 +181,36 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// Push constants of `shaders/pass/env_downsample.comp`: the extents of the source
+    /// and destination mip levels of an environment map.
+    GpuEnvDownsample {
+        /// Source level width.
+        src_width: u32 => "uint",
+        /// Source level height.
+        src_height: u32 => "uint",
+        /// Destination level width.
+        dst_width: u32 => "uint",
+        /// Destination level height.
+        dst_height: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// Header of the environment importance-sampling table (`shaders/include/env_sampling.glsl`,
+    /// [`crate::env::EnvSampling`]); the table's floats follow it in the same buffer.
+    GpuEnvTableHeader {
+        /// Map width W (columns).
+        width: u32 => "uint",
+        /// Map height H (rows).
+        height: u32 => "uint",
+        /// 1 when the map has no luminance and the table samples the sphere uniformly.
+        uniform_fallback: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+    }
+}
+
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 
@@ -208,6 +238,8 @@ pub fn glsl_layout() -> String {
         GpuPrimitive::GLSL,
         GpuCamera::GLSL,
         GpuEvalQuery::GLSL,
+        GpuEnvDownsample::GLSL,
+        GpuEnvTableHeader::GLSL,
     ] {
         s.push_str(decl);
         s.push('\n');

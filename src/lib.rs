@@ -8,6 +8,7 @@
 
 pub mod brdf;
 pub mod cli;
+pub mod env;
 pub mod error;
 pub mod gbuffer;
 pub mod gpu;

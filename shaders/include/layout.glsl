@@ -74,4 +74,18 @@ struct GpuEvalQuery {
     uint pad2;
 };
 
+struct GpuEnvDownsample {
+    uint src_width;
+    uint src_height;
+    uint dst_width;
+    uint dst_height;
+};
+
+struct GpuEnvTableHeader {
+    uint width;
+    uint height;
+    uint uniform_fallback;
+    uint pad0;
+};
+
 #endif // BURNISH_INCLUDE_LAYOUT_GLSL

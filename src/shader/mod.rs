@@ -19,6 +19,7 @@ pub const PASSES: &[&str] = &[
     "pass/brdf_eval.comp",
     "pass/direct.comp",
     "pass/gbuffer_analytic.comp",
+    "pass/env_downsample.comp",
 ];
 
 /// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.

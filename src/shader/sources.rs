@@ -17,6 +17,8 @@ shader_table!(
     "include/frame.glsl",
     "include/brdf.glsl",
     "include/gbuffer.glsl",
+    "include/env.glsl",
+    "include/env_sampling.glsl",
     "include/shading.glsl",
     "brdf/lambert.glsl",
     "brdf/phong.glsl",
@@ -29,6 +31,8 @@ shader_table!(
     "pass/brdf_eval.comp",
     "pass/direct.comp",
     "pass/gbuffer_analytic.comp",
+    "pass/env_downsample.comp",
+    "pass/env_sample_test.comp",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.

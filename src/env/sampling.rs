@@ -1,0 +1,423 @@
+//! Importance sampling an environment map proportionally to luminance × solid angle,
+//! for multiple importance sampling against the BRDF.
+//!
+//! # Distribution
+//!
+//! Texel (x, y) is chosen with probability P(x, y) ∝ Y(x, y) · Ω(y) (luminance times the
+//! texel's solid angle, [`super::texel_solid_angle`]), and the direction is uniform in
+//! *solid angle* within the texel (φ uniform, cos θ uniform over the row's band). The
+//! density is therefore constant per texel: pdf(ω) = P(x, y) / Ω(y) ∝ Y(x, y), which is
+//! what makes it a good proposal for L(ω).
+//!
+//! # Tables
+//!
+//! A 2-D CDF built in f64 from the level-0 map: a marginal CDF over rows (H + 1
+//! values, 0 … 1) and a conditional CDF per row (W + 1 values each, 0 … 1), rounded to
+//! f32 for the GPU and stored in one buffer ([`EnvSampling::upload`]):
+//! a [`GpuEnvTableHeader`] followed by `marginal[0..=H]`, then row r's conditional CDF at
+//! float offset `(H + 1) + r·(W + 1)`. Both [`EnvSampling::sample`] and
+//! [`EnvSampling::pdf`] — and their GLSL twins `env_sample` / `env_pdf` in
+//! `shaders/include/env_sampling.glsl` — read the *f32-rounded* tables, so the CPU
+//! mirror picks the same texel as the GPU for the same `u` and the pdf is exactly the
+//! density of the sampler that is actually run (differences of adjacent table entries),
+//! even for texels whose probability f32 cannot resolve. The pdf integrates to 1 because
+//! the differences telescope.
+//!
+//! The factorisation keeps f32 resolution where it matters: a row's conditional CDF has
+//! only W entries, so an average texel's probability is ~1/W of its row, far above f32's
+//! 6e-8 spacing near 1.
+//!
+//! # All-black maps
+//!
+//! If the map has no luminance anywhere (total weight 0), the tables are built with
+//! weight Ω(y) per texel instead, which samples the sphere uniformly
+//! (pdf = 1/(4π), up to f32 rounding of the tables): a valid proposal that MIS then
+//! ignores (the map contributes nothing). [`EnvSampling::is_uniform_fallback`] and the
+//! header's `uniform_fallback` flag tell callers, e.g. to skip light sampling.
+//!
+//! # Sample generation (identical on CPU and GPU)
+//!
+//! `u` is clamped to [0, 1 − 2⁻²⁴] (the largest f32 below 1); the row is the `r` with
+//! `marginal[r] ≤ u.y < marginal[r + 1]` (binary search, so zero-probability rows are
+//! never chosen), the column likewise in that row's CDF with u.x; the remainders
+//! rescaled to [0, 1) place the direction inside the texel. cos θ is interpolated as
+//! 1 − cos θ (upper hemisphere) or 1 + cos θ (lower), written with half-angle sines and
+//! cosines, so rows next to the poles keep full f32 precision.
+
+use std::f64::consts::PI;
+
+use glam::{DVec2, DVec3};
+
+use super::{cos_difference, direction_to_uv, luminance, EnvMap};
+use crate::gpu::GpuEnvTableHeader;
+use crate::vk::{raw, Buffer, Context};
+use crate::Result;
+
+/// The largest f32 below 1; sample coordinates are clamped to it.
+pub const ONE_MINUS_EPSILON: f32 = 0.999_999_94;
+
+/// One sample of [`EnvSampling::sample`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvSample {
+    /// Unit direction (world space, the [`super`] convention) *towards* the environment.
+    pub direction: DVec3,
+    /// Density of `direction` with respect to solid angle (sr⁻¹).
+    pub pdf: f64,
+}
+
+/// The importance-sampling tables of one environment map (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvSampling {
+    width: u32,
+    height: u32,
+    uniform_fallback: bool,
+    /// marginal (H + 1) then H conditional CDFs (W + 1 each), f32 as on the GPU.
+    table: Vec<f32>,
+}
+
+impl EnvSampling {
+    /// Builds the tables from the map's level 0 in f64 (luminance × solid angle).
+    pub fn build(map: &EnvMap) -> EnvSampling {
+        let (w, h) = (map.width(), map.height());
+        let omega: Vec<f64> = (0..h).map(|y| super::texel_solid_angle(y, w, h)).collect();
+        let lum_weights = |y: u32| -> Vec<f64> {
+            (0..w)
+                .map(|x| luminance(map.texel(x, y)) * omega[y as usize])
+                .collect()
+        };
+        let mut rows: Vec<Vec<f64>> = (0..h).map(lum_weights).collect();
+        let mut total: f64 = rows.iter().flatten().sum();
+        let uniform_fallback = !(total > 0.0 && total.is_finite());
+        if uniform_fallback {
+            rows = (0..h)
+                .map(|y| vec![omega[y as usize]; w as usize])
+                .collect();
+            total = rows.iter().flatten().sum();
+        }
+        let mut table = Vec::with_capacity((h + 1 + h * (w + 1)) as usize);
+        let row_sums: Vec<f64> = rows.iter().map(|r| r.iter().sum()).collect();
+        push_cdf(&mut table, &row_sums, total);
+        for (row, &sum) in rows.iter().zip(&row_sums) {
+            if sum > 0.0 {
+                push_cdf(&mut table, row, sum);
+            } else {
+                // Never chosen (zero marginal width); uniform keeps the table well formed.
+                push_cdf(&mut table, &vec![1.0; w as usize], f64::from(w));
+            }
+        }
+        EnvSampling {
+            width: w,
+            height: h,
+            uniform_fallback,
+            table,
+        }
+    }
+
+    /// Map width the tables were built for.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Map height the tables were built for.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Whether the map had no luminance and the tables sample the sphere uniformly.
+    pub fn is_uniform_fallback(&self) -> bool {
+        self.uniform_fallback
+    }
+
+    /// The f32 table (marginal CDF, then the conditional CDFs), as uploaded.
+    pub fn table(&self) -> &[f32] {
+        &self.table
+    }
+
+    fn marginal(&self) -> &[f32] {
+        &self.table[..=self.height as usize]
+    }
+
+    fn conditional(&self, row: u32) -> &[f32] {
+        let w = self.width as usize + 1;
+        let start = self.height as usize + 1 + row as usize * w;
+        &self.table[start..start + w]
+    }
+
+    /// Probability of choosing texel (x, y), from the f32 tables.
+    pub fn texel_probability(&self, x: u32, y: u32) -> f64 {
+        let m = self.marginal();
+        let c = self.conditional(y);
+        let p_row = f64::from(m[y as usize + 1]) - f64::from(m[y as usize]);
+        let p_col = f64::from(c[x as usize + 1]) - f64::from(c[x as usize]);
+        p_row * p_col
+    }
+
+    /// Draws a direction from `u` ∈ [0, 1)² (see the module docs). For results identical
+    /// to the GPU's `env_sample`, pass f32-representable values (e.g. `f64::from(u32_f)`).
+    pub fn sample(&self, u: DVec2) -> EnvSample {
+        let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
+        let (ux, uy) = (clamp(u.x), clamp(u.y));
+        let m = self.marginal();
+        let row = search(m, uy);
+        let (m0, m1) = (f64::from(m[row]), f64::from(m[row + 1]));
+        let dv = (uy - m0) / (m1 - m0);
+        let c = self.conditional(row as u32);
+        let col = search(c, ux);
+        let (c0, c1) = (f64::from(c[col]), f64::from(c[col + 1]));
+        let du = (ux - c0) / (c1 - c0);
+
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let phi = 2.0 * PI * (col as f64 + du) / w;
+        let t0 = PI * row as f64 / h;
+        let t1 = PI * (row as f64 + 1.0) / h;
+        let (cos_t, sin_t) = if 2 * row < self.height as usize {
+            // s = 1 − cos θ = 2 sin²(θ/2), uniform between the band's ends.
+            let (s0, s1) = (
+                2.0 * (0.5 * t0).sin().powi(2),
+                2.0 * (0.5 * t1).sin().powi(2),
+            );
+            let s = s0 + dv * (s1 - s0);
+            (1.0 - s, (s * (2.0 - s)).max(0.0).sqrt())
+        } else {
+            // t = 1 + cos θ = 2 cos²(θ/2).
+            let (a0, a1) = (
+                2.0 * (0.5 * t0).cos().powi(2),
+                2.0 * (0.5 * t1).cos().powi(2),
+            );
+            let t = a0 + dv * (a1 - a0);
+            (t - 1.0, (t * (2.0 - t)).max(0.0).sqrt())
+        };
+        let (sp, cp) = phi.sin_cos();
+        let omega = 2.0 * PI / w * cos_difference(t0, t1);
+        EnvSample {
+            direction: DVec3::new(sin_t * sp, cos_t, -sin_t * cp),
+            pdf: (m1 - m0) * (c1 - c0) / omega,
+        }
+    }
+
+    /// Density (sr⁻¹) with which [`EnvSampling::sample`] produces direction `d`: the
+    /// probability of the texel containing `d` over its solid angle.
+    pub fn pdf(&self, d: DVec3) -> f64 {
+        let uv = direction_to_uv(d);
+        let x = ((uv.x * f64::from(self.width)) as u32).min(self.width - 1);
+        let y = ((uv.y * f64::from(self.height)) as u32).min(self.height - 1);
+        self.texel_probability(x, y) / super::texel_solid_angle(y, self.width, self.height)
+    }
+
+    /// Uploads header + table as a storage buffer for `shaders/include/env_sampling.glsl`.
+    pub fn upload(&self, ctx: &Context) -> Result<Buffer> {
+        let header = GpuEnvTableHeader {
+            width: self.width,
+            height: self.height,
+            uniform_fallback: u32::from(self.uniform_fallback),
+            pad0: 0,
+        };
+        let mut bytes = bytemuck::bytes_of(&header).to_vec();
+        bytes.extend_from_slice(bytemuck::cast_slice(&self.table));
+        Buffer::from_slice(
+            ctx,
+            &bytes,
+            raw::BufferUsageFlags::STORAGE_BUFFER,
+            "env sampling table",
+        )
+    }
+}
+
+/// Appends the normalized CDF of `weights` (len + 1 entries, 0 first, exactly 1 last)
+/// rounded to f32. Rounding is monotone, so the f32 CDF stays non-decreasing.
+fn push_cdf(table: &mut Vec<f32>, weights: &[f64], total: f64) {
+    let mut acc = 0.0;
+    table.push(0.0);
+    for &w in &weights[..weights.len() - 1] {
+        acc += w;
+        table.push((acc / total).min(1.0) as f32);
+    }
+    table.push(1.0);
+}
+
+/// The `i` with `cdf[i] ≤ u < cdf[i + 1]`, for `cdf[0] = 0 ≤ u < 1 = cdf[last]`
+/// (the same binary search as `env_search` in GLSL).
+fn search(cdf: &[f32], u: f64) -> usize {
+    let (mut lo, mut hi) = (0usize, cdf.len() - 1);
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if f64::from(cdf[mid]) <= u {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::texel_solid_angle;
+
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 40) as f64 / (1u64 << 24) as f64
+        }
+    }
+
+    fn gradient_map() -> EnvMap {
+        let (w, h) = (32u32, 16u32);
+        let texels = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let v = 0.1 + (x as f32 * 0.37).sin().abs() * (1.0 + y as f32);
+                [v, 0.5 * v, 2.0 * v]
+            })
+            .collect();
+        EnvMap::from_texels(w, h, texels).unwrap().0
+    }
+
+    fn integral_of_pdf(s: &EnvSampling) -> f64 {
+        let (w, h) = (s.width(), s.height());
+        let mut sum = 0.0;
+        for y in 0..h {
+            for x in 0..w {
+                let d = EnvMap::constant([0.0; 3], w, h)
+                    .unwrap()
+                    .texel_center_direction(x, y);
+                sum += s.pdf(d) * texel_solid_angle(y, w, h);
+            }
+        }
+        sum
+    }
+
+    #[test]
+    fn pdf_integrates_to_one() {
+        let s = EnvSampling::build(&gradient_map());
+        assert!(!s.is_uniform_fallback());
+        let total = integral_of_pdf(&s);
+        assert!((total - 1.0).abs() < 1e-6, "{total}");
+    }
+
+    #[test]
+    fn pdf_is_proportional_to_luminance() {
+        let map = gradient_map();
+        let s = EnvSampling::build(&map);
+        let norm: f64 = (0..map.height())
+            .map(|y| {
+                (0..map.width())
+                    .map(|x| luminance(map.texel(x, y)))
+                    .sum::<f64>()
+                    * texel_solid_angle(y, map.width(), map.height())
+            })
+            .sum();
+        for (x, y) in [(0, 0), (5, 3), (31, 15), (17, 8)] {
+            let want = luminance(map.texel(x, y)) / norm;
+            let got = s.pdf(map.texel_center_direction(x, y));
+            assert!(
+                (got - want).abs() < 1e-5 * want,
+                "({x},{y}): {got} vs {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn samples_follow_luminance_histogram() {
+        let map = gradient_map();
+        let s = EnvSampling::build(&map);
+        let (w, h) = (map.width(), map.height());
+        let n = 400_000;
+        let mut counts = vec![0u32; (w * h) as usize];
+        let mut next = rng(7);
+        for _ in 0..n {
+            let smp = s.sample(DVec2::new(next(), next()));
+            assert!((smp.direction.length() - 1.0).abs() < 1e-9);
+            let (x, y) = map.texel_of(smp.direction);
+            counts[(y * w + x) as usize] += 1;
+            // The returned pdf is the pdf of the returned direction (up to the texel
+            // boundary, where rounding may put it in the neighbour).
+            let p = s.pdf(smp.direction);
+            let rel = (p - smp.pdf).abs() / smp.pdf;
+            assert!(rel < 1e-9 || rel < 0.5, "pdf mismatch {p} vs {}", smp.pdf);
+        }
+        // Chi-square over texels with expected count >= 5.
+        let mut chi2 = 0.0;
+        let mut dof = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let e = s.texel_probability(x, y) * n as f64;
+                if e >= 5.0 {
+                    let o = f64::from(counts[(y * w + x) as usize]);
+                    chi2 += (o - e).powi(2) / e;
+                    dof += 1;
+                }
+            }
+        }
+        // mean dof, sd sqrt(2 dof): 5 sigma.
+        let limit = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt();
+        assert!(chi2 < limit, "chi2 {chi2} over {dof} dof (limit {limit})");
+    }
+
+    #[test]
+    fn samples_are_uniform_in_solid_angle_within_a_texel() {
+        // One bright texel in a black map: every sample lands in it, and cos θ is uniform
+        // over its band.
+        let (w, h) = (8u32, 4u32);
+        let mut texels = vec![[0.0f32; 3]; (w * h) as usize];
+        texels[(w + 3) as usize] = [1.0; 3];
+        let map = EnvMap::from_texels(w, h, texels).unwrap().0;
+        let s = EnvSampling::build(&map);
+        let mut next = rng(3);
+        let (c0, c1) = ((PI / 4.0).cos(), (PI / 2.0).cos());
+        let mut mean_cos = 0.0;
+        let n = 20_000;
+        for _ in 0..n {
+            let smp = s.sample(DVec2::new(next(), next()));
+            assert_eq!(map.texel_of(smp.direction), (3, 1));
+            mean_cos += smp.direction.y / n as f64;
+            let want = 1.0 / texel_solid_angle(1, w, h);
+            assert!((smp.pdf - want).abs() < 1e-6 * want);
+        }
+        assert!((mean_cos - 0.5 * (c0 + c1)).abs() < 0.01, "{mean_cos}");
+    }
+
+    #[test]
+    fn sun_map_samples_land_in_the_sun() {
+        let dir = DVec3::new(-0.4, 0.5, 0.3);
+        let map = EnvMap::sun(256, 128, dir, 0.01, [6.8e4; 3], [0.01, 0.01, 0.02]).unwrap();
+        let s = EnvSampling::build(&map);
+        let mut next = rng(11);
+        let n = 10_000;
+        let in_sun = (0..n)
+            .filter(|_| {
+                let smp = s.sample(DVec2::new(next(), next()));
+                let (x, y) = map.texel_of(smp.direction);
+                map.texel(x, y)[0] > 1.0
+            })
+            .count();
+        assert!(in_sun as f64 > 0.99 * n as f64, "{in_sun} of {n}");
+        assert!((integral_of_pdf(&s) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn black_map_falls_back_to_uniform_sphere() {
+        let map = EnvMap::constant([0.0; 3], 16, 8).unwrap();
+        let s = EnvSampling::build(&map);
+        assert!(s.is_uniform_fallback());
+        let mut next = rng(5);
+        let mut mean = DVec3::ZERO;
+        let n = 20_000;
+        for _ in 0..n {
+            let smp = s.sample(DVec2::new(next(), next()));
+            assert!((smp.pdf - 1.0 / (4.0 * PI)).abs() < 1e-5 / (4.0 * PI));
+            mean += smp.direction / n as f64;
+        }
+        assert!(mean.length() < 0.03, "{mean}");
+        // Extreme u stay finite and unit.
+        for u in [DVec2::ZERO, DVec2::ONE, DVec2::new(1.0, 0.0)] {
+            let smp = s.sample(u);
+            assert!((smp.direction.length() - 1.0).abs() < 1e-9 && smp.pdf.is_finite());
+        }
+    }
+}
