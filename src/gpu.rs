@@ -211,6 +211,25 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// One query of the BRDF sampling pass (`shaders/pass/brdf_sample.comp`).
+    GpuSampleQuery {
+        /// Outgoing direction (unit, local frame); w unused.
+        wo: [f32; 4] => "vec4",
+        /// Explicit uniform numbers (xy), used instead of the sequence when the pass's
+        /// `explicit_u` push constant is 1; zw unused.
+        u: [f32; 4] => "vec4",
+        /// Index into the material table.
+        material: u32 => "uint",
+        /// Sequence index i.
+        index: u32 => "uint",
+        /// Seed (e.g. the pixel) of the hashed sequence and the rotation.
+        seed: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+    }
+}
+
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 
@@ -238,6 +257,7 @@ pub fn glsl_layout() -> String {
         GpuPrimitive::GLSL,
         GpuCamera::GLSL,
         GpuEvalQuery::GLSL,
+        GpuSampleQuery::GLSL,
         GpuEnvDownsample::GLSL,
         GpuEnvTableHeader::GLSL,
     ] {

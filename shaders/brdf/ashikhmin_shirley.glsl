@@ -23,6 +23,7 @@
 
 #include "../include/layout.glsl"
 #include "../include/math.glsl"
+#include "../include/warp.glsl"
 
 vec3 ashikhmin_shirley_eval(GpuMaterial m, vec3 wi, vec3 wo) {
     vec3 rd = m.diffuse.rgb;
@@ -51,6 +52,58 @@ vec3 ashikhmin_shirley_eval(GpuMaterial m, vec3 wi, vec3 wo) {
     // Guard: both cosines tiny, the denominator -> 0 and the quotient would overflow.
     float den = max(h_dot_k * max(wi.z, wo.z), DEN_MIN);
     return diffuse + schlick(rs, h_dot_k) * (norm * lobe / den);
+}
+
+// Sampling (src/brdf/ashikhmin_shirley.rs): Ashikhmin & Shirley 2000, eqs. 9-10:
+// (cos phi, sin phi) ~ (sqrt(nv+1) cos 2 pi u1, sqrt(nu+1) sin 2 pi u1) (the quadrant
+// formula without atan), cos theta_h = u2^(1/(nu cos^2 + nv sin^2 + 1)),
+// p_h = sqrt((nu+1)(nv+1))/(2 pi) (n.h)^e, pdf(wi) = p_h/(4 h.wo); mixed with cosine
+// sampling, p_s = sum F(cos theta_o)/(sum F + sum rd (1 - rs)).
+float ashikhmin_shirley_spec_prob(GpuMaterial m, vec3 wo) {
+    vec3 rs = m.specular.rgb;
+    return spec_probability(m.diffuse.rgb * (vec3(1.0) - rs), schlick(rs, wo.z));
+}
+
+float ashikhmin_shirley_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
+    float ps = ashikhmin_shirley_spec_prob(m, wo);
+    float pdf = (1.0 - ps) * cosine_pdf(wi);
+    vec3 ht = wi + wo;
+    float hh = dot(ht, ht);
+    // Guard: h undefined (wi ~ -wo at the horizon): no specular density.
+    if (ps > 0.0 && hh >= HH_MIN) {
+        float l = sqrt(hh);
+        float hx2 = ht.x * ht.x;
+        float hy2 = ht.y * ht.y;
+        float sxy = hx2 + hy2;
+        // Guard h = n: 0/0 exponent; the base is 1, take 0.
+        float e = sxy > 0.0 ? (m.nu * hx2 + m.nv * hy2) / sxy : 0.0;
+        float lobe = pow_xy(ht.z / l, sxy / (l * (l + ht.z)), e);
+        float norm = sqrt((m.nu + 1.0) * (m.nv + 1.0)) * (0.5 * INV_PI);
+        pdf += ps * norm * lobe / (2.0 * l);
+    }
+    return pdf;
+}
+
+BrdfSample ashikhmin_shirley_sample(GpuMaterial m, vec3 wo, vec2 u) {
+    vec3 k = pick(u.x, ashikhmin_shirley_spec_prob(m, wo));
+    vec3 wi;
+    if (k.x > 0.5) {
+        float xi = TWO_PI * k.y;
+        vec2 d = vec2(sqrt(m.nv + 1.0) * cos(xi), sqrt(m.nu + 1.0) * sin(xi));
+        d = d * inversesqrt(dot(d, d));
+        float e = m.nu * d.x * d.x + m.nv * d.y * d.y;
+        vec2 cs = power_cos(u.y, e);
+        vec3 h = vec3(cs.y * d.x, cs.y * d.y, cs.x);
+        float hw = dot(h, wo);
+        // h facing away from wo: not a reflection off h.
+        if (!(hw > 0.0)) {
+            return sample_failed();
+        }
+        wi = 2.0 * hw * h - wo;
+    } else {
+        wi = cosine_hemisphere_c(k.y, k.z, u.y);
+    }
+    return finish_sample(wi, ashikhmin_shirley_pdf(m, wo, wi), ashikhmin_shirley_eval(m, wi, wo));
 }
 
 #endif // BURNISH_BRDF_ASHIKHMIN_SHIRLEY_GLSL

@@ -15,6 +15,8 @@
 
 #include "../include/layout.glsl"
 #include "../include/math.glsl"
+#include "../include/warp.glsl"
+#include "ward.glsl"
 
 vec3 ward_gmd_eval(GpuMaterial m, vec3 wi, vec3 wo) {
     float ax = clamp_alpha(m.alpha_x);
@@ -25,6 +27,19 @@ vec3 ward_gmd_eval(GpuMaterial m, vec3 wi, vec3 wo) {
     // Guard: both cosines tiny, (h.n)^4 underflows: the quotient would overflow.
     float den = max(PI * ax * ay * hz2 * hz2, DEN_MIN);
     return m.diffuse.rgb * INV_PI + m.specular.rgb * (dot(ht, ht) * e / den);
+}
+
+// Sampling (src/brdf/ward_gmd.rs): the Ward sampler (Walter 2005) and its pdf.
+float ward_gmd_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
+    return ward_pdf(m, wo, wi);
+}
+
+BrdfSample ward_gmd_sample(GpuMaterial m, vec3 wo, vec2 u) {
+    vec4 d = ward_mixture_direction(m, wo, u);
+    if (d.w < 0.5) {
+        return sample_failed();
+    }
+    return finish_sample(d.xyz, ward_gmd_pdf(m, wo, d.xyz), ward_gmd_eval(m, d.xyz, wo));
 }
 
 #endif // BURNISH_BRDF_WARD_GMD_GLSL

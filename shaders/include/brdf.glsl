@@ -9,6 +9,7 @@
 
 #include "layout.glsl"
 #include "math.glsl"
+#include "warp.glsl"
 #include "../brdf/lambert.glsl"
 #include "../brdf/phong.glsl"
 #include "../brdf/blinn_phong.glsl"
@@ -50,6 +51,64 @@ vec3 brdf_eval(GpuMaterial m, vec3 wi, vec3 wo) {
         return ggx_aniso_eval(m, wi, wo);
     default:
         return vec3(0.0);
+    }
+}
+
+// Importance sampling (conventions: src/brdf/mod.rs): a failed sample, or wo at or
+// below the horizon, has ok = false, pdf = 0, weight = 0.
+BrdfSample brdf_sample(GpuMaterial m, vec3 wo, vec2 u) {
+    // Horizon rule, written so that a NaN cosine also fails.
+    if (!(wo.z > 0.0)) {
+        return sample_failed();
+    }
+    uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
+    switch (kind) {
+    case BRDF_LAMBERT:
+        return lambert_sample(m, wo, u);
+    case BRDF_PHONG:
+        return phong_sample(m, wo, u);
+    case BRDF_BLINN_PHONG:
+        return blinn_phong_sample(m, wo, u);
+    case BRDF_BANKS:
+        return banks_sample(m, wo, u);
+    case BRDF_WARD:
+        return ward_sample(m, wo, u);
+    case BRDF_WARD_GMD:
+        return ward_gmd_sample(m, wo, u);
+    case BRDF_ASHIKHMIN_SHIRLEY:
+        return ashikhmin_shirley_sample(m, wo, u);
+    case BRDF_GGX_ANISO:
+        return ggx_aniso_sample(m, wo, u);
+    default:
+        return sample_failed();
+    }
+}
+
+// The solid-angle density of brdf_sample at wi; 0 when wi or wo is at or below the horizon.
+float brdf_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
+    if (!(wi.z > 0.0 && wo.z > 0.0)) {
+        return 0.0;
+    }
+    uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
+    switch (kind) {
+    case BRDF_LAMBERT:
+        return lambert_pdf(m, wo, wi);
+    case BRDF_PHONG:
+        return phong_pdf(m, wo, wi);
+    case BRDF_BLINN_PHONG:
+        return blinn_phong_pdf(m, wo, wi);
+    case BRDF_BANKS:
+        return banks_pdf(m, wo, wi);
+    case BRDF_WARD:
+        return ward_pdf(m, wo, wi);
+    case BRDF_WARD_GMD:
+        return ward_gmd_pdf(m, wo, wi);
+    case BRDF_ASHIKHMIN_SHIRLEY:
+        return ashikhmin_shirley_pdf(m, wo, wi);
+    case BRDF_GGX_ANISO:
+        return ggx_aniso_pdf(m, wo, wi);
+    default:
+        return 0.0;
     }
 }
 

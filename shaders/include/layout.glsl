@@ -74,6 +74,15 @@ struct GpuEvalQuery {
     uint pad2;
 };
 
+struct GpuSampleQuery {
+    vec4 wo;
+    vec4 u;
+    uint material;
+    uint index;
+    uint seed;
+    uint pad0;
+};
+
 struct GpuEnvDownsample {
     uint src_width;
     uint src_height;

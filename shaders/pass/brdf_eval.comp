@@ -1,8 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Tabulates f(wi, wo) for a list of (wi, wo, material) queries in the local frame:
-// what `burnish brdf eval --device gpu` runs, and how the GLSL BRDFs are checked
-// against their f64 references.
+// Tabulates f(wi, wo) and the sampling pdf(wo, wi) for a list of (wi, wo, material)
+// queries in the local frame: what `burnish brdf eval --device gpu` runs, and how the
+// GLSL BRDFs are checked against their f64 references. Output: vec4(f.rgb, pdf).
 
 #include "../include/brdf.glsl"
 
@@ -25,5 +25,5 @@ void main() {
     GpuEvalQuery q = queries[i];
     // The CPU validates material ids; this clamp only keeps a bad id from faulting.
     GpuMaterial m = materials[min(q.material, pc.material_count - 1u)];
-    results[i] = vec4(brdf_eval(m, q.wi.xyz, q.wo.xyz), 0.0);
+    results[i] = vec4(brdf_eval(m, q.wi.xyz, q.wo.xyz), brdf_pdf(m, q.wo.xyz, q.wi.xyz));
 }

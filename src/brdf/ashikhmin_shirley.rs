@@ -16,9 +16,7 @@ use std::f64::consts::{FRAC_1_PI, PI, TAU};
 use glam::{DVec2, DVec3};
 
 use super::math::{lobe, pow5, schlick, DEN_MIN, HH_MIN};
-use super::warp::{
-    cosine_hemisphere, cosine_pdf, finish, pick, power_cos, reflect, spec_probability,
-};
+use super::warp::*;
 use super::{Params, Sample};
 
 /// Ashikhmin–Shirley (reciprocal: symmetric in cos θi, cos θo and h·wi = h·wo).
@@ -62,7 +60,7 @@ pub fn spec_prob(p: &Params, wo: DVec3) -> f64 {
 /// the diffuse term (probability 1 − [`spec_prob`]). h·wo ≤ 0 or wi below the horizon
 /// fails.
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_prob(p, wo));
+    let (spec, ux, cx) = pick(u.x, spec_prob(p, wo));
     let wi = if spec {
         let (s, c) = (TAU * ux).sin_cos();
         let (x, y) = ((p.nv + 1.0).sqrt() * c, (p.nu + 1.0).sqrt() * s);
@@ -72,7 +70,7 @@ pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
         let (ct, st) = power_cos(u.y, e);
         reflect(wo, DVec3::new(st * cp, st * sp, ct))?
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }

@@ -16,7 +16,7 @@ use std::f64::consts::{FRAC_1_PI, PI};
 use glam::{DVec2, DVec3};
 
 use super::math::{lobe, DEN_MIN};
-use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, spec_probability};
+use super::warp::{cosine_hemisphere_c, cosine_pdf, finish, pick, spec_probability};
 use super::{Params, Sample};
 
 /// Banks / Heidrich–Seidel (specular part reciprocal, diffuse part not).
@@ -100,11 +100,12 @@ fn cone(p: &Params, wo: DVec3) -> Cone {
 /// mixture's pdf is positive wherever f cos θi is, and E\[weight\] = ∫ f cos θi dωi.
 /// The lobe never loses mass below the horizon.
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let (spec, ux, cx) = pick(u.x, spec_probability(p.kd, p.ks));
     let wi = if spec {
         let k = cone(p, wo);
         let v = k.f_lo + ux * k.z;
-        let w = k.g_hi + (1.0 - ux) * k.z;
+        // 1 − u' is the complement from pick (u' may be within rounding of 1).
+        let w = k.g_hi + cx * k.z;
         let d = (k.s * (v.ln() - w.ln())).clamp(-k.theta, PI - k.theta);
         let (sd, cd) = d.sin_cos();
         // cos θ, sin θ of θ = θ* + δ, with cos θ* = −c, sin θ* = √(1 − c²).
@@ -114,7 +115,7 @@ pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
         let spsi = 2.0 * (u.y * (1.0 - u.y)).sqrt();
         DVec3::new(a, st * cpsi, st * spsi)
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }
@@ -129,7 +130,9 @@ pub fn pdf(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
         let k = cone(p, wo);
         // Clamp: |wi·t| may exceed 1 for non-unit inputs.
         let a = wi.x.clamp(-1.0, 1.0);
-        let sa2 = 1.0 - a * a;
+        // sin²θ = 1 − (wi·t)² as wi.y² + wi.z² (equal for unit wi): 1 − a² cancels
+        // near wi = ±t, where the 1/sin²θ factor is largest.
+        let sa2 = wi.y * wi.y + wi.z * wi.z;
         let sa = sa2.sqrt();
         let d = (-(sa * k.c + a * k.sc)).atan2(sa * k.sc - a * k.c);
         let e = (-d.abs() / k.s).exp();

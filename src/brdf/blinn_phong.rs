@@ -9,9 +9,7 @@ use std::f64::consts::{FRAC_1_PI, TAU};
 use glam::{DVec2, DVec3};
 
 use super::math::{lobe, HH_MIN};
-use super::warp::{
-    around, cosine_hemisphere, cosine_pdf, finish, pick, power_cos, reflect, spec_probability,
-};
+use super::warp::*;
 use super::{Params, Sample};
 
 /// Normalized Blinn-Phong (reciprocal).
@@ -34,12 +32,12 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
 /// reflection of wo about h and pdf(wi) = p_h/(4 h·wo). h·wo ≤ 0 or wi below the horizon
 /// fails.
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let (spec, ux, cx) = pick(u.x, spec_probability(p.kd, p.ks));
     let wi = if spec {
-        let (c, s) = power_cos(ux, p.n);
+        let (c, s) = power_cos_c(ux, cx, p.n);
         reflect(wo, around(DVec3::Z, c, s, TAU * u.y))?
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }

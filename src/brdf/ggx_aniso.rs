@@ -17,7 +17,7 @@ use std::f64::consts::{FRAC_1_PI, PI, TAU};
 use glam::{DVec2, DVec3};
 
 use super::math::{clamp_alpha, schlick, DEN_MIN, HH_MIN};
-use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, reflect, spec_probability};
+use super::warp::{cosine_hemisphere_c, cosine_pdf, finish, pick, reflect, spec_probability};
 use super::{Params, Sample};
 
 /// Anisotropic GGX (reciprocal).
@@ -57,7 +57,7 @@ pub fn spec_prob(p: &Params, wo: DVec3) -> f64 {
 /// = D(h)/(2 (cos θo + Λo)) with Λo = √((αx wo.x)² + (αy wo.y)² + cos²θo) (as in V).
 /// Mixed with cosine sampling (probability 1 − [`spec_prob`]); wi below the horizon fails.
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_prob(p, wo));
+    let (spec, ux, cx) = pick(u.x, spec_prob(p, wo));
     let wi = if spec {
         let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
         let vh = DVec3::new(ax * wo.x, ay * wo.y, wo.z).normalize();
@@ -73,12 +73,22 @@ pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
         let (sp, cp) = (TAU * u.y).sin_cos();
         let p1 = r * cp;
         let s = 0.5 * (1.0 + vh.z);
-        let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * sp;
-        let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
+        let q = (1.0 - p1 * p1).max(0.0).sqrt();
+        let p2 = (1.0 - s) * q + s * r * sp;
+        // 1 − p1² − p2² = q² − p2² = s (q − r sin φ)(q + p2), with
+        // q − r sin φ = (1 − r²)/(q + r sin φ) for sin φ > 0 and 1 − r² = the complement
+        // cx: the direct form cancels at the disk's rim, which small α magnifies.
+        let d = if sp > 0.0 {
+            cx / (q + r * sp)
+        } else {
+            q - r * sp
+        };
+        let nz = (s * d * (q + p2)).max(0.0).sqrt();
+        let nh = p1 * t1 + p2 * t2 + nz * vh;
         let h = DVec3::new(ax * nh.x, ay * nh.y, nh.z.max(0.0)).normalize();
         reflect(wo, h)?
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }

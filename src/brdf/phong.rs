@@ -14,9 +14,7 @@ use std::f64::consts::{FRAC_1_PI, TAU};
 use glam::{DVec2, DVec3};
 
 use super::math::lobe;
-use super::warp::{
-    around, cosine_hemisphere, cosine_pdf, finish, pick, power_cos, spec_probability,
-};
+use super::warp::*;
 use super::{Params, Sample};
 
 /// Normalized Phong (reciprocal: |r(wi) − wo| = |r(wo) − wi|).
@@ -44,13 +42,13 @@ pub fn spec_prob(p: &Params) -> f64 {
 /// cos α = u^(1/(n+1)), φ = 2π u₂ about r ([`power_cos`]); lobe directions below the
 /// horizon fail.
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_prob(p));
+    let (spec, ux, cx) = pick(u.x, spec_prob(p));
     let wi = if spec {
         let r = DVec3::new(-wo.x, -wo.y, wo.z);
-        let (c, s) = power_cos(ux, p.n);
+        let (c, s) = power_cos_c(ux, cx, p.n);
         around(r, c, s, TAU * u.y)
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }

@@ -12,7 +12,7 @@ use std::f64::consts::{FRAC_1_PI, PI, TAU};
 use glam::{DVec2, DVec3};
 
 use super::math::{clamp_alpha, ward_exp, DEN_MIN};
-use super::warp::{cosine_hemisphere, cosine_pdf, finish, pick, reflect, spec_probability};
+use super::warp::{cosine_hemisphere_c, cosine_pdf, finish, ln_c, pick, reflect, spec_probability};
 use super::{Params, Sample};
 
 /// Ward 1992 (reciprocal).
@@ -31,10 +31,10 @@ pub fn eval(p: &Params, wi: DVec3, wo: DVec3) -> DVec3 {
 /// atan: the slope is an anisotropic Gaussian), with density
 /// p_h = exp(−tan²θh (cos²φh/αx² + sin²φh/αy²))/(π αx αy cos³θh); wi reflects wo about h,
 /// pdf(wi) = p_h/(4 h·wo). h·wo ≤ 0 or wi below the horizon fails.
-pub(crate) fn sample_half(p: &Params, wo: DVec3, u: DVec2) -> Option<DVec3> {
+pub(crate) fn sample_half(p: &Params, wo: DVec3, u1: f64, c1: f64, u2: f64) -> Option<DVec3> {
     let (ax, ay) = (clamp_alpha(p.alpha_x), clamp_alpha(p.alpha_y));
-    let r = (-u.x.ln()).sqrt();
-    let (s, c) = (TAU * u.y).sin_cos();
+    let r = (-ln_c(u1, c1)).sqrt();
+    let (s, c) = (TAU * u2).sin_cos();
     let h = DVec3::new(ax * r * c, ay * r * s, 1.0).normalize();
     reflect(wo, h)
 }
@@ -52,11 +52,11 @@ pub(crate) fn pdf_half(p: &Params, wo: DVec3, wi: DVec3) -> f64 {
 /// Mixture of cosine sampling (probability 1 − p_s) and Walter's half-vector sampling
 /// (p_s = mean ks/(mean kd + mean ks), [`spec_probability`]).
 pub fn sample(p: &Params, wo: DVec3, u: DVec2) -> Option<Sample> {
-    let (spec, ux) = pick(u.x, spec_probability(p.kd, p.ks));
+    let (spec, ux, cx) = pick(u.x, spec_probability(p.kd, p.ks));
     let wi = if spec {
-        sample_half(p, wo, DVec2::new(ux, u.y))?
+        sample_half(p, wo, ux, cx, u.y)?
     } else {
-        cosine_hemisphere(DVec2::new(ux, u.y))
+        cosine_hemisphere_c(ux, cx, u.y)
     };
     finish(wi, pdf(p, wo, wi), |wi| eval(p, wi, wo))
 }

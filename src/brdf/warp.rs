@@ -14,9 +14,24 @@ use crate::sampling::{U_MAX, U_MIN};
 /// wi = (r cos φ, r sin φ, √(1 − u₁)); pdf cos θ/π. `1 − u₁` is exact for the
 /// f32 grid of [`crate::sampling::sequence`], so z is accurate at grazing too.
 pub fn cosine_hemisphere(u: DVec2) -> DVec3 {
-    let r = u.x.sqrt();
-    let (s, c) = (TAU * u.y).sin_cos();
-    DVec3::new(r * c, r * s, (1.0 - u.x).max(0.0).sqrt())
+    cosine_hemisphere_c(u.x, 1.0 - u.x, u.y)
+}
+
+/// [`cosine_hemisphere`] given u₁, its complement c₁ = 1 − u₁ (computed accurately by
+/// the caller, see [`pick`]) and u₂: z = √c₁.
+pub fn cosine_hemisphere_c(u1: f64, c1: f64, u2: f64) -> DVec3 {
+    let r = u1.sqrt();
+    let (s, c) = (TAU * u2).sin_cos();
+    DVec3::new(r * c, r * s, c1.max(0.0).sqrt())
+}
+
+/// ln u given u and its complement c = 1 − u, accurate for u near 1 (ln(1 − c)).
+pub fn ln_c(u: f64, c: f64) -> f64 {
+    if u > 0.5 {
+        (-c).ln_1p()
+    } else {
+        u.ln()
+    }
 }
 
 /// The cosine-weighted hemisphere pdf, cos θ/π (0 below the horizon).
@@ -29,7 +44,12 @@ pub fn cosine_pdf(wi: DVec3) -> f64 {
 /// y = 1 − cos α = −expm1(ln u/(e+1)) so that sin α = √(y(2 − y)) stays accurate for
 /// e up to 10⁶ (where 1 − cos² α would cancel completely in f32).
 pub fn power_cos(u: f64, e: f64) -> (f64, f64) {
-    let y = -(u.ln() / (e + 1.0)).exp_m1();
+    power_cos_c(u, 1.0 - u, e)
+}
+
+/// [`power_cos`] given u and its complement c = 1 − u (see [`pick`]).
+pub fn power_cos_c(u: f64, c: f64, e: f64) -> (f64, f64) {
+    let y = -(ln_c(u, c) / (e + 1.0)).exp_m1();
     let y = y.clamp(0.0, 1.0);
     (1.0 - y, (y * (2.0 - y)).sqrt())
 }
@@ -72,14 +92,18 @@ pub fn spec_probability(wd: DVec3, ws: DVec3) -> f64 {
     }
 }
 
-/// Picks a lobe with u: `(true, u')` for the specular lobe when u < p, `(false, u')`
-/// otherwise, with u' the remapped number, kept in [U_MIN, U_MAX] (the division may
-/// round onto 0 or 1).
-pub fn pick(u: f64, p: f64) -> (bool, f64) {
+/// Picks a lobe with u: `(true, u', c')` for the specular lobe when u < p,
+/// `(false, u', c')` otherwise, with u' the remapped number and c' = 1 − u' its
+/// complement, formed directly ((p − u)/p, (1 − u)/(1 − p)) because u' may lie within
+/// rounding of 1, where 1 − u' would keep no digits (and the samplers' inverse CDFs
+/// amplify them: cos θ = √c' at grazing, the logistic's tail, the GGX disk's rim).
+/// Both are kept in [U_MIN, U_MAX] (the divisions may round onto 0 or 1).
+pub fn pick(u: f64, p: f64) -> (bool, f64, f64) {
+    let k = |x: f64| x.clamp(U_MIN, U_MAX);
     if u < p {
-        (true, (u / p).clamp(U_MIN, U_MAX))
+        (true, k(u / p), k((p - u) / p))
     } else {
-        (false, ((u - p) / (1.0 - p)).clamp(U_MIN, U_MAX))
+        (false, k((u - p) / (1.0 - p)), k((1.0 - u) / (1.0 - p)))
     }
 }
 

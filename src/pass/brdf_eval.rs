@@ -1,5 +1,6 @@
-//! BRDF tabulation on the GPU (`shaders/pass/brdf_eval.comp`): f(wi, wo) for a list
-//! of local-frame direction pairs, each with its own material.
+//! BRDF tabulation on the GPU (`shaders/pass/brdf_eval.comp`): f(wi, wo) and the
+//! sampling pdf(wo, wi) for a list of local-frame direction pairs, each with its own
+//! material.
 
 use super::load_pipeline;
 use crate::brdf::Material;
@@ -51,6 +52,21 @@ impl BrdfEvalPass {
         queries: &[EvalQuery],
         materials: &[Material],
     ) -> Result<Vec<[f32; 3]>> {
+        Ok(self
+            .eval_with_pdf(ctx, queries, materials)?
+            .into_iter()
+            .map(|v| [v[0], v[1], v[2]])
+            .collect())
+    }
+
+    /// Evaluates every query; returns (f.rgb, pdf(wo, wi)) per query, the pdf being the
+    /// solid-angle density of the material's importance sampler.
+    pub fn eval_with_pdf(
+        &self,
+        ctx: &Context,
+        queries: &[EvalQuery],
+        materials: &[Material],
+    ) -> Result<Vec<[f32; 4]>> {
         if queries.is_empty() {
             return Ok(Vec::new());
         }
@@ -86,7 +102,7 @@ impl BrdfEvalPass {
         queries: &[EvalQuery],
         materials: &Buffer,
         material_count: u32,
-        results: &mut Vec<[f32; 3]>,
+        results: &mut Vec<[f32; 4]>,
     ) -> Result<()> {
         let gpu_queries: Vec<GpuEvalQuery> = queries
             .iter()
@@ -129,12 +145,7 @@ impl BrdfEvalPass {
             .and_then(|_| out.read::<[f32; 4]>());
         out.destroy(ctx);
         qbuf.destroy(ctx);
-        results.extend(
-            read?
-                .into_iter()
-                .take(queries.len())
-                .map(|v| [v[0], v[1], v[2]]),
-        );
+        results.extend(read?.into_iter().take(queries.len()));
         Ok(())
     }
 

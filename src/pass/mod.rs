@@ -3,6 +3,7 @@
 //! G-buffer came from.
 
 pub mod brdf_eval;
+pub mod brdf_sample;
 pub mod direct;
 
 use crate::brdf::Material;

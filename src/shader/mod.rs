@@ -17,6 +17,7 @@ pub use compile::{compile, Variant};
 /// build of its default variant in `spirv/<stem>.spv`.
 pub const PASSES: &[&str] = &[
     "pass/brdf_eval.comp",
+    "pass/brdf_sample.comp",
     "pass/direct.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
