@@ -230,6 +230,45 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// Push constants of `shaders/pass/env_prefilter.comp`: one level of the GGX-prefiltered
+    /// radiance chain ([`crate::env::prefilter`]) from the source environment map.
+    GpuPrefilterParams {
+        /// Level-0 width of the source map.
+        src_width: u32 => "uint",
+        /// Level-0 height of the source map.
+        src_height: u32 => "uint",
+        /// Mip levels of the source map.
+        src_levels: u32 => "uint",
+        /// Width of the level being written.
+        dst_width: u32 => "uint",
+        /// Height of the level being written.
+        dst_height: u32 => "uint",
+        /// GGX importance samples per texel.
+        samples: u32 => "uint",
+        /// GGX α of this level (0: a plain resampling of the source).
+        alpha: f32 => "float",
+        /// Padding.
+        pad0: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// Push constants of `shaders/pass/env_prefiltered.comp` (split-sum environment lighting).
+    GpuPrefilteredParams {
+        /// Viewer, as in [`GpuView::eye`].
+        eye: [f32; 4] => "vec4",
+        /// Image width in pixels.
+        width: u32 => "uint",
+        /// Image height in pixels.
+        height: u32 => "uint",
+        /// Number of materials in the material table.
+        material_count: u32 => "uint",
+        /// Levels of the prefiltered radiance chain.
+        levels: u32 => "uint",
+    }
+}
+
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 
@@ -260,6 +299,8 @@ pub fn glsl_layout() -> String {
         GpuSampleQuery::GLSL,
         GpuEnvDownsample::GLSL,
         GpuEnvTableHeader::GLSL,
+        GpuPrefilterParams::GLSL,
+        GpuPrefilteredParams::GLSL,
     ] {
         s.push_str(decl);
         s.push('\n');

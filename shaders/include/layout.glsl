@@ -97,4 +97,23 @@ struct GpuEnvTableHeader {
     uint pad0;
 };
 
+struct GpuPrefilterParams {
+    uint src_width;
+    uint src_height;
+    uint src_levels;
+    uint dst_width;
+    uint dst_height;
+    uint samples;
+    float alpha;
+    uint pad0;
+};
+
+struct GpuPrefilteredParams {
+    vec4 eye;
+    uint width;
+    uint height;
+    uint material_count;
+    uint levels;
+};
+
 #endif // BURNISH_INCLUDE_LAYOUT_GLSL

@@ -23,6 +23,7 @@
 //! Y = 0.2126 R + 0.7152 G + 0.0722 B ([`luminance`]).
 
 pub mod gpu;
+pub mod prefilter;
 pub mod sampling;
 
 use std::f64::consts::PI;

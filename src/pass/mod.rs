@@ -5,6 +5,7 @@
 pub mod brdf_eval;
 pub mod brdf_sample;
 pub mod direct;
+pub mod prefiltered;
 
 use crate::brdf::Material;
 use crate::gpu::{GpuLight, GpuMaterial};

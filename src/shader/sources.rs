@@ -33,6 +33,8 @@ shader_table!(
     "pass/brdf_eval.comp",
     "pass/brdf_sample.comp",
     "pass/direct.comp",
+    "pass/env_prefilter.comp",
+    "pass/env_prefiltered.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
     "pass/env_sample_test.comp",

@@ -1,0 +1,136 @@
+//! The `prefiltered` environment-lighting strategy: split-sum image-based lighting
+//! (Karis 2013; Filament; the Khronos glTF sample viewer) from a [`Prefiltered`]
+//! (`shaders/pass/env_prefiltered.comp`). One lookup per lobe, no noise, biased on
+//! purpose: the lobe is assumed isotropic with N = V = R when prefiltering, the
+//! Fresnel–masking term comes from a table, anisotropy is a bent normal, and every
+//! BRDF is replaced by an equivalent GGX lobe. It returns the full reflected radiance:
+//!
+//! * specular = prefiltered(R, α)·(F0·A + B)·scale, R = reflect(−v, bent normal), read at
+//!   lod = √α·(levels − 1), (A, B) = DFG(n·v, √α);
+//! * diffuse = kd′·E(n)/π with E the SH9 irradiance (clamped at 0).
+//!
+//! # The mapping to an equivalent GGX lobe
+//!
+//! | BRDF | α | anisotropy | F0 (F90) | scale | kd′ |
+//! |---|---|---|---|---|---|
+//! | Lambert | – | – | – | 0 | kd |
+//! | Blinn-Phong | √(2/(n+2)) | 0 | 1 (1) | ks | kd |
+//! | Phong | √(2/(4n+2)) | 0 | 1 (1) | ks | kd |
+//! | Banks | √(2/(4n+2)) | 0 | 1 (1) | ks·2/(n+2) | kd·8/(3π) |
+//! | Ward, Ward–GMD | (αx+αy)/2 | (αx−αy)/(αx+αy) | 1 (1) | ks | kd |
+//! | Ashikhmin–Shirley | from αu = √(2/(nu+2)), αv = √(2/(nv+2)) as Ward | as Ward | rs (1) | 1 | rd(1−rs)·g(n·v) |
+//! | GGX | (αx+αy)/2 | (αx−αy)/(αx+αy) | f0 (1) | 1 | kd |
+//!
+//! * Blinn-Phong's exponent maps to a Beckmann-like α = √(2/(n+2)) (Walter et al. 2007),
+//!   used as GGX's. Phong's lobe is around R, whose angle to wi is about twice the
+//!   half-vector's angle to n, so Phong n is Blinn-Phong 4n.
+//! * Models without Fresnel (Phong, Blinn-Phong, Banks, Ward) take F0 = F90 = 1: the
+//!   factor is A + B, the GGX directional albedo, times ks, so a white furnace returns
+//!   about ks·(A + B) ≤ ks for the lobe (plus kd).
+//! * Banks is a fibre model; its lobe is treated as Phong's with the same n, but its
+//!   specular term ks·lobe/π is unnormalized, so its energy is Phong's times 2/(n+2); its
+//!   diffuse kd·sin(wi, t)/π has sin(wi, t) replaced by its cosine-weighted hemispherical
+//!   mean 8/(3π) (for a tangent in the surface).
+//! * Ashikhmin–Shirley: its diffuse term rd(1−rs)(28/23π)g(wi)g(wo),
+//!   g(w) = 1 − (1 − w·n/2)⁵, has directional albedo exactly rd(1−rs)·g(wo) under uniform
+//!   light (g(wi) integrates to 23/28 against cos θ/π), used as kd′; its specular has
+//!   Schlick's Fresnel with rs.
+//! * Anisotropy (Filament's parametrization, αt = α(1+a), αb = α(1−a)): the reflection
+//!   normal is bent (Filament `getReflectedVector`): d = b if a ≥ 0 else t,
+//!   anisotropicTangent = d × v, anisotropicNormal = anisotropicTangent × d,
+//!   bentNormal = normalize(mix(n, anisotropicNormal, |a|·saturate(5√α))).
+//!
+//! Bindings: 0–5 as in `shaders/include/shading.glsl`, then the radiance chain (6) and
+//! its sampler (7), the DFG table (8) and its sampler (9), the SH9 buffer (10).
+
+use crate::env::prefilter::Prefiltered;
+use crate::gbuffer::GBuffer;
+use crate::gpu::GpuPrefilteredParams;
+use crate::pass::{groups_2d, load_pipeline, SceneTables};
+use crate::shader::Variant;
+use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
+use crate::Result;
+
+/// The pass's shader file.
+pub const SHADER: &str = "pass/env_prefiltered.comp";
+
+const BINDINGS: [BindingKind; 11] = [
+    BindingKind::StorageImage,  // G-buffer position
+    BindingKind::StorageImage,  // normal
+    BindingKind::StorageImage,  // tangent
+    BindingKind::StorageImage,  // material id
+    BindingKind::StorageImage,  // output radiance
+    BindingKind::StorageBuffer, // materials
+    BindingKind::SampledImage,  // prefiltered radiance chain
+    BindingKind::Sampler,       // its sampler
+    BindingKind::SampledImage,  // DFG table
+    BindingKind::Sampler,       // its sampler
+    BindingKind::StorageBuffer, // SH9 irradiance
+];
+
+/// The split-sum pipeline.
+pub struct PrefilteredPass {
+    pipeline: ComputePipeline,
+}
+
+impl PrefilteredPass {
+    /// Compiles the pass.
+    pub fn new(ctx: &Context) -> Result<PrefilteredPass> {
+        let push = std::mem::size_of::<GpuPrefilteredParams>() as u32;
+        let pipeline = load_pipeline(ctx, SHADER, &Variant::default(), &BINDINGS, push)?;
+        Ok(PrefilteredPass { pipeline })
+    }
+
+    /// Time it took the driver to create the pipeline.
+    pub fn creation_time(&self) -> std::time::Duration {
+        self.pipeline.creation_time()
+    }
+
+    /// Records the pass: writes the reflected radiance of `prefiltered`'s environment
+    /// for every pixel of `gbuffer` into `output`. `eye` is [`crate::gpu::GpuView::eye`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        material_count: u32,
+        eye: [f32; 4],
+        prefiltered: &Prefiltered,
+        output: &Image,
+    ) -> Result<()> {
+        let params = GpuPrefilteredParams {
+            eye,
+            width: gbuffer.width(),
+            height: gbuffer.height(),
+            material_count,
+            levels: prefiltered.levels,
+        };
+        let bindings = [
+            Binding::Image(&gbuffer.position),
+            Binding::Image(&gbuffer.normal),
+            Binding::Image(&gbuffer.tangent),
+            Binding::Image(&gbuffer.material),
+            Binding::Image(output),
+            Binding::Buffer(&tables.materials),
+            Binding::SampledImage(&prefiltered.radiance),
+            Binding::Sampler(&prefiltered.radiance_sampler),
+            Binding::SampledImage(&prefiltered.dfg),
+            Binding::Sampler(&prefiltered.dfg_sampler),
+            Binding::Buffer(&prefiltered.irradiance),
+        ];
+        self.pipeline.dispatch(
+            ctx,
+            cmd,
+            &bindings,
+            bytemuck::bytes_of(&params),
+            groups_2d(gbuffer.width(), gbuffer.height()),
+        )
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+    }
+}

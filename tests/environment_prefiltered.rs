@@ -1,0 +1,354 @@
+//! The `prefiltered` strategy (split-sum) on lavapipe: its tables against f64
+//! integrations, white furnaces, and robustness on a sun map. The strategy is biased
+//! on purpose; the furnace prints how far each BRDF's equivalent GGX lobe lands from
+//! the f64 directional albedo.
+
+mod common;
+
+use burnish::brdf::frame::Frame;
+use burnish::brdf::{BrdfKind, Material};
+use burnish::env::prefilter::{self, Irradiance, Prefiltered};
+use burnish::env::{EnvMap, GpuEnvMap};
+use burnish::gbuffer::{CpuGBuffer, GBuffer};
+use burnish::pass::prefiltered::PrefilteredPass;
+use burnish::pass::SceneTables;
+use burnish::vk::{raw, Context, Image};
+use common::Gpu;
+use glam::{DVec2, DVec3, DVec4};
+
+/// Directional albedo ∫ f cos θi dωi in f64: importance sampling on a 256×256
+/// stratified grid of u (cell centres).
+fn albedo(m: &Material, wo: DVec3) -> DVec3 {
+    albedo_k(m, wo, 256)
+}
+
+/// [`albedo`] on a k×k grid.
+fn albedo_k(m: &Material, wo: DVec3, k: usize) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    for i in 0..k {
+        for j in 0..k {
+            let u = DVec2::new((i as f64 + 0.5) / k as f64, (j as f64 + 0.5) / k as f64);
+            if let Some(s) = m.sample(wo, u) {
+                sum += s.weight;
+            }
+        }
+    }
+    sum / (k * k) as f64
+}
+
+/// A G-buffer of `count` pixels in one row, orthographic view from +Z (eye = (0, 0, 1,
+/// 0)), pixel i with a normal tilted by θi from +Z, θ spanning [0°, 85°] at varied
+/// azimuths, and a tangent ⟂ n. Returns the G-buffer and each pixel's local wo.
+fn tilted_gbuffer(count: u32, material: u32) -> (CpuGBuffer, Vec<DVec3>) {
+    let mut g = CpuGBuffer::background(count, 1);
+    let mut wos = Vec::new();
+    for i in 0..count as usize {
+        let theta = 85f64.to_radians() * i as f64 / (count - 1) as f64;
+        let phi = 2.399963 * i as f64;
+        let n = DVec3::new(
+            theta.sin() * phi.cos(),
+            theta.sin() * phi.sin(),
+            theta.cos(),
+        );
+        let t = n.any_orthonormal_vector();
+        g.position[i] = [0.0, 0.0, 0.0, 1.0];
+        g.normal[i] = [n.x as f32, n.y as f32, n.z as f32, 0.0];
+        g.tangent[i] = [t.x as f32, t.y as f32, t.z as f32, 1.0];
+        g.material[i] = material;
+        let f = Frame::new(
+            DVec3::new(n.x as f32 as f64, n.y as f32 as f64, n.z as f32 as f64),
+            DVec4::new(t.x as f32 as f64, t.y as f32 as f64, t.z as f32 as f64, 1.0),
+        )
+        .unwrap();
+        wos.push(f.to_local(DVec3::Z));
+    }
+    (g, wos)
+}
+
+/// Runs the pass over `cpu` with `materials`; returns the output texels.
+fn shade(
+    ctx: &Context,
+    pass: &PrefilteredPass,
+    pre: &Prefiltered,
+    materials: &[Material],
+    cpu: &CpuGBuffer,
+) -> Vec<[f32; 4]> {
+    let gbuffer = GBuffer::new(ctx, cpu.width, cpu.height).unwrap();
+    gbuffer.upload(ctx, cpu).unwrap();
+    let tables = SceneTables::new(ctx, materials, &[]).unwrap();
+    let out = Image::new_2d(
+        ctx,
+        cpu.width,
+        cpu.height,
+        raw::Format::R32G32B32A32_SFLOAT,
+        "prefiltered out",
+    )
+    .unwrap();
+    ctx.one_shot("prefiltered test", |cmd| {
+        pass.record(
+            ctx,
+            cmd,
+            &gbuffer,
+            &tables,
+            materials.len() as u32,
+            [0.0, 0.0, 1.0, 0.0],
+            pre,
+            &out,
+        )
+    })
+    .unwrap();
+    let px: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&out.download(ctx).unwrap());
+    out.destroy(ctx);
+    tables.destroy(ctx);
+    gbuffer.destroy(ctx);
+    px
+}
+
+#[test]
+fn sh9_irradiance_of_a_constant_map_is_pi_l() {
+    let l = [0.7f32, 0.5, 0.3];
+    for (w, h) in [(64, 32), (37, 19), (256, 128)] {
+        let map = EnvMap::constant(l, w, h).unwrap();
+        let sh = Irradiance::from_map(&map);
+        for n in [
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::X,
+            DVec3::new(0.3, -0.5, 0.8).normalize(),
+            DVec3::new(-0.9, 0.1, -0.2).normalize(),
+        ] {
+            let e = sh.eval(n);
+            for c in 0..3 {
+                let want = std::f64::consts::PI * l[c] as f64;
+                assert!(
+                    (e[c] - want).abs() <= 1e-5 * want,
+                    "{w}x{h} n={n}: E = {} want {want}",
+                    e[c]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn sh9_irradiance_of_a_half_lit_sky_matches_the_exact_integral() {
+    // Upper hemisphere radiance 1, lower 0: E(n) = π (1 + n.y) / 2 exactly, which is
+    // band-limited to l ≤ 1 (SH9 holds it exactly, up to the projection of the map).
+    let (w, h) = (128u32, 64u32);
+    let texels = (0..w * h)
+        .map(|i| if i / w < h / 2 { [1.0; 3] } else { [0.0; 3] })
+        .collect();
+    let (map, _) = EnvMap::from_texels(w, h, texels).unwrap();
+    let sh = Irradiance::from_map(&map);
+    for n in [DVec3::Y, DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize()] {
+        let want = std::f64::consts::PI * 0.5 * (1.0 + n.y);
+        let got = sh.eval(n).x;
+        assert!((got - want).abs() < 1e-9, "n={n}: {got} vs {want}");
+    }
+}
+
+#[test]
+fn dfg_table_matches_f64_albedo_integration() {
+    let gpu = Gpu::new();
+    let map = EnvMap::constant([1.0; 3], 32, 16).unwrap();
+    let env = GpuEnvMap::upload(&gpu, &map).unwrap();
+    let pre = Prefiltered::build(&gpu, &env, &map).unwrap();
+    let table = pre.download_dfg(&gpu).unwrap();
+    assert_eq!(table, prefilter::dfg_table(), "uploaded table");
+    let k = prefilter::DFG_SIZE as usize;
+    let mut worst = 0.0f64;
+    // (n·v texel, roughness texel): grazing to normal view, smooth to rough.
+    for (i, j) in [
+        (2, 40),
+        (10, 20),
+        (32, 32),
+        (63, 63),
+        (50, 12),
+        (20, 55),
+        (5, 63),
+    ] {
+        let nv = (i as f64 + 0.5) / k as f64;
+        let r = (j as f64 + 0.5) / k as f64;
+        let wo = DVec3::new((1.0 - nv * nv).sqrt(), 0.0, nv);
+        let mut m = Material::new(BrdfKind::GgxAniso);
+        m.params.kd = DVec3::ZERO;
+        (m.params.alpha_x, m.params.alpha_y) = (r * r, r * r);
+        m.params.f0 = DVec3::ONE;
+        let a_plus_b = albedo_k(&m, wo, 1024).x;
+        m.params.f0 = DVec3::ZERO;
+        let b = albedo_k(&m, wo, 1024).x;
+        let t = table[j * k + i];
+        let err = (t[0] as f64 - (a_plus_b - b))
+            .abs()
+            .max((t[1] as f64 - b).abs());
+        println!(
+            "n.v {nv:.3} r {r:.3}: A {:.5} B {:.5} vs f64 {:.5} {:.5}",
+            t[0],
+            t[1],
+            a_plus_b - b,
+            b
+        );
+        worst = worst.max(err);
+    }
+    println!("DFG worst absolute error {worst:.2e}");
+    assert!(worst <= 1e-3, "DFG error {worst:e}");
+    pre.destroy(&gpu);
+    env.destroy(&gpu);
+}
+
+#[test]
+fn prefiltered_chain_of_a_constant_map_is_constant() {
+    let gpu = Gpu::new();
+    let l = [0.7f32, 0.5, 0.3];
+    let map = EnvMap::constant(l, 64, 32).unwrap();
+    let env = GpuEnvMap::upload(&gpu, &map).unwrap();
+    let pre = Prefiltered::build(&gpu, &env, &map).unwrap();
+    assert_eq!(pre.levels, prefilter::LEVELS);
+    for level in 0..pre.levels {
+        let texels = pre.download_level(&gpu, level).unwrap();
+        let worst = texels
+            .iter()
+            .flat_map(|t| (0..3).map(move |c| ((t[c] - l[c]) / l[c]).abs()))
+            .fold(0.0f32, f32::max);
+        println!("level {level}: worst relative deviation {worst:.2e}");
+        assert!(worst <= 1e-5, "level {level}: {worst:e}");
+    }
+    pre.destroy(&gpu);
+    env.destroy(&gpu);
+}
+
+/// Every BRDF kind once, energy-conserving, as in tests/environment.rs.
+fn furnace_materials() -> Vec<Material> {
+    let mut out = Vec::new();
+    let mut m = Material::new(BrdfKind::Lambert);
+    m.params.kd = DVec3::splat(0.8);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::GgxAniso);
+    (m.params.kd, m.params.f0) = (DVec3::ZERO, DVec3::new(0.9, 0.6, 0.3));
+    (m.params.alpha_x, m.params.alpha_y) = (0.3, 0.3);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::GgxAniso);
+    (m.params.kd, m.params.f0) = (DVec3::splat(0.1), DVec3::splat(0.8));
+    (m.params.alpha_x, m.params.alpha_y) = (0.05, 0.05);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::GgxAniso);
+    (m.params.kd, m.params.f0) = (DVec3::splat(0.1), DVec3::splat(0.8));
+    (m.params.alpha_x, m.params.alpha_y) = (0.3, 0.5);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::Phong);
+    (m.params.kd, m.params.ks, m.params.n) = (DVec3::splat(0.3), DVec3::splat(0.6), 20.0);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::BlinnPhong);
+    (m.params.kd, m.params.ks, m.params.n) = (DVec3::splat(0.3), DVec3::splat(0.6), 50.0);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::Banks);
+    (m.params.kd, m.params.ks, m.params.n) = (DVec3::splat(0.3), DVec3::splat(0.6), 20.0);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::Ward);
+    (m.params.kd, m.params.ks) = (DVec3::splat(0.2), DVec3::splat(0.7));
+    (m.params.alpha_x, m.params.alpha_y) = (0.25, 0.45);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::WardGmd);
+    (m.params.kd, m.params.ks) = (DVec3::splat(0.2), DVec3::splat(0.7));
+    (m.params.alpha_x, m.params.alpha_y) = (0.25, 0.45);
+    out.push(m);
+    let mut m = Material::new(BrdfKind::AshikhminShirley);
+    (m.params.rd, m.params.rs, m.params.nu, m.params.nv) =
+        (DVec3::splat(0.3), DVec3::splat(0.4), 10.0, 40.0);
+    out.push(m);
+    out
+}
+
+#[test]
+fn white_furnace_lambert_is_kd_and_ggx_is_its_albedo() {
+    let gpu = Gpu::new();
+    let map = EnvMap::constant([1.0; 3], 64, 32).unwrap();
+    let env = GpuEnvMap::upload(&gpu, &map).unwrap();
+    let pre = Prefiltered::build(&gpu, &env, &map).unwrap();
+    let pass = PrefilteredPass::new(&gpu).unwrap();
+    let materials = furnace_materials();
+    let count = 24;
+    for (id, m) in materials.iter().enumerate() {
+        let (g, wos) = tilted_gbuffer(count, id as u32);
+        let px = shade(&gpu, &pass, &pre, &materials, &g);
+        let mut worst_rel = 0.0f64;
+        let mut worst_abs = 0.0f64;
+        for (p, wo) in px.iter().zip(&wos) {
+            let want = albedo(m, *wo);
+            for c in 0..3 {
+                assert!(p[c].is_finite() && p[c] >= 0.0, "{}: {p:?}", m.kind.name());
+                let d = (p[c] as f64 - want[c]).abs();
+                worst_abs = worst_abs.max(d);
+                worst_rel = worst_rel.max(d / want[c]);
+            }
+            if m.kind == BrdfKind::Lambert {
+                for c in 0..3 {
+                    assert!((p[c] - 0.8).abs() <= 1e-3, "lambert: {p:?}");
+                }
+            }
+        }
+        println!(
+            "{:>18} α=({:.2},{:.2}): furnace vs f64 albedo: worst relative {worst_rel:.2e}, absolute {worst_abs:.2e}",
+            m.kind.name(),
+            m.params.alpha_x,
+            m.params.alpha_y
+        );
+        // Isotropic GGX: only the table's bilinear interpolation and f32 differ from the
+        // exact albedo (the prefiltered chain of a constant map is the constant).
+        if m.kind == BrdfKind::GgxAniso && m.params.alpha_x == m.params.alpha_y {
+            assert!(worst_abs <= GGX_FURNACE_TOLERANCE, "ggx: {worst_abs:e}");
+        }
+    }
+    pass.destroy(&gpu);
+    pre.destroy(&gpu);
+    env.destroy(&gpu);
+}
+
+/// Absolute tolerance of the isotropic-GGX furnace (albedo ≤ 1): the split-sum
+/// factorization is exact for a constant map, leaving the bilinear interpolation of
+/// the 64² DFG table in n·v and roughness (largest at grazing view and low
+/// roughness, where A changes fastest). Measured: 7.2e-4 at α = 0.3, 1.8e-3 at α = 0.05.
+const GGX_FURNACE_TOLERANCE: f64 = 5e-3;
+
+#[test]
+fn sun_map_output_is_finite_and_non_negative() {
+    let gpu = Gpu::new();
+    let sun = EnvMap::sun(
+        128,
+        64,
+        DVec3::new(0.3, 0.8, 0.5),
+        0.01,
+        [6.8e4; 3],
+        [0.02, 0.03, 0.05],
+    )
+    .unwrap();
+    let env = GpuEnvMap::upload(&gpu, &sun).unwrap();
+    let pre = Prefiltered::build(&gpu, &env, &sun).unwrap();
+    for level in 0..pre.levels {
+        let texels = pre.download_level(&gpu, level).unwrap();
+        assert!(
+            texels
+                .iter()
+                .flat_map(|t| t[..3].iter())
+                .all(|v| v.is_finite() && *v >= 0.0),
+            "level {level}"
+        );
+    }
+    let pass = PrefilteredPass::new(&gpu).unwrap();
+    let mut materials = furnace_materials();
+    let mut g = Material::new(BrdfKind::GgxAniso);
+    (g.params.alpha_x, g.params.alpha_y) = (0.01, 0.05);
+    materials.push(g);
+    for (id, m) in materials.iter().enumerate() {
+        let (gb, _) = tilted_gbuffer(32, id as u32);
+        let px = shade(&gpu, &pass, &pre, &materials, &gb);
+        for p in &px {
+            for &v in &p[..3] {
+                assert!(v.is_finite() && v >= 0.0, "{}: {v}", m.kind.name());
+            }
+        }
+    }
+    pass.destroy(&gpu);
+    pre.destroy(&gpu);
+    env.destroy(&gpu);
+}
