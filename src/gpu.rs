@@ -114,6 +114,15 @@ gpu_struct! {
         light_count: u32 => "uint",
         /// Number of materials in the material table.
         material_count: u32 => "uint",
+        /// 1: add to the radiance already in the output image (after an environment
+        /// pass); 0: overwrite it.
+        accumulate: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+        /// Padding.
+        pad2: u32 => "uint",
     }
 }
 
@@ -212,6 +221,38 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// Push constants of the environment-lighting passes (`shaders/pass/env_*.comp`).
+    GpuEnvParams {
+        /// Viewer, as in [`GpuView::eye`].
+        eye: [f32; 4] => "vec4",
+        /// Image width in pixels.
+        width: u32 => "uint",
+        /// Image height in pixels.
+        height: u32 => "uint",
+        /// Number of materials in the material table.
+        material_count: u32 => "uint",
+        /// Samples (or grid directions) per pixel in this dispatch.
+        samples: u32 => "uint",
+        /// Filtered importance sampling: added to ½·log2(Ωs/Ωp).
+        lod_bias: f32 => "float",
+        /// Seed of the per-pixel Cranley–Patterson rotation.
+        seed: u32 => "uint",
+        /// Index of this dispatch's first sample in the whole sequence (progressive reference).
+        first_sample: u32 => "uint",
+        /// Length of the whole sequence (progressive reference), else `samples`.
+        total_samples: u32 => "uint",
+        /// Level-0 width of the environment map.
+        env_width: u32 => "uint",
+        /// Level-0 height of the environment map.
+        env_height: u32 => "uint",
+        /// Number of mip levels of the environment map.
+        env_levels: u32 => "uint",
+        /// MIS heuristic: 0 = balance, 1 = power (β = 2).
+        heuristic: u32 => "uint",
+    }
+}
+
+gpu_struct! {
     /// One query of the BRDF sampling pass (`shaders/pass/brdf_sample.comp`).
     GpuSampleQuery {
         /// Outgoing direction (unit, local frame); w unused.
@@ -299,6 +340,7 @@ pub fn glsl_layout() -> String {
         GpuSampleQuery::GLSL,
         GpuEnvDownsample::GLSL,
         GpuEnvTableHeader::GLSL,
+        GpuEnvParams::GLSL,
         GpuPrefilterParams::GLSL,
         GpuPrefilteredParams::GLSL,
     ] {

@@ -7,6 +7,7 @@
 //! (naga), [`gpu`] the struct layouts shared with the shaders.
 
 pub mod brdf;
+pub mod cache;
 pub mod cli;
 pub mod env;
 pub mod error;

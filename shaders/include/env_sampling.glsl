@@ -25,15 +25,23 @@ struct EnvSample {
 
 // The i with cdf[i] <= u < cdf[i + 1] for the n + 1 entries env_table[base ..= base + n]
 // (cdf[0] = 0, cdf[n] = 1): zero-width intervals are never returned.
+//
+// A fixed 24 steps (enough for 2^24 entries) rather than `while (hi - lo > 1)`: a loop
+// with a constant trip count is unrolled, while a data-dependent one inside a sample
+// loop counts against llvmpipe's limit of 65,535 loop iterations per invocation
+// (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS), past which lavapipe silently ends the
+// *outer* loop early. Measured: a 4,096-sample MIS loop stopped after 3,641 samples.
 uint env_search(uint base, uint n, float u) {
     uint lo = 0u;
     uint hi = n;
-    while (hi - lo > 1u) {
-        uint mid = (lo + hi) / 2u;
-        if (env_table[base + mid] <= u) {
-            lo = mid;
-        } else {
-            hi = mid;
+    for (int k = 0; k < 24; k++) {
+        if (hi - lo > 1u) {
+            uint mid = (lo + hi) / 2u;
+            if (env_table[base + mid] <= u) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
     }
     return lo;

@@ -42,6 +42,10 @@ struct GpuView {
     uint height;
     uint light_count;
     uint material_count;
+    uint accumulate;
+    uint pad0;
+    uint pad1;
+    uint pad2;
 };
 
 struct GpuPrimitive {
@@ -95,6 +99,22 @@ struct GpuEnvTableHeader {
     uint height;
     uint uniform_fallback;
     uint pad0;
+};
+
+struct GpuEnvParams {
+    vec4 eye;
+    uint width;
+    uint height;
+    uint material_count;
+    uint samples;
+    float lod_bias;
+    uint seed;
+    uint first_sample;
+    uint total_samples;
+    uint env_width;
+    uint env_height;
+    uint env_levels;
+    uint heuristic;
 };
 
 struct GpuPrefilterParams {

@@ -49,5 +49,9 @@ void main() {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
-    imageStore(out_radiance, px, s.state == SHADE_OK ? vec4(shade(s), 1.0) : unshaded_value(s));
+    vec4 value = s.state == SHADE_OK ? vec4(shade(s), 1.0) : unshaded_value(s);
+    if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
+        value.rgb += imageLoad(out_radiance, px).rgb;
+    }
+    imageStore(out_radiance, px, value);
 }

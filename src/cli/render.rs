@@ -5,8 +5,10 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 
 use crate::brdf::{BrdfKind, Material};
+use crate::env::{EnvMap, GpuEnvironment};
 use crate::output;
-use crate::render::Renderer;
+use crate::pass::environment::{EnvSettings, Strategy};
+use crate::render::{Environment, Renderer};
 use crate::scene::Scene;
 use crate::vk::Context;
 
@@ -30,6 +32,21 @@ pub struct RenderArgs {
     /// Exposure multiplier applied before tone mapping the PNG.
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
+    /// Equirectangular environment map (.hdr or .exr) lighting the scene.
+    #[arg(long)]
+    env: Option<PathBuf>,
+    /// Environment strategy: prefiltered, grid, mc, fis, mis, reference.
+    #[arg(long, default_value = "fis")]
+    strategy: String,
+    /// Samples (grid directions) per pixel for the environment.
+    #[arg(long, default_value_t = 40)]
+    samples: u32,
+    /// Filtered importance sampling lod bias.
+    #[arg(long, default_value_t = 1.0)]
+    lod_bias: f32,
+    /// Without point lights: light the scene by the environment alone.
+    #[arg(long)]
+    no_lights: bool,
 }
 
 impl RenderArgs {
@@ -42,6 +59,11 @@ impl RenderArgs {
             size: None,
             output: None,
             exposure: 1.0,
+            env: None,
+            strategy: "fis".into(),
+            samples: 40,
+            lod_bias: 1.0,
+            no_lights: false,
         }
     }
 }
@@ -80,7 +102,25 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(size) = &args.size {
         (scene.width, scene.height) = parse_size(size)?;
     }
+    if args.no_lights {
+        scene.lights.clear();
+    }
     scene.validate()?;
+    let settings = EnvSettings {
+        lod_bias: args.lod_bias,
+        ..EnvSettings::new(Strategy::from_name(&args.strategy)?, args.samples)
+    };
+    settings.validate()?;
+    let env_map = match &args.env {
+        Some(path) => {
+            let (map, report) = EnvMap::load(path)?;
+            if let Some(w) = report.warning(&path.display().to_string()) {
+                eprintln!("{w}");
+            }
+            Some(map)
+        }
+        None => None,
+    };
     if !(args.exposure.is_finite() && args.exposure > 0.0) {
         anyhow::bail!("--exposure {} must be a positive number", args.exposure);
     }
@@ -91,10 +131,36 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (exr, png) = output::output_paths(&out);
 
     let ctx = Context::new(&Default::default())?;
-    let renderer = Renderer::new(&ctx)?;
-    let rendered = renderer.render(&ctx, &scene);
-    renderer.destroy(&ctx);
-    let frame = rendered?.frame;
+    let frame = match &env_map {
+        None => {
+            let renderer = Renderer::new(&ctx)?;
+            let rendered = renderer.render(&ctx, &scene);
+            renderer.destroy(&ctx);
+            rendered?.frame
+        }
+        Some(map) => {
+            let gpu_map = if settings.strategy == Strategy::Prefiltered {
+                GpuEnvironment::upload_with_prefiltered(&ctx, map)?
+            } else {
+                GpuEnvironment::upload(&ctx, map)?
+            };
+            let rendered = Renderer::with_environment(&ctx, settings.strategy).and_then(|r| {
+                let out = if settings.strategy == Strategy::Reference {
+                    render_reference_cached(&ctx, &r, &scene, map, &gpu_map, settings.samples)
+                } else {
+                    let env = Environment {
+                        map: &gpu_map,
+                        settings,
+                    };
+                    r.render_lit(&ctx, &scene, Some(env)).map(|x| x.frame)
+                };
+                r.destroy(&ctx);
+                out
+            });
+            gpu_map.destroy(&ctx);
+            rendered?
+        }
+    };
     output::write_exr(&exr, &frame)?;
     output::write_png(&png, &frame, args.exposure)?;
     println!(
@@ -108,4 +174,37 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         png.display()
     );
     Ok(())
+}
+
+/// The reference frame, from the disk cache when the same inputs were rendered before.
+fn render_reference_cached(
+    ctx: &Context,
+    renderer: &Renderer,
+    scene: &Scene,
+    map: &EnvMap,
+    env: &GpuEnvironment,
+    samples: u32,
+) -> crate::Result<crate::render::Frame> {
+    let key = crate::cache::reference_key(
+        scene,
+        map.texels(),
+        (map.width(), map.height()),
+        samples,
+        ctx.device_name(),
+    );
+    if let Some(frame) = crate::cache::load(key, scene.width, scene.height) {
+        eprintln!(
+            "reference: cached {}",
+            crate::cache::reference_path(key).display()
+        );
+        return Ok(frame);
+    }
+    let batch = samples.min(4096);
+    let frame = renderer
+        .render_reference(ctx, scene, env, samples, batch)?
+        .frame;
+    if let Err(e) = crate::cache::store(key, &frame) {
+        eprintln!("warning: could not cache the reference: {e}");
+    }
+    Ok(frame)
 }

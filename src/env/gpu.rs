@@ -150,3 +150,58 @@ fn build_chain(ctx: &Context, image: &Image, map: &EnvMap) -> Result<()> {
     pipeline.destroy(ctx);
     recorded
 }
+
+/// An environment ready for every strategy: the mip-chained map and its
+/// importance-sampling table ([`super::EnvSampling`], for `mis` and `reference`).
+#[derive(Debug)]
+pub struct GpuEnvironment {
+    /// The map with its mip chain and sampler.
+    pub map: GpuEnvMap,
+    /// The luminance × solid-angle sampling table (a storage buffer).
+    pub sampling: crate::vk::Buffer,
+    /// Split-sum data for the `prefiltered` strategy, when built
+    /// ([`GpuEnvironment::upload_with_prefiltered`]).
+    pub prefiltered: Option<super::prefilter::Prefiltered>,
+}
+
+impl GpuEnvironment {
+    /// Uploads `map` and builds its mip chain and sampling table.
+    pub fn upload(ctx: &Context, map: &EnvMap) -> Result<GpuEnvironment> {
+        let gpu_map = GpuEnvMap::upload(ctx, map)?;
+        match super::EnvSampling::build(map).upload(ctx) {
+            Ok(sampling) => Ok(GpuEnvironment {
+                map: gpu_map,
+                sampling,
+                prefiltered: None,
+            }),
+            Err(e) => {
+                gpu_map.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Like [`GpuEnvironment::upload`], also building the prefiltered radiance chain,
+    /// DFG table and irradiance that the `prefiltered` strategy reads (about a second
+    /// on lavapipe, so only when asked for).
+    pub fn upload_with_prefiltered(ctx: &Context, map: &EnvMap) -> Result<GpuEnvironment> {
+        let mut env = Self::upload(ctx, map)?;
+        match super::prefilter::Prefiltered::build(ctx, &env.map, map) {
+            Ok(p) => env.prefiltered = Some(p),
+            Err(e) => {
+                env.destroy(ctx);
+                return Err(e);
+            }
+        }
+        Ok(env)
+    }
+
+    /// Destroys the prefiltered data, the table and the map (reverse creation order).
+    pub fn destroy(self, ctx: &Context) {
+        if let Some(p) = self.prefiltered {
+            p.destroy(ctx);
+        }
+        self.sampling.destroy(ctx);
+        self.map.destroy(ctx);
+    }
+}

@@ -33,7 +33,7 @@ use glam::{DVec2, DVec3};
 
 use crate::{Error, Result};
 
-pub use gpu::GpuEnvMap;
+pub use gpu::{GpuEnvMap, GpuEnvironment};
 pub use sampling::{EnvSample, EnvSampling};
 
 /// Maps a direction (need not be normalized, must be non-zero) to equirectangular

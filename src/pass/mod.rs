@@ -5,6 +5,7 @@
 pub mod brdf_eval;
 pub mod brdf_sample;
 pub mod direct;
+pub mod environment;
 pub mod prefiltered;
 
 use crate::brdf::Material;

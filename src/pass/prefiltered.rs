@@ -46,7 +46,7 @@
 use crate::env::prefilter::Prefiltered;
 use crate::gbuffer::GBuffer;
 use crate::gpu::GpuPrefilteredParams;
-use crate::pass::{groups_2d, load_pipeline, SceneTables};
+use crate::pass::{groups_2d, load_pipeline_from, SceneTables, ShaderSource};
 use crate::shader::Variant;
 use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
 use crate::Result;
@@ -76,8 +76,13 @@ pub struct PrefilteredPass {
 impl PrefilteredPass {
     /// Compiles the pass.
     pub fn new(ctx: &Context) -> Result<PrefilteredPass> {
+        Self::from_source(ctx, &ShaderSource::Naga(Variant::default()))
+    }
+
+    /// Builds the pass from a given shader source (e.g. a glslang build).
+    pub fn from_source(ctx: &Context, source: &ShaderSource) -> Result<PrefilteredPass> {
         let push = std::mem::size_of::<GpuPrefilteredParams>() as u32;
-        let pipeline = load_pipeline(ctx, SHADER, &Variant::default(), &BINDINGS, push)?;
+        let pipeline = load_pipeline_from(ctx, SHADER, source, &BINDINGS, push)?;
         Ok(PrefilteredPass { pipeline })
     }
 

@@ -415,6 +415,7 @@ impl Scene {
             height: self.height,
             light_count: self.lights.len() as u32,
             material_count: self.materials.len() as u32,
+            ..Default::default()
         }
     }
 }

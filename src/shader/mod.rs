@@ -21,6 +21,13 @@ pub const PASSES: &[&str] = &[
     "pass/direct.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
+    "pass/env_prefilter.comp",
+    "pass/env_prefiltered.comp",
+    "pass/env_grid.comp",
+    "pass/env_mc.comp",
+    "pass/env_fis.comp",
+    "pass/env_mis.comp",
+    "pass/env_reference.comp",
 ];
 
 /// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.

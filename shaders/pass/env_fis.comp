@@ -1,0 +1,22 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Filtered importance sampling (Colbert & Krivanek, GPU Gems 3 ch. 20): the mc
+// samples, each read at the mip level matching its share of the lobe (see fis_lod).
+
+#include "../include/env_lighting.glsl"
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (px.x >= int(pc.p.width) || px.y >= int(pc.p.height)) {
+        return;
+    }
+    ShadingPoint s = load_shading_point(px, pc.p.eye, pc.p.material_count);
+    if (s.state != SHADE_OK) {
+        imageStore(out_radiance, px, unshaded_value(s));
+        return;
+    }
+    GpuMaterial m = materials[s.material];
+    imageStore(out_radiance, px, vec4(sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true) / float(pc.p.samples), 1.0));
+}

@@ -1,0 +1,23 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Grid sampling: N fixed, stratified directions over the hemisphere, weighted by
+// the BRDF. Cheap and noise-free, but it misses the directions that matter for sharp
+// lobes and small bright sources.
+
+#include "../include/env_lighting.glsl"
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (px.x >= int(pc.p.width) || px.y >= int(pc.p.height)) {
+        return;
+    }
+    ShadingPoint s = load_shading_point(px, pc.p.eye, pc.p.material_count);
+    if (s.state != SHADE_OK) {
+        imageStore(out_radiance, px, unshaded_value(s));
+        return;
+    }
+    GpuMaterial m = materials[s.material];
+    imageStore(out_radiance, px, vec4(grid_estimate(s, m, pc.p.samples), 1.0));
+}

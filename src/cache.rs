@@ -1,0 +1,122 @@
+//! The on-disk cache of converged reference frames.
+//!
+//! A reference costs minutes on lavapipe, so it is computed once per set of inputs and
+//! kept as an EXR under [`cache_dir`]`/reference/<key>.exr`. The key is a 64-bit
+//! FNV-1a hash of everything the frame depends on: the scene (geometry, camera,
+//! materials, lights, size), the environment map's texels, the sample count, the
+//! shader sources and the device name. The directory is safe to delete at any time.
+
+use std::path::{Path, PathBuf};
+
+use crate::render::Frame;
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// `$BURNISH_CACHE_DIR`, else `$XDG_CACHE_HOME/burnish`, else `$HOME/.cache/burnish`,
+/// else `./.burnish-cache`.
+pub fn cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("BURNISH_CACHE_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+        return Path::new(&d).join("burnish");
+    }
+    if let Some(h) = std::env::var_os("HOME") {
+        return Path::new(&h).join(".cache/burnish");
+    }
+    PathBuf::from(".burnish-cache")
+}
+
+/// FNV-1a, 64 bit: stable across platforms and Rust versions, unlike `DefaultHasher`.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv64(u64);
+
+impl Default for Fnv64 {
+    fn default() -> Self {
+        Fnv64(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv64 {
+    /// Adds bytes to the hash.
+    pub fn write(&mut self, bytes: &[u8]) -> &mut Self {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+        self
+    }
+
+    /// The hash value.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// The cache key of a reference frame.
+pub fn reference_key(
+    scene: &Scene,
+    env_texels: &[[f32; 3]],
+    env_size: (u32, u32),
+    samples: u32,
+    device: &str,
+) -> u64 {
+    let mut h = Fnv64::default();
+    // The scene's Debug text covers every field with full float precision.
+    h.write(format!("{scene:?}").as_bytes());
+    h.write(&env_size.0.to_le_bytes())
+        .write(&env_size.1.to_le_bytes());
+    h.write(bytemuck::cast_slice(env_texels));
+    h.write(&samples.to_le_bytes());
+    h.write(device.as_bytes());
+    for (path, text) in crate::shader::sources::SHADERS {
+        h.write(path.as_bytes()).write(text.as_bytes());
+    }
+    h.finish()
+}
+
+/// Path of the cached frame for `key`.
+pub fn reference_path(key: u64) -> PathBuf {
+    cache_dir()
+        .join("reference")
+        .join(format!("{key:016x}.exr"))
+}
+
+/// Loads a cached frame, if there is a readable one of the expected size.
+pub fn load(key: u64, width: u32, height: u32) -> Option<Frame> {
+    let img = image::open(reference_path(key)).ok()?.into_rgba32f();
+    if img.dimensions() != (width, height) {
+        return None;
+    }
+    Some(Frame {
+        width,
+        height,
+        pixels: img.pixels().map(|p| p.0).collect(),
+        shading_ns: 0.0,
+    })
+}
+
+/// Stores a frame under `key` (written to a temporary file, then renamed, so a
+/// reader never sees half a file).
+pub fn store(key: u64, frame: &Frame) -> Result<()> {
+    let path = reference_path(key);
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    crate::output::write_exr(&tmp, frame)?;
+    std::fs::rename(&tmp, &path).map_err(|source| Error::Io { path, source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv_known_values() {
+        // Reference values of FNV-1a 64 (Fowler/Noll/Vo test suite).
+        assert_eq!(Fnv64::default().finish(), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(Fnv64::default().write(b"a").finish(), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(
+            Fnv64::default().write(b"foobar").finish(),
+            0x8594_4171_f739_67e8
+        );
+    }
+}

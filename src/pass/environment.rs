@@ -1,0 +1,345 @@
+//! Environment lighting: the reflected radiance of an HDR environment map, by one of
+//! several strategies, one compute pass each (`shaders/pass/env_<name>.comp`).
+//!
+//! | strategy | what it does | bias |
+//! |---|---|---|
+//! | `prefiltered` | split-sum: a GGX-prefiltered radiance chain, a DFG table and SH9 irradiance, every BRDF mapped to an equivalent GGX lobe, anisotropy by Filament's bent normal ([`super::prefiltered`]) | biased on purpose |
+//! | `grid` | N fixed stratified directions over the hemisphere, weighted by f cos θ dω | misses sharp lobes and small sources |
+//! | `mc` | N BRDF-importance samples (Hammersley, per-pixel Cranley–Patterson rotation), mip level 0 | unbiased, noisy |
+//! | `fis` | the `mc` samples, each read at lod = max(0, ½ log2(Ωs/Ωp) + bias), Ωs = 1/(N pdf), Ωp the level-0 texel's solid angle there (Colbert & Křivánek, GPU Gems 3 ch. 20) | biased (blur), far less noise |
+//! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
+//! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
+//!
+//! The FIS bias defaults to 1 (Colbert & Křivánek's choice): each sample then reads a
+//! level whose texels are about twice the size of its share of the lobe, which
+//! trades a little blur for the removal of most aliasing at N ≈ 40.
+//! Every strategy integrates the whole BRDF, diffuse part included.
+
+use crate::env::GpuEnvironment;
+use crate::gbuffer::GBuffer;
+use crate::gpu::GpuEnvParams;
+use crate::pass::{groups_2d, load_pipeline_from, SceneTables, ShaderSource};
+use crate::shader::Variant;
+use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
+use crate::{Error, Result};
+
+/// An environment-lighting strategy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Strategy {
+    /// Split-sum prefiltering (needs [`GpuEnvironment::upload_with_prefiltered`]).
+    Prefiltered,
+    /// Stratified fixed directions.
+    Grid,
+    /// BRDF importance sampling, level-0 lookups.
+    Mc,
+    /// Filtered importance sampling.
+    Fis,
+    /// BRDF and environment sampling combined by MIS.
+    Mis,
+    /// The converged reference: progressive MIS, batch sums added in f64 on the host.
+    Reference,
+}
+
+impl Strategy {
+    /// Every strategy.
+    pub const ALL: [Strategy; 6] = [
+        Strategy::Prefiltered,
+        Strategy::Grid,
+        Strategy::Mc,
+        Strategy::Fis,
+        Strategy::Mis,
+        Strategy::Reference,
+    ];
+
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Prefiltered => "prefiltered",
+            Strategy::Grid => "grid",
+            Strategy::Mc => "mc",
+            Strategy::Fis => "fis",
+            Strategy::Mis => "mis",
+            Strategy::Reference => "reference",
+        }
+    }
+
+    /// Parses a strategy name; the error lists the known ones.
+    pub fn from_name(s: &str) -> Result<Strategy> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
+                Error::InvalidArgument(format!(
+                    "unknown strategy '{s}'; known strategies: {}",
+                    names.join(", ")
+                ))
+            })
+    }
+
+    /// The pass's shader file.
+    pub fn shader(self) -> &'static str {
+        match self {
+            Strategy::Prefiltered => super::prefiltered::SHADER,
+            Strategy::Grid => "pass/env_grid.comp",
+            Strategy::Mc => "pass/env_mc.comp",
+            Strategy::Fis => "pass/env_fis.comp",
+            Strategy::Mis => "pass/env_mis.comp",
+            Strategy::Reference => "pass/env_reference.comp",
+        }
+    }
+
+    /// Whether the pass reads the environment's sampling table (binding 8).
+    fn uses_env_sampling(self) -> bool {
+        matches!(self, Strategy::Mis | Strategy::Reference)
+    }
+}
+
+/// How an environment pass integrates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvSettings {
+    /// The strategy.
+    pub strategy: Strategy,
+    /// Samples (or grid directions) per pixel, ≥ 1.
+    pub samples: u32,
+    /// FIS lod bias (default 1).
+    pub lod_bias: f32,
+    /// Seed of the per-pixel rotation.
+    pub seed: u32,
+    /// MIS heuristic (mis, reference).
+    pub heuristic: Heuristic,
+}
+
+/// How MIS weights its two techniques (Veach 1997, ch. 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Heuristic {
+    /// w = p_a / (p_a + p_b).
+    Balance,
+    /// w = p_a² / (p_a² + p_b²): better where one technique is much better.
+    Power,
+}
+
+/// Most samples per pixel one dispatch may take. lavapipe (gallivm) ends any shader
+/// invocation's loops after 65,535 iterations in total, silently, so a pass must stay
+/// well below that (the inner loops of the samplers have constant trip counts and are
+/// unrolled; see `env_search` in `shaders/include/env_sampling.glsl`). Longer runs
+/// are split into batches, as [`crate::render::Renderer::render_reference`] does.
+pub const MAX_SAMPLES: u32 = 16_384;
+
+impl EnvSettings {
+    /// Settings for `strategy` with `samples` samples and the defaults otherwise.
+    pub fn new(strategy: Strategy, samples: u32) -> EnvSettings {
+        EnvSettings {
+            strategy,
+            samples,
+            lod_bias: 1.0,
+            seed: 0,
+            heuristic: Heuristic::Power,
+        }
+    }
+
+    /// Checks the settings, naming the bad value.
+    pub fn validate(&self) -> Result<()> {
+        if self.samples == 0 || self.samples > MAX_SAMPLES {
+            return Err(Error::InvalidArgument(format!(
+                "--samples {} must be between 1 and {MAX_SAMPLES}",
+                self.samples
+            )));
+        }
+        if !self.lod_bias.is_finite() {
+            return Err(Error::InvalidArgument(format!(
+                "--lod-bias {} must be finite",
+                self.lod_bias
+            )));
+        }
+        Ok(())
+    }
+}
+
+const BINDINGS: [BindingKind; 9] = [
+    BindingKind::StorageImage,  // G-buffer position
+    BindingKind::StorageImage,  // normal
+    BindingKind::StorageImage,  // tangent
+    BindingKind::StorageImage,  // material id
+    BindingKind::StorageImage,  // output radiance
+    BindingKind::StorageBuffer, // materials
+    BindingKind::SampledImage,  // environment map, all levels
+    BindingKind::Sampler,       // its sampler
+    BindingKind::StorageBuffer, // its importance-sampling table (mis, reference)
+];
+
+/// One strategy's pipeline.
+pub struct EnvironmentPass {
+    strategy: Strategy,
+    pipeline: StrategyPipeline,
+}
+
+/// The sampling strategies share one binding layout; prefiltering has its own.
+enum StrategyPipeline {
+    Sampled(ComputePipeline),
+    Prefiltered(super::prefiltered::PrefilteredPass),
+}
+
+impl EnvironmentPass {
+    /// Compiles the pass of `strategy`.
+    pub fn new(ctx: &Context, strategy: Strategy) -> Result<EnvironmentPass> {
+        Self::from_source(ctx, strategy, &ShaderSource::Naga(Variant::default()))
+    }
+
+    /// Builds the pass of `strategy` from a given shader source (e.g. a glslang build).
+    pub fn from_source(
+        ctx: &Context,
+        strategy: Strategy,
+        source: &ShaderSource,
+    ) -> Result<EnvironmentPass> {
+        if strategy == Strategy::Prefiltered {
+            let pass = super::prefiltered::PrefilteredPass::from_source(ctx, source)?;
+            return Ok(EnvironmentPass {
+                strategy,
+                pipeline: StrategyPipeline::Prefiltered(pass),
+            });
+        }
+        let push = std::mem::size_of::<GpuEnvParams>() as u32;
+        let bindings = if strategy.uses_env_sampling() {
+            &BINDINGS[..]
+        } else {
+            &BINDINGS[..8]
+        };
+        let pipeline = load_pipeline_from(ctx, strategy.shader(), source, bindings, push)?;
+        Ok(EnvironmentPass {
+            strategy,
+            pipeline: StrategyPipeline::Sampled(pipeline),
+        })
+    }
+
+    /// The strategy this pass runs.
+    pub fn strategy(&self) -> Strategy {
+        self.strategy
+    }
+
+    /// Time it took the driver to create the pipeline.
+    pub fn creation_time(&self) -> std::time::Duration {
+        match &self.pipeline {
+            StrategyPipeline::Sampled(p) => p.creation_time(),
+            StrategyPipeline::Prefiltered(p) => p.creation_time(),
+        }
+    }
+
+    /// Records the pass: writes the environment's reflected radiance for every pixel
+    /// of `gbuffer` into `output`. `eye` is [`crate::gpu::GpuView::eye`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        material_count: u32,
+        eye: [f32; 4],
+        env: &GpuEnvironment,
+        settings: &EnvSettings,
+        output: &Image,
+    ) -> Result<()> {
+        self.record_batch(
+            ctx,
+            cmd,
+            gbuffer,
+            tables,
+            material_count,
+            eye,
+            env,
+            settings,
+            (0, settings.samples),
+            output,
+        )
+    }
+
+    /// Records samples `[first, first + settings.samples)` of a `total`-sample
+    /// sequence (`batch = (first, total)`); the reference pass writes their sum.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_batch(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        material_count: u32,
+        eye: [f32; 4],
+        env: &GpuEnvironment,
+        settings: &EnvSettings,
+        batch: (u32, u32),
+        output: &Image,
+    ) -> Result<()> {
+        settings.validate()?;
+        let pipeline = match &self.pipeline {
+            StrategyPipeline::Sampled(p) => p,
+            StrategyPipeline::Prefiltered(p) => {
+                let prefiltered = env.prefiltered.as_ref().ok_or_else(|| {
+                    Error::InvalidArgument(
+                        "the prefiltered strategy needs GpuEnvironment::upload_with_prefiltered"
+                            .into(),
+                    )
+                })?;
+                return p.record(
+                    ctx,
+                    cmd,
+                    gbuffer,
+                    tables,
+                    material_count,
+                    eye,
+                    prefiltered,
+                    output,
+                );
+            }
+        };
+        let params = GpuEnvParams {
+            eye,
+            width: gbuffer.width(),
+            height: gbuffer.height(),
+            material_count,
+            samples: settings.samples,
+            lod_bias: settings.lod_bias,
+            seed: settings.seed,
+            first_sample: batch.0,
+            total_samples: batch.1,
+            env_width: env.map.size.0,
+            env_height: env.map.size.1,
+            env_levels: env.map.levels,
+            heuristic: match settings.heuristic {
+                Heuristic::Balance => 0,
+                Heuristic::Power => 1,
+            },
+        };
+        let bindings = [
+            Binding::Image(&gbuffer.position),
+            Binding::Image(&gbuffer.normal),
+            Binding::Image(&gbuffer.tangent),
+            Binding::Image(&gbuffer.material),
+            Binding::Image(output),
+            Binding::Buffer(&tables.materials),
+            Binding::SampledImage(&env.map.image),
+            Binding::Sampler(&env.map.sampler),
+            Binding::Buffer(&env.sampling),
+        ];
+        let n = if self.strategy.uses_env_sampling() {
+            9
+        } else {
+            8
+        };
+        pipeline.dispatch(
+            ctx,
+            cmd,
+            &bindings[..n],
+            bytemuck::bytes_of(&params),
+            groups_2d(gbuffer.width(), gbuffer.height()),
+        )
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        match self.pipeline {
+            StrategyPipeline::Sampled(p) => p.destroy(ctx),
+            StrategyPipeline::Prefiltered(p) => p.destroy(ctx),
+        }
+    }
+}
