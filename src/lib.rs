@@ -6,6 +6,7 @@
 //! [`vk`] is the Vulkan layer (raw `ash`), [`shader`] the GLSL → SPIR-V compiler
 //! (naga), [`gpu`] the struct layouts shared with the shaders.
 
+pub mod bench;
 pub mod brdf;
 pub mod cache;
 pub mod cli;

@@ -354,6 +354,11 @@ impl Renderer {
         result
     }
 
+    /// Pipeline creation time of the environment pass, if the renderer has one.
+    pub fn environment_creation_time(&self) -> Option<std::time::Duration> {
+        self.environment.as_ref().map(|p| p.creation_time())
+    }
+
     fn check_environment(&self, env: &Environment) -> Result<()> {
         env.settings.validate()?;
         match &self.environment {

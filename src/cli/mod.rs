@@ -1,5 +1,6 @@
 //! The `burnish` command line.
 
+mod bench;
 mod brdf;
 mod dev;
 mod render;
@@ -24,6 +25,9 @@ enum Command {
     /// Tabulate a BRDF.
     #[command(subcommand)]
     Brdf(brdf::BrdfCommand),
+    /// Measure what accuracy costs in time.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
     /// Print the Vulkan device burnish would use.
     Info,
     /// Developer commands (regenerate committed artifacts).
@@ -48,6 +52,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         None => render::run(&render::RenderArgs::default_scene()),
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Brdf(cmd)) => brdf::run(cmd),
+        Some(Command::Bench(cmd)) => bench::run(cmd),
         Some(Command::Info) => {
             let ctx = crate::vk::Context::new(&Default::default())?;
             println!("device: {}", ctx.device_name());

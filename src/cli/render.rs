@@ -38,9 +38,10 @@ pub struct RenderArgs {
     /// Environment strategy: prefiltered, grid, mc, fis, mis, reference.
     #[arg(long, default_value = "fis")]
     strategy: String,
-    /// Samples (grid directions) per pixel for the environment.
-    #[arg(long, default_value_t = 40)]
-    samples: u32,
+    /// Samples (grid directions) per pixel for the environment [default: 40, or
+    /// 65536 for the reference].
+    #[arg(long)]
+    samples: Option<u32>,
     /// Filtered importance sampling lod bias.
     #[arg(long, default_value_t = 1.0)]
     lod_bias: f32,
@@ -61,7 +62,7 @@ impl RenderArgs {
             exposure: 1.0,
             env: None,
             strategy: "fis".into(),
-            samples: 40,
+            samples: None,
             lod_bias: 1.0,
             no_lights: false,
         }
@@ -106,11 +107,29 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         scene.lights.clear();
     }
     scene.validate()?;
+    let strategy = Strategy::from_name(&args.strategy)?;
+    let samples = args.samples.unwrap_or(if strategy == Strategy::Reference {
+        65_536
+    } else {
+        40
+    });
     let settings = EnvSettings {
         lod_bias: args.lod_bias,
-        ..EnvSettings::new(Strategy::from_name(&args.strategy)?, args.samples)
+        ..EnvSettings::new(strategy, samples.min(crate::pass::environment::MAX_SAMPLES))
     };
-    settings.validate()?;
+    // The reference runs in batches, so only it may exceed one dispatch's limit.
+    if strategy != Strategy::Reference || samples == 0 {
+        EnvSettings {
+            samples,
+            ..settings
+        }
+        .validate()?;
+    }
+    if strategy == Strategy::Reference && samples > 4096 && !samples.is_multiple_of(4096) {
+        anyhow::bail!(
+            "--samples {samples} for the reference must be a multiple of 4096 (or at most 4096)"
+        );
+    }
     let env_map = match &args.env {
         Some(path) => {
             let (map, report) = EnvMap::load(path)?;
@@ -146,7 +165,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             };
             let rendered = Renderer::with_environment(&ctx, settings.strategy).and_then(|r| {
                 let out = if settings.strategy == Strategy::Reference {
-                    render_reference_cached(&ctx, &r, &scene, map, &gpu_map, settings.samples)
+                    render_reference_cached(&ctx, &r, &scene, map, &gpu_map, samples)
                 } else {
                     let env = Environment {
                         map: &gpu_map,

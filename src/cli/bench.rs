@@ -1,0 +1,122 @@
+//! `burnish bench`.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+
+use crate::bench::{self, EnvBenchConfig};
+use crate::vk::Context;
+
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Environment strategies × N on the sphere: GPU time and error against the reference.
+    Env(EnvArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EnvArgs {
+    /// Environment map (repeatable); default: chinese_garden_1k.hdr and
+    /// studio_small_05_1k.hdr from $BURNISH_DATA/env (default ../shared/data/env).
+    #[arg(long = "map")]
+    maps: Vec<PathBuf>,
+    /// Image size (square).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Sample counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16,40,64,256")]
+    samples: Vec<u32>,
+    /// Samples per pixel of the reference.
+    #[arg(long, default_value_t = 65_536)]
+    reference_samples: u32,
+    /// Timed dispatches per case, after one warm-up.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    /// Output directory for results.md and results.csv.
+    #[arg(long, default_value = "out/bench/env")]
+    out: PathBuf,
+}
+
+fn default_maps() -> Vec<PathBuf> {
+    let data = std::env::var_os("BURNISH_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
+    ["chinese_garden_1k.hdr", "studio_small_05_1k.hdr"]
+        .iter()
+        .map(|f| data.join("env").join(f))
+        .collect()
+}
+
+/// The machine, for the report's header.
+fn machine(ctx: &Context) -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "default".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!(
+        "device {} ({}), CPU {cpu}, {cores} cores, LP_NUM_THREADS={threads}",
+        ctx.device_name(),
+        ctx.driver_info()
+    )
+}
+
+pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
+    match cmd {
+        BenchCommand::Env(args) => {
+            let maps = if args.maps.is_empty() {
+                default_maps()
+            } else {
+                args.maps
+            };
+            for m in &maps {
+                anyhow::ensure!(
+                    m.exists(),
+                    "environment map {} not found (set BURNISH_DATA or pass --map)",
+                    m.display()
+                );
+            }
+            anyhow::ensure!(
+                args.samples
+                    .iter()
+                    .all(|n| (1..=crate::pass::environment::MAX_SAMPLES).contains(n)),
+                "--samples must be between 1 and {}",
+                crate::pass::environment::MAX_SAMPLES
+            );
+            let cfg = EnvBenchConfig {
+                maps,
+                size: args.size,
+                samples: args.samples,
+                reference_samples: args.reference_samples,
+                runs: args.runs,
+            };
+            let ctx = Context::new(&Default::default())?;
+            let header = machine(&ctx);
+            eprintln!("{header}");
+            let cases = bench::run_env(&ctx, &cfg, |c| {
+                eprintln!(
+                    "{} {} {:>11} N={:>3}: {:>9.2} ms, RMSE {:.4}, rel {:.4}",
+                    c.map, c.brdf, c.strategy, c.samples, c.gpu_ms, c.rmse, c.rel
+                )
+            })?;
+            std::fs::create_dir_all(&args.out)
+                .with_context(|| format!("creating {}", args.out.display()))?;
+            let md = format!(
+                "Sphere {0}×{0}, reference {1} MIS sample pairs per pixel, median of {2} runs after a warm-up.\n{header}\n\n{3}",
+                cfg.size,
+                cfg.reference_samples,
+                cfg.runs,
+                bench::markdown(&cases)
+            );
+            std::fs::write(args.out.join("results.md"), &md)?;
+            std::fs::write(args.out.join("results.csv"), bench::csv(&cases))?;
+            println!("{md}");
+            Ok(())
+        }
+    }
+}
