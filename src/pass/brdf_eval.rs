@@ -2,18 +2,15 @@
 //! sampling pdf(wo, wi) for a list of local-frame direction pairs, each with its own
 //! material.
 
-use super::load_pipeline;
+use super::{load_pipeline, run_table_pass};
 use crate::brdf::Material;
-use crate::gpu::{GpuEvalQuery, GpuMaterial};
+use crate::gpu::GpuEvalQuery;
 use crate::shader::Variant;
-use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
+use crate::vk::{BindingKind, ComputePipeline, Context};
 use crate::{Error, Result};
 
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/brdf_eval.comp";
-
-/// Queries per dispatch: 64 per workgroup, well under 65535 workgroups.
-const BATCH: usize = 1 << 20;
 
 const BINDINGS: [BindingKind; 3] = [
     BindingKind::StorageBuffer,
@@ -80,30 +77,6 @@ impl BrdfEvalPass {
                 materials.len()
             )));
         }
-        let gpu_materials: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
-        let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-        let mbuf = Buffer::from_slice(ctx, &gpu_materials, usage, "brdf_eval.materials")?;
-        let mut results = Vec::with_capacity(queries.len());
-        let mut status = Ok(());
-        // Batches keep the dispatch within the guaranteed 65535 workgroups.
-        for batch in queries.chunks(BATCH) {
-            status = self.eval_batch(ctx, batch, &mbuf, materials.len() as u32, &mut results);
-            if status.is_err() {
-                break;
-            }
-        }
-        mbuf.destroy(ctx);
-        status.map(|_| results)
-    }
-
-    fn eval_batch(
-        &self,
-        ctx: &Context,
-        queries: &[EvalQuery],
-        materials: &Buffer,
-        material_count: u32,
-        results: &mut Vec<[f32; 4]>,
-    ) -> Result<()> {
         let gpu_queries: Vec<GpuEvalQuery> = queries
             .iter()
             .map(|q| GpuEvalQuery {
@@ -113,40 +86,16 @@ impl BrdfEvalPass {
                 ..Default::default()
             })
             .collect();
-        let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-        let qbuf = Buffer::from_slice(ctx, &gpu_queries, usage, "brdf_eval.queries")?;
-        let out = match Buffer::new(
+        let material_count = materials.len() as u32;
+        run_table_pass(
             ctx,
-            (queries.len() * 16) as u64,
-            usage,
-            MemoryLocation::GpuToCpu,
-            "brdf_eval.results",
-        ) {
-            Ok(b) => b,
-            Err(e) => {
-                qbuf.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let push: [u32; 2] = [queries.len() as u32, material_count];
-        let read = ctx
-            .one_shot("brdf_eval", |cmd| {
-                let bindings = [
-                    Binding::Buffer(&qbuf),
-                    Binding::Buffer(materials),
-                    Binding::Buffer(&out),
-                ];
-                let groups = [(queries.len() as u32).div_ceil(64), 1, 1];
-                self.pipeline
-                    .dispatch(ctx, cmd, &bindings, bytemuck::bytes_of(&push), groups)?;
-                ctx.transfer_to_host_barrier(cmd);
-                Ok(())
-            })
-            .and_then(|_| out.read::<[f32; 4]>());
-        out.destroy(ctx);
-        qbuf.destroy(ctx);
-        results.extend(read?.into_iter().take(queries.len()));
-        Ok(())
+            &self.pipeline,
+            "brdf_eval",
+            &gpu_queries,
+            materials,
+            1,
+            |count| bytemuck::bytes_of(&[count, material_count]).to_vec(),
+        )
     }
 
     /// Destroys the pipeline.

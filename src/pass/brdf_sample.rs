@@ -4,19 +4,16 @@
 //! `shaders/include/sequence.glsl`, bit for bit those of [`crate::sampling::Sequence`],
 //! or are given explicitly per query.
 
-use super::load_pipeline;
+use super::{load_pipeline, run_table_pass};
 use crate::brdf::Material;
-use crate::gpu::{GpuMaterial, GpuSampleQuery};
+use crate::gpu::GpuSampleQuery;
 use crate::sampling::Sequence;
 use crate::shader::Variant;
-use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
+use crate::vk::{BindingKind, ComputePipeline, Context};
 use crate::{Error, Result};
 
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/brdf_sample.comp";
-
-/// Queries per dispatch: 64 per workgroup, well under 65535 workgroups.
-const BATCH: usize = 1 << 20;
 
 const BINDINGS: [BindingKind; 3] = [
     BindingKind::StorageBuffer,
@@ -103,37 +100,6 @@ impl BrdfSamplePass {
                 )));
             }
         }
-        let gpu_materials: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
-        let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-        let mbuf = Buffer::from_slice(ctx, &gpu_materials, usage, "brdf_sample.materials")?;
-        let mut results = Vec::with_capacity(queries.len());
-        let mut status = Ok(());
-        for batch in queries.chunks(BATCH) {
-            status = self.sample_batch(
-                ctx,
-                batch,
-                &mbuf,
-                materials.len() as u32,
-                source,
-                &mut results,
-            );
-            if status.is_err() {
-                break;
-            }
-        }
-        mbuf.destroy(ctx);
-        status.map(|_| results)
-    }
-
-    fn sample_batch(
-        &self,
-        ctx: &Context,
-        queries: &[SampleQuery],
-        materials: &Buffer,
-        material_count: u32,
-        source: UniformSource,
-        results: &mut Vec<GpuSample>,
-    ) -> Result<()> {
         let gpu_queries: Vec<GpuSampleQuery> = queries
             .iter()
             .map(|q| GpuSampleQuery {
@@ -145,57 +111,29 @@ impl BrdfSamplePass {
                 pad0: 0,
             })
             .collect();
-        let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-        let qbuf = Buffer::from_slice(ctx, &gpu_queries, usage, "brdf_sample.queries")?;
-        let out = match Buffer::new(
-            ctx,
-            (queries.len() * 32) as u64,
-            usage,
-            MemoryLocation::GpuToCpu,
-            "brdf_sample.results",
-        ) {
-            Ok(b) => b,
-            Err(e) => {
-                qbuf.destroy(ctx);
-                return Err(e);
-            }
-        };
         let (kind, count, rotate, explicit) = match source {
             UniformSource::Sequence(s) => (s.kind as u32, s.count, s.rotate as u32, 0),
             UniformSource::Explicit => (0, 1, 0, 1),
         };
-        let push: [u32; 6] = [
-            queries.len() as u32,
-            material_count,
-            kind,
-            count,
-            rotate,
-            explicit,
-        ];
-        let read = ctx
-            .one_shot("brdf_sample", |cmd| {
-                let bindings = [
-                    Binding::Buffer(&qbuf),
-                    Binding::Buffer(materials),
-                    Binding::Buffer(&out),
-                ];
-                let groups = [(queries.len() as u32).div_ceil(64), 1, 1];
-                self.pipeline
-                    .dispatch(ctx, cmd, &bindings, bytemuck::bytes_of(&push), groups)?;
-                ctx.transfer_to_host_barrier(cmd);
-                Ok(())
+        let material_count = materials.len() as u32;
+        let read = run_table_pass(
+            ctx,
+            &self.pipeline,
+            "brdf_sample",
+            &gpu_queries,
+            materials,
+            2,
+            |n| bytemuck::bytes_of(&[n, material_count, kind, count, rotate, explicit]).to_vec(),
+        )?;
+        Ok(read
+            .chunks_exact(2)
+            .map(|v| GpuSample {
+                wi: [v[0][0], v[0][1], v[0][2]],
+                pdf: v[0][3],
+                weight: [v[1][0], v[1][1], v[1][2]],
+                ok: v[1][3] != 0.0,
             })
-            .and_then(|_| out.read::<[f32; 4]>());
-        out.destroy(ctx);
-        qbuf.destroy(ctx);
-        let read = read?;
-        results.extend(read.chunks_exact(2).take(queries.len()).map(|v| GpuSample {
-            wi: [v[0][0], v[0][1], v[0][2]],
-            pdf: v[0][3],
-            weight: [v[1][0], v[1][1], v[1][2]],
-            ok: v[1][3] != 0.0,
-        }));
-        Ok(())
+            .collect())
     }
 
     /// Destroys the pipeline.

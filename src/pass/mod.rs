@@ -12,7 +12,7 @@ use crate::brdf::Material;
 use crate::gpu::{GpuLight, GpuMaterial};
 use crate::scene::Light;
 use crate::shader::{self, Variant};
-use crate::vk::{raw, BindingKind, Buffer, ComputePipeline, Context};
+use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
 use crate::Result;
 
 /// Workgroup edge of the 2-D passes (`local_size_x = local_size_y = 8`).
@@ -114,4 +114,92 @@ impl SceneTables {
         self.lights.destroy(ctx);
         self.materials.destroy(ctx);
     }
+}
+
+/// Queries per dispatch of a table pass: 64 per workgroup, well under the 65,535
+/// workgroups every device supports.
+const TABLE_BATCH: usize = 1 << 20;
+
+/// Runs a 1-D "table" pass (`brdf_eval`, `brdf_sample`): bindings are (queries,
+/// materials, results), the push constants start with the query count, workgroups
+/// are 64 wide. Uploads `materials` once, then `queries` in batches; `push` builds
+/// the push constants for a batch of `count` queries. Returns `vec4s_per_query`
+/// result vectors per query, in order.
+pub(crate) fn run_table_pass<Q: bytemuck::Pod>(
+    ctx: &Context,
+    pipeline: &ComputePipeline,
+    name: &str,
+    queries: &[Q],
+    materials: &[Material],
+    vec4s_per_query: usize,
+    push: impl Fn(u32) -> Vec<u8>,
+) -> Result<Vec<[f32; 4]>> {
+    let mut m: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
+    if m.is_empty() {
+        m.push(GpuMaterial::default());
+    }
+    let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
+    let mbuf = Buffer::from_slice(ctx, &m, usage, &format!("{name}.materials"))?;
+    let mut results = Vec::with_capacity(queries.len() * vec4s_per_query);
+    let mut status = Ok(());
+    for batch in queries.chunks(TABLE_BATCH) {
+        status = table_batch(ctx, pipeline, name, batch, &mbuf, vec4s_per_query, &push)
+            .map(|r| results.extend(r));
+        if status.is_err() {
+            break;
+        }
+    }
+    mbuf.destroy(ctx);
+    status.map(|_| results)
+}
+
+fn table_batch<Q: bytemuck::Pod>(
+    ctx: &Context,
+    pipeline: &ComputePipeline,
+    name: &str,
+    queries: &[Q],
+    materials: &Buffer,
+    vec4s_per_query: usize,
+    push: &impl Fn(u32) -> Vec<u8>,
+) -> Result<Vec<[f32; 4]>> {
+    let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
+    let qbuf = Buffer::from_slice(ctx, queries, usage, &format!("{name}.queries"))?;
+    let size = (queries.len() * vec4s_per_query * 16) as u64;
+    let out = match Buffer::new(
+        ctx,
+        size,
+        usage,
+        MemoryLocation::GpuToCpu,
+        &format!("{name}.results"),
+    ) {
+        Ok(b) => b,
+        Err(e) => {
+            qbuf.destroy(ctx);
+            return Err(e);
+        }
+    };
+    let count = queries.len() as u32;
+    let read = ctx
+        .one_shot(name, |cmd| {
+            let bindings = [
+                Binding::Buffer(&qbuf),
+                Binding::Buffer(materials),
+                Binding::Buffer(&out),
+            ];
+            pipeline.dispatch(
+                ctx,
+                cmd,
+                &bindings,
+                &push(count),
+                [count.div_ceil(64), 1, 1],
+            )?;
+            ctx.transfer_to_host_barrier(cmd);
+            Ok(())
+        })
+        .and_then(|_| out.read::<[f32; 4]>());
+    out.destroy(ctx);
+    qbuf.destroy(ctx);
+    let mut read = read?;
+    read.truncate(queries.len() * vec4s_per_query);
+    Ok(read)
 }
