@@ -1,30 +1,11 @@
 //! The `burnish` command line, run as a user would.
 
 use std::path::Path;
-use std::process::{Command, Output};
+#[path = "common/cli.rs"]
+mod cli_support;
 
-fn burnish(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_burnish"))
-        .args(args)
-        .env("BURNISH_VALIDATION", "1")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Fails the test unless the command failed cleanly with a message containing `needle`.
-fn assert_clean_failure(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(!err.contains("panicked"), "must not panic: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention '{needle}': {err}"
-    );
-}
+use cli_support::{assert_clean_failure, burnish, stderr};
+use std::process::Command;
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);

@@ -2,33 +2,10 @@
 //! bad options get errors that name the problem, and NaN texels never reach the image.
 
 use std::path::Path;
-use std::process::{Command, Output};
+#[path = "common/cli.rs"]
+mod cli_support;
 
-fn burnish(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_burnish"))
-        .args(args)
-        .env("BURNISH_VALIDATION", "1")
-        .env(
-            "BURNISH_CACHE_DIR",
-            std::env::temp_dir().join("burnish-cli-env-cache"),
-        )
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_clean_failure(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(!err.contains("panicked"), "must not panic: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention '{needle}': {err}"
-    );
-}
+use cli_support::{assert_clean_failure, burnish, stderr};
 
 /// A small EXR map with a NaN, an infinite and a negative texel.
 fn write_bad_texel_map(path: &Path) {

@@ -1,29 +1,11 @@
 //! `burnish brdf sample` and `burnish brdf eval --with-pdf`, run as a user would.
 
 use std::path::Path;
-use std::process::{Command, Output};
+#[path = "common/cli.rs"]
+mod cli_support;
 
-fn burnish(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_burnish"))
-        .args(args)
-        .env("BURNISH_VALIDATION", "1")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_clean_failure(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(!err.contains("panicked"), "must not panic: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention '{needle}': {err}"
-    );
-}
+use cli_support::{assert_clean_failure, burnish, stderr};
+use std::process::Output;
 
 fn read_rows(path: &Path) -> (String, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
