@@ -117,8 +117,11 @@ gpu_struct! {
         /// 1: add to the radiance already in the output image (after an environment
         /// pass); 0: overwrite it.
         accumulate: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// Only read by a direct pass specialized to one BRDF (`BRDF_ONLY` set): 1 if
+        /// this dispatch also writes the pixels nobody shades (background, invalid
+        /// pixels, unknown material ids), 0 to leave them untouched. The uber shader
+        /// always writes them.
+        write_unshaded: u32 => "uint",
         /// Padding.
         pad1: u32 => "uint",
         /// Padding.

@@ -16,6 +16,7 @@ pub mod gbuffer;
 pub mod gpu;
 pub mod output;
 pub mod pass;
+pub mod plan;
 pub mod render;
 pub mod sampling;
 pub mod scene;

@@ -3,12 +3,15 @@
 //! no environment pass; no lights, no direct pass.
 
 use crate::env::GpuEnvironment;
-use crate::gbuffer::analytic::{AnalyticGBufferPass, AnalyticGeometry};
+use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::{CpuGBuffer, GBuffer};
-use crate::pass::direct::DirectPass;
+use crate::gpu::GpuView;
+use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
 use crate::pass::{SceneTables, ShaderSource};
+use crate::plan::{Dispatch, FramePlan, PlanMode, VariantCache};
 use crate::scene::Scene;
+use crate::shader::Variant;
 use crate::vk::{raw, Context, GpuTimer, Image};
 use crate::Result;
 
@@ -34,9 +37,15 @@ pub struct Rendered {
 }
 
 /// The pipelines of a frame, created once and reused for every frame.
+///
+/// Each frame runs the passes of its [`FramePlan`]. The G-buffer generator and the
+/// direct pass's variants live in a [`VariantCache`]: a variant is compiled the first
+/// time a frame needs it, and never again ([`Renderer::compilations`]).
 pub struct Renderer {
-    generator: AnalyticGBufferPass,
-    direct: DirectPass,
+    cache: VariantCache,
+    mode: PlanMode,
+    /// The variant the uber direct dispatch uses (the default, unless a source said otherwise).
+    uber_variant: Variant,
     environment: Option<EnvironmentPass>,
     timer: GpuTimer,
 }
@@ -51,35 +60,173 @@ pub struct Environment<'a> {
 }
 
 impl Renderer {
-    /// Creates the pipelines (naga builds of the default variants).
+    /// Creates a renderer running [`PlanMode::Planned`] frames: the G-buffer generator
+    /// is compiled now, the direct pass's per-BRDF variants when a frame first needs them.
     pub fn new(ctx: &Context) -> Result<Renderer> {
-        Self::with_direct_source(ctx, &ShaderSource::Naga(Default::default()))
+        Self::with_mode(ctx, PlanMode::Planned)
     }
 
-    /// Like [`Renderer::new`], with the direct pass built from `source`.
-    pub fn with_direct_source(ctx: &Context, source: &ShaderSource) -> Result<Renderer> {
-        let generator = AnalyticGBufferPass::new(ctx)?;
-        let direct = match DirectPass::from_source(ctx, source) {
-            Ok(d) => d,
-            Err(e) => {
-                generator.destroy(ctx);
+    /// Creates a renderer whose direct pass is built as `mode` says (the uber shader
+    /// is compiled now in [`PlanMode::Uber`]).
+    pub fn with_mode(ctx: &Context, mode: PlanMode) -> Result<Renderer> {
+        let mut r = Self::bare(ctx, mode)?;
+        if mode == PlanMode::Uber {
+            if let Err(e) = r.ensure_direct(ctx, &r.uber_variant.clone()) {
+                r.destroy(ctx);
                 return Err(e);
             }
+        }
+        r.mode = mode;
+        Ok(r)
+    }
+
+    /// Like [`Renderer::new`], with the direct pass built from `source` as the uber
+    /// shader: the renderer runs [`PlanMode::Uber`] frames.
+    pub fn with_direct_source(ctx: &Context, source: &ShaderSource) -> Result<Renderer> {
+        let mut r = Self::bare(ctx, PlanMode::Uber)?;
+        let result = match source {
+            ShaderSource::Naga(variant) => {
+                r.uber_variant = variant.clone();
+                r.ensure_direct(ctx, variant)
+            }
+            ShaderSource::Spirv(words) => r.cache.insert_spirv(
+                ctx,
+                direct::SHADER,
+                &r.uber_variant,
+                words,
+                &direct::BINDINGS,
+                direct::PUSH_SIZE,
+            ),
         };
+        if let Err(e) = result {
+            r.destroy(ctx);
+            return Err(e);
+        }
+        Ok(r)
+    }
+
+    fn bare(ctx: &Context, mode: PlanMode) -> Result<Renderer> {
+        let cache = VariantCache::new();
+        if let Err(e) = cache.ensure(
+            ctx,
+            analytic::SHADER,
+            &Variant::default(),
+            &analytic::BINDINGS,
+            analytic::PUSH_SIZE,
+        ) {
+            cache.destroy(ctx);
+            return Err(e);
+        }
         let timer = match GpuTimer::new(ctx, 2, "renderer.timer") {
             Ok(t) => t,
             Err(e) => {
-                direct.destroy(ctx);
-                generator.destroy(ctx);
+                cache.destroy(ctx);
                 return Err(e);
             }
         };
         Ok(Renderer {
-            generator,
-            direct,
+            cache,
+            mode,
+            uber_variant: Variant::default(),
             environment: None,
             timer,
         })
+    }
+
+    /// How the direct pass is built.
+    pub fn mode(&self) -> PlanMode {
+        self.mode
+    }
+
+    /// Switches how later frames build the direct pass (variants already compiled stay cached).
+    pub fn set_mode(&mut self, mode: PlanMode) {
+        self.mode = mode;
+    }
+
+    /// The plan of a frame of `scene` (lit by an environment with `env` if given).
+    pub fn plan(&self, scene: &Scene, env: Option<&EnvSettings>) -> FramePlan {
+        FramePlan::with_mode(scene, env, self.mode)
+    }
+
+    /// Pipelines this renderer's variant cache has compiled so far (the G-buffer
+    /// generator and the direct pass's variants; the environment pass is not counted).
+    pub fn compilations(&self) -> usize {
+        self.cache.compilations()
+    }
+
+    /// The (shader, variant) pipelines compiled so far, sorted.
+    pub fn compiled_variants(&self) -> Vec<(String, Variant)> {
+        self.cache.keys()
+    }
+
+    fn ensure_direct(&self, ctx: &Context, variant: &Variant) -> Result<()> {
+        self.cache.ensure(
+            ctx,
+            direct::SHADER,
+            variant,
+            &direct::BINDINGS,
+            direct::PUSH_SIZE,
+        )
+    }
+
+    fn direct_variant(&self, d: &Dispatch) -> Variant {
+        match d.brdf {
+            Some(_) => d.variant.clone(),
+            None => self.uber_variant.clone(),
+        }
+    }
+
+    /// Compiles the direct variants `plan` needs that the cache does not have yet.
+    fn prepare(&self, ctx: &Context, plan: &FramePlan) -> Result<()> {
+        if let Some(p) = plan.direct() {
+            for d in &p.dispatches {
+                self.ensure_direct(ctx, &self.direct_variant(d))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the direct pass of `plan` (nothing if it has none).
+    #[allow(clippy::too_many_arguments)]
+    fn record_direct(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        plan: &FramePlan,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        view: &GpuView,
+        output: &Image,
+    ) -> Result<()> {
+        let Some(p) = plan.direct() else {
+            return Ok(());
+        };
+        for d in &p.dispatches {
+            let variant = self.direct_variant(d);
+            let pipeline = self.cache.get(direct::SHADER, &variant).ok_or_else(|| {
+                crate::Error::InvalidArgument(format!("direct variant {variant:?} not prepared"))
+            })?;
+            let view = GpuView {
+                write_unshaded: d.writes_unshaded as u32,
+                ..*view
+            };
+            direct::record_with(&pipeline, ctx, cmd, gbuffer, tables, &view, output)?;
+        }
+        Ok(())
+    }
+
+    fn record_generator(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        geometry: &AnalyticGeometry,
+        gbuffer: &GBuffer,
+    ) -> Result<()> {
+        let pipeline = self
+            .cache
+            .get(analytic::SHADER, &Variant::default())
+            .ok_or_else(|| crate::Error::InvalidArgument("generator not compiled".into()))?;
+        analytic::record_with(&pipeline, ctx, cmd, geometry, gbuffer)
     }
 
     /// Like [`Renderer::new`], able to light frames with the environment by `strategy`.
@@ -150,6 +297,8 @@ impl Renderer {
         view.width = w;
         view.height = h;
         view.accumulate = env.is_some() as u32;
+        let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
+        self.prepare(ctx, &plan)?;
         let tables = SceneTables::new(ctx, &scene.materials, &scene.lights)?;
         let geometry = match AnalyticGeometry::new(ctx, scene) {
             Ok(g) => g,
@@ -176,7 +325,7 @@ impl Renderer {
             ctx.one_shot("frame", |cmd| {
                 self.timer.reset(ctx, cmd);
                 if generate {
-                    self.generator.record(ctx, cmd, &geometry, gbuffer)?;
+                    self.record_generator(ctx, cmd, &geometry, gbuffer)?;
                     ctx.compute_barrier(cmd);
                 }
                 self.timer.write(ctx, cmd, 0)?;
@@ -194,11 +343,8 @@ impl Renderer {
                     )?;
                     ctx.compute_barrier(cmd);
                 }
-                // With an environment and no lights, the direct pass would add nothing.
-                if env.is_none() || !scene.lights.is_empty() {
-                    self.direct
-                        .record(ctx, cmd, gbuffer, &tables, &view, &output)?;
-                }
+                // With an environment and no lights, the plan has no direct pass.
+                self.record_direct(ctx, cmd, &plan, gbuffer, &tables, &view, &output)?;
                 self.timer.write(ctx, cmd, 1)?;
                 Ok(())
             })?;
@@ -254,6 +400,8 @@ impl Renderer {
         let settings = EnvSettings::new(Strategy::Reference, batch);
         settings.validate()?;
         let (w, h) = (scene.width, scene.height);
+        let plan = self.plan(scene, Some(&settings));
+        self.prepare(ctx, &plan)?;
         let gbuffer = GBuffer::new(ctx, w, h)?;
         let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
             Ok(t) => t,
@@ -288,7 +436,7 @@ impl Renderer {
         let view = scene.view();
         let result = (|| {
             ctx.one_shot("reference.gbuffer", |cmd| {
-                self.generator.record(ctx, cmd, &geometry, &gbuffer)
+                self.record_generator(ctx, cmd, &geometry, &gbuffer)
             })?;
             let mut sum = vec![[0.0f64; 3]; (w * h) as usize];
             let mut alpha = vec![0.0f32; (w * h) as usize];
@@ -325,10 +473,9 @@ impl Renderer {
                     1.0 / total as f64,
                 );
             }
-            if !scene.lights.is_empty() {
+            if plan.direct().is_some() {
                 ctx.one_shot("reference.direct", |cmd| {
-                    self.direct
-                        .record(ctx, cmd, &gbuffer, &tables, &view, &output)
+                    self.record_direct(ctx, cmd, &plan, &gbuffer, &tables, &view, &output)
                 })?;
                 add(bytemuck::pod_collect_to_vec(&output.download(ctx)?), 1.0);
             }
@@ -379,7 +526,6 @@ impl Renderer {
             p.destroy(ctx);
         }
         self.timer.destroy(ctx);
-        self.direct.destroy(ctx);
-        self.generator.destroy(ctx);
+        self.cache.destroy(ctx);
     }
 }

@@ -43,7 +43,7 @@ struct GpuView {
     uint light_count;
     uint material_count;
     uint accumulate;
-    uint pad0;
+    uint write_unshaded;
     uint pad1;
     uint pad2;
 };

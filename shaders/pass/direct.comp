@@ -49,6 +49,18 @@ void main() {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
+    // A variant specialized to one BRDF (src/plan/) only writes the pixels of its own
+    // kind, and the pixels nobody shades when told to: the planned frame runs one
+    // such dispatch per BRDF the scene uses, and exactly one of them writes those.
+    if (BRDF_ONLY != BRDF_ALL) {
+        if (s.state == SHADE_OK) {
+            if (materials[s.material].kind != BRDF_ONLY) {
+                return;
+            }
+        } else if (pc.view.write_unshaded == 0u) {
+            return;
+        }
+    }
     vec4 value = s.state == SHADE_OK ? vec4(shade(s), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;

@@ -8,6 +8,7 @@ use crate::brdf::{BrdfKind, Material};
 use crate::env::{EnvMap, GpuEnvironment};
 use crate::output;
 use crate::pass::environment::{EnvSettings, Strategy};
+use crate::plan::{FramePlan, PlanMode};
 use crate::render::{Environment, Renderer};
 use crate::scene::Scene;
 use crate::vk::Context;
@@ -48,6 +49,13 @@ pub struct RenderArgs {
     /// Without point lights: light the scene by the environment alone.
     #[arg(long)]
     no_lights: bool,
+    /// How the direct pass is built: planned (one pipeline per BRDF the scene uses)
+    /// or uber (one shader dispatching on the material kind).
+    #[arg(long, default_value = "planned")]
+    plan: String,
+    /// Print the frame plan (passes, variants and why) before rendering.
+    #[arg(long)]
+    explain: bool,
 }
 
 impl RenderArgs {
@@ -65,6 +73,8 @@ impl RenderArgs {
             samples: None,
             lod_bias: 1.0,
             no_lights: false,
+            plan: "planned".into(),
+            explain: false,
         }
     }
 }
@@ -149,10 +159,15 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("out/{}.exr", args.scene)));
     let (exr, png) = output::output_paths(&out);
 
+    let mode = PlanMode::from_name(&args.plan)?;
+    if args.explain {
+        let env = env_map.as_ref().map(|_| &settings);
+        print!("{}", FramePlan::with_mode(&scene, env, mode));
+    }
     let ctx = Context::new(&Default::default())?;
     let frame = match &env_map {
         None => {
-            let renderer = Renderer::new(&ctx)?;
+            let renderer = Renderer::with_mode(&ctx, mode)?;
             let rendered = renderer.render(&ctx, &scene);
             renderer.destroy(&ctx);
             rendered?.frame
@@ -163,7 +178,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             } else {
                 GpuEnvironment::upload(&ctx, map)?
             };
-            let rendered = Renderer::with_environment(&ctx, settings.strategy).and_then(|r| {
+            let rendered = Renderer::with_environment(&ctx, settings.strategy).and_then(|mut r| {
+                r.set_mode(mode);
                 let out = if settings.strategy == Strategy::Reference {
                     render_reference_cached(&ctx, &r, &scene, map, &gpu_map, samples)
                 } else {

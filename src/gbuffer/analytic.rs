@@ -12,7 +12,7 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/gbuffer_analytic.comp";
 
-const BINDINGS: [BindingKind; 5] = [
+pub(crate) const BINDINGS: [BindingKind; 5] = [
     BindingKind::StorageImage,
     BindingKind::StorageImage,
     BindingKind::StorageImage,
@@ -69,6 +69,27 @@ impl AnalyticGBufferPass {
         geometry: &AnalyticGeometry,
         gbuffer: &GBuffer,
     ) -> Result<()> {
+        record_with(&self.pipeline, ctx, cmd, geometry, gbuffer)
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+    }
+}
+
+/// Push-constant size of the generator.
+pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuCamera>() as u32;
+
+/// Records the generator with a pipeline built elsewhere (e.g. a variant cache).
+pub(crate) fn record_with(
+    pipeline: &ComputePipeline,
+    ctx: &Context,
+    cmd: raw::CommandBuffer,
+    geometry: &AnalyticGeometry,
+    gbuffer: &GBuffer,
+) -> Result<()> {
+    {
         let bindings = [
             Binding::Image(&gbuffer.position),
             Binding::Image(&gbuffer.normal),
@@ -76,17 +97,12 @@ impl AnalyticGBufferPass {
             Binding::Image(&gbuffer.material),
             Binding::Buffer(&geometry.primitives),
         ];
-        self.pipeline.dispatch(
+        pipeline.dispatch(
             ctx,
             cmd,
             &bindings,
             bytemuck::bytes_of(&geometry.camera),
             groups_2d(gbuffer.width(), gbuffer.height()),
         )
-    }
-
-    /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
     }
 }

@@ -11,7 +11,7 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/direct.comp";
 
-const BINDINGS: [BindingKind; 7] = [
+pub(crate) const BINDINGS: [BindingKind; 7] = [
     BindingKind::StorageImage,  // G-buffer position
     BindingKind::StorageImage,  // normal
     BindingKind::StorageImage,  // tangent
@@ -54,6 +54,30 @@ impl DirectPass {
         view: &GpuView,
         output: &Image,
     ) -> Result<()> {
+        record_with(&self.pipeline, ctx, cmd, gbuffer, tables, view, output)
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+    }
+}
+
+/// Push-constant size of the pass.
+pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuView>() as u32;
+
+/// Records the pass with a pipeline built elsewhere (e.g. a specialized variant from
+/// a variant cache); `view.write_unshaded` matters only to a specialized variant.
+pub(crate) fn record_with(
+    pipeline: &ComputePipeline,
+    ctx: &Context,
+    cmd: raw::CommandBuffer,
+    gbuffer: &GBuffer,
+    tables: &SceneTables,
+    view: &GpuView,
+    output: &Image,
+) -> Result<()> {
+    {
         let bindings = [
             Binding::Image(&gbuffer.position),
             Binding::Image(&gbuffer.normal),
@@ -63,18 +87,13 @@ impl DirectPass {
             Binding::Buffer(&tables.materials),
             Binding::Buffer(&tables.lights),
         ];
-        self.pipeline.dispatch(
+        pipeline.dispatch(
             ctx,
             cmd,
             &bindings,
             bytemuck::bytes_of(view),
             groups_2d(gbuffer.width(), gbuffer.height()),
         )
-    }
-
-    /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
     }
 }
 

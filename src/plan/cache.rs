@@ -1,0 +1,104 @@
+//! An in-memory cache of compiled pipelines keyed by (shader, [`Variant`]): a variant
+//! is compiled (naga) and created (driver) at most once per cache.
+
+use std::cell::{Cell, Ref, RefCell};
+use std::collections::HashMap;
+
+use crate::shader::{self, Variant};
+use crate::vk::{BindingKind, ComputePipeline, Context};
+use crate::Result;
+
+/// Pipelines by (shader, variant), created on first use.
+#[derive(Default)]
+pub struct VariantCache {
+    pipelines: RefCell<HashMap<(String, Variant), ComputePipeline>>,
+    compilations: Cell<usize>,
+}
+
+impl VariantCache {
+    /// An empty cache.
+    pub fn new() -> VariantCache {
+        VariantCache::default()
+    }
+
+    /// Compiles `shader` (relative to `shaders/`) with `variant` and creates its
+    /// pipeline, unless the cache already has it.
+    pub fn ensure(
+        &self,
+        ctx: &Context,
+        shader: &str,
+        variant: &Variant,
+        bindings: &[BindingKind],
+        push_constant_size: u32,
+    ) -> Result<()> {
+        if self.contains(shader, variant) {
+            return Ok(());
+        }
+        let words = shader::compile(shader, variant)?;
+        self.insert_spirv(ctx, shader, variant, &words, bindings, push_constant_size)
+    }
+
+    /// Creates a pipeline from given SPIR-V words and files it under (shader,
+    /// variant), replacing nothing: an existing entry is kept. Counts as a compilation.
+    pub fn insert_spirv(
+        &self,
+        ctx: &Context,
+        shader: &str,
+        variant: &Variant,
+        words: &[u32],
+        bindings: &[BindingKind],
+        push_constant_size: u32,
+    ) -> Result<()> {
+        if self.contains(shader, variant) {
+            return Ok(());
+        }
+        let pipeline = ComputePipeline::new(
+            ctx,
+            shader,
+            words,
+            shader::compile::ENTRY,
+            bindings,
+            push_constant_size,
+            &[],
+        )?;
+        self.compilations.set(self.compilations.get() + 1);
+        self.pipelines
+            .borrow_mut()
+            .insert((shader.to_string(), variant.clone()), pipeline);
+        Ok(())
+    }
+
+    /// Whether the cache has (shader, variant).
+    pub fn contains(&self, shader: &str, variant: &Variant) -> bool {
+        self.pipelines
+            .borrow()
+            .contains_key(&(shader.to_string(), variant.clone()))
+    }
+
+    /// The cached pipeline of (shader, variant), if any.
+    pub fn get(&self, shader: &str, variant: &Variant) -> Option<Ref<'_, ComputePipeline>> {
+        Ref::filter_map(self.pipelines.borrow(), |m| {
+            m.get(&(shader.to_string(), variant.clone()))
+        })
+        .ok()
+    }
+
+    /// How many pipelines this cache has compiled and created so far.
+    pub fn compilations(&self) -> usize {
+        self.compilations.get()
+    }
+
+    /// The cached (shader, variant) keys, sorted.
+    pub fn keys(&self) -> Vec<(String, Variant)> {
+        let mut k: Vec<_> = self.pipelines.borrow().keys().cloned().collect();
+        k.sort();
+        k
+    }
+
+    /// Destroys every pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        for (_, p) in self.pipelines.into_inner() {
+            p.destroy(ctx);
+        }
+    }
+}
