@@ -218,10 +218,11 @@ impl FramePlan {
     }
 }
 
-fn variant_text(d: &Dispatch) -> String {
-    match d.brdf {
-        Some(k) => format!("BRDF_ONLY = {} ({})", k as u32, k.name()),
-        None => "default variant (BRDF_ONLY = BRDF_ALL: uber)".into(),
+fn variant_text(p: &PlannedPass, d: &Dispatch) -> String {
+    match (d.brdf, p.kind) {
+        (Some(k), _) => format!("BRDF_ONLY = {} ({})", k as u32, k.name()),
+        (None, PassKind::AnalyticGBuffer) => "default variant".into(),
+        (None, _) => "default variant (BRDF_ONLY = BRDF_ALL: uber)".into(),
     }
 }
 
@@ -255,7 +256,7 @@ impl fmt::Display for FramePlan {
                 } else {
                     ""
                 };
-                writeln!(f, "   dispatch: {}{extra}", variant_text(d))?;
+                writeln!(f, "   dispatch: {}{extra}", variant_text(p, d))?;
             }
         }
         Ok(())
