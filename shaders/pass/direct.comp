@@ -48,6 +48,15 @@ void main() {
     if (px.x >= int(pc.view.width) || px.y >= int(pc.view.height)) {
         return;
     }
+    // A specialized variant first looks at the material id alone, and leaves at once
+    // (before the G-buffer loads and the frame) a pixel that is not its own to shade
+    // when it does not write the unshaded pixels either.
+    if (BRDF_ONLY != BRDF_ALL && pc.view.write_unshaded == 0u) {
+        uint id = imageLoad(g_material, px).x;
+        if (id == BACKGROUND_ID || id >= pc.view.material_count || materials[id].kind != BRDF_ONLY) {
+            return;
+        }
+    }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
     // A variant specialized to one BRDF (src/plan/) only writes the pixels of its own
     // kind, and the pixels nobody shades when told to: the planned frame runs one
