@@ -51,7 +51,10 @@ pub struct RenderArgs {
     no_lights: bool,
     /// How the direct pass is built: planned (one pipeline per BRDF the scene uses)
     /// or uber (one shader dispatching on the material kind).
-    #[arg(long, default_value = "planned")]
+    /// The default is uber for now: without per-tile binning each specialized
+    /// dispatch still visits every pixel, and on lavapipe the planned frame of the
+    /// default scene measured 80 ms against 28 ms for uber.
+    #[arg(long, default_value = "uber")]
     plan: String,
     /// Print the frame plan (passes, variants and why) before rendering.
     #[arg(long)]
@@ -73,7 +76,7 @@ impl RenderArgs {
             samples: None,
             lod_bias: 1.0,
             no_lights: false,
-            plan: "planned".into(),
+            plan: "uber".into(),
             explain: false,
         }
     }
