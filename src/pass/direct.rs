@@ -77,24 +77,15 @@ pub(crate) fn record_with(
     view: &GpuView,
     output: &Image,
 ) -> Result<()> {
-    {
-        let bindings = [
-            Binding::Image(&gbuffer.position),
-            Binding::Image(&gbuffer.normal),
-            Binding::Image(&gbuffer.tangent),
-            Binding::Image(&gbuffer.material),
-            Binding::Image(output),
-            Binding::Buffer(&tables.materials),
-            Binding::Buffer(&tables.lights),
-        ];
-        pipeline.dispatch(
-            ctx,
-            cmd,
-            &bindings,
-            bytemuck::bytes_of(view),
-            groups_2d(gbuffer.width(), gbuffer.height()),
-        )
-    }
+    let mut bindings = super::shading_bindings(gbuffer, tables, output);
+    bindings.push(Binding::Buffer(&tables.lights));
+    pipeline.dispatch(
+        ctx,
+        cmd,
+        &bindings,
+        bytemuck::bytes_of(view),
+        groups_2d(gbuffer.width(), gbuffer.height()),
+    )
 }
 
 /// The f64 CPU reference of this pass: shades a host G-buffer exactly as

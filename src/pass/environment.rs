@@ -310,17 +310,12 @@ impl EnvironmentPass {
                 Heuristic::Power => 1,
             },
         };
-        let bindings = [
-            Binding::Image(&gbuffer.position),
-            Binding::Image(&gbuffer.normal),
-            Binding::Image(&gbuffer.tangent),
-            Binding::Image(&gbuffer.material),
-            Binding::Image(output),
-            Binding::Buffer(&tables.materials),
+        let mut bindings = super::shading_bindings(gbuffer, tables, output);
+        bindings.extend([
             Binding::SampledImage(&env.map.image),
             Binding::Sampler(&env.map.sampler),
             Binding::Buffer(&env.sampling),
-        ];
+        ]);
         let n = if self.strategy.uses_env_sampling() {
             9
         } else {

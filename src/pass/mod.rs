@@ -203,3 +203,21 @@ fn table_batch<Q: bytemuck::Pod>(
     read.truncate(queries.len() * vec4s_per_query);
     Ok(read)
 }
+
+/// The resources of slots 0–5, which every shading pass shares
+/// (`shaders/include/shading.glsl`): the G-buffer, the output radiance and the
+/// material table. Passes append their own slots from 6 on.
+pub(crate) fn shading_bindings<'a>(
+    gbuffer: &'a crate::gbuffer::GBuffer,
+    tables: &'a SceneTables,
+    output: &'a crate::vk::Image,
+) -> Vec<Binding<'a>> {
+    vec![
+        Binding::Image(&gbuffer.position),
+        Binding::Image(&gbuffer.normal),
+        Binding::Image(&gbuffer.tangent),
+        Binding::Image(&gbuffer.material),
+        Binding::Image(output),
+        Binding::Buffer(&tables.materials),
+    ]
+}

@@ -112,19 +112,14 @@ impl PrefilteredPass {
             material_count,
             levels: prefiltered.levels,
         };
-        let bindings = [
-            Binding::Image(&gbuffer.position),
-            Binding::Image(&gbuffer.normal),
-            Binding::Image(&gbuffer.tangent),
-            Binding::Image(&gbuffer.material),
-            Binding::Image(output),
-            Binding::Buffer(&tables.materials),
+        let mut bindings = super::shading_bindings(gbuffer, tables, output);
+        bindings.extend([
             Binding::SampledImage(&prefiltered.radiance),
             Binding::Sampler(&prefiltered.radiance_sampler),
             Binding::SampledImage(&prefiltered.dfg),
             Binding::Sampler(&prefiltered.dfg_sampler),
             Binding::Buffer(&prefiltered.irradiance),
-        ];
+        ]);
         self.pipeline.dispatch(
             ctx,
             cmd,
