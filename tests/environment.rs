@@ -190,15 +190,7 @@ fn fis_equals_mc_on_a_constant_map() {
 #[test]
 fn sun_map_output_is_finite_non_negative_and_bounded() {
     let gpu = Gpu::new();
-    let sun = EnvMap::sun(
-        128,
-        64,
-        DVec3::new(0.3, 0.8, 0.5),
-        0.01,
-        [6.8e4; 3],
-        [0.02, 0.03, 0.05],
-    )
-    .unwrap();
+    let sun = common::sun_map();
     // A Lambertian surface of albedo kd reflects at most kd · max L under this map:
     // the exact integral kd/π ∫ L cos dω is below it, and so is every estimator
     // here (importance-sampled Lambert weights are exactly kd, grid weights sum to

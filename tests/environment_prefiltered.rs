@@ -313,15 +313,7 @@ const GGX_FURNACE_TOLERANCE: f64 = 5e-3;
 #[test]
 fn sun_map_output_is_finite_and_non_negative() {
     let gpu = Gpu::new();
-    let sun = EnvMap::sun(
-        128,
-        64,
-        DVec3::new(0.3, 0.8, 0.5),
-        0.01,
-        [6.8e4; 3],
-        [0.02, 0.03, 0.05],
-    )
-    .unwrap();
+    let sun = common::sun_map();
     let env = GpuEnvMap::upload(&gpu, &sun).unwrap();
     let pre = Prefiltered::build(&gpu, &env, &sun).unwrap();
     for level in 0..pre.levels {

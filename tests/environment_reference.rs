@@ -200,15 +200,7 @@ fn mc_and_fis_converge_to_the_reference() {
 #[test]
 fn reference_on_a_sun_map_respects_the_energy_bound() {
     let gpu = Gpu::new();
-    let sun = EnvMap::sun(
-        128,
-        64,
-        DVec3::new(0.3, 0.8, 0.5),
-        0.01,
-        [6.8e4; 3],
-        [0.02, 0.03, 0.05],
-    )
-    .unwrap();
+    let sun = common::sun_map();
     // Lambert: L_o = kd/π ∫ L cos dω ≤ kd/π · E, E = ∫ L dω the map's total energy.
     let energy: f64 = (0..sun.height())
         .flat_map(|y| (0..sun.width()).map(move |x| (x, y)))
