@@ -117,11 +117,8 @@ gpu_struct! {
         /// 1: add to the radiance already in the output image (after an environment
         /// pass); 0: overwrite it.
         accumulate: u32 => "uint",
-        /// Only read by a direct pass specialized to one BRDF (`BRDF_ONLY` set): 1 if
-        /// this dispatch also writes the pixels nobody shades (background, invalid
-        /// pixels, unknown material ids), 0 to leave them untouched. The uber shader
-        /// always writes them.
-        write_unshaded: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
         /// Padding.
         pad1: u32 => "uint",
         /// Padding.
@@ -316,6 +313,29 @@ gpu_struct! {
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 
+/// Edge of a screen tile of the per-tile binning (`src/pass/tiles.rs`), in pixels: the
+/// 8×8 workgroup of the 2-D passes, so one workgroup shades one tile.
+pub const TILE_SIZE: u32 = 8;
+/// Tile lists of the binning: one per BRDF kind.
+pub const TILE_BINS: u32 = crate::brdf::BrdfKind::ALL.len() as u32;
+/// 32-bit words before the tile masks in the tile buffer: per bin, a
+/// `VkDispatchIndirectCommand` (x = tiles in the list, y = z = 1) and a padding word.
+pub const TILE_HEADER_WORDS: u32 = 4 * TILE_BINS;
+
+gpu_struct! {
+    /// Push constants of `shaders/pass/tile_compact.comp`.
+    GpuTileParams {
+        /// Tiles per row.
+        tiles_x: u32 => "uint",
+        /// Tile rows.
+        tiles_y: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
+    }
+}
+
 /// The generated contents of `shaders/include/layout.glsl`.
 pub fn glsl_layout() -> String {
     let mut s = String::from(
@@ -332,6 +352,11 @@ pub fn glsl_layout() -> String {
             k as u32
         ));
     }
+    s.push_str(&format!("const uint TILE_SIZE = {TILE_SIZE}u;\n"));
+    s.push_str(&format!("const uint TILE_BINS = {TILE_BINS}u;\n"));
+    s.push_str(&format!(
+        "const uint TILE_HEADER_WORDS = {TILE_HEADER_WORDS}u;\n"
+    ));
     s.push('\n');
     for decl in [
         GpuMaterial::GLSL,
@@ -346,6 +371,7 @@ pub fn glsl_layout() -> String {
         GpuEnvParams::GLSL,
         GpuPrefilterParams::GLSL,
         GpuPrefilteredParams::GLSL,
+        GpuTileParams::GLSL,
     ] {
         s.push_str(decl);
         s.push('\n');

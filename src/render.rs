@@ -1,6 +1,7 @@
-//! A frame, end to end: scene → analytic G-buffer → environment and direct lighting →
-//! image in host memory. A pass that contributes nothing is not run: no environment,
-//! no environment pass; no lights, no direct pass.
+//! A frame, end to end: scene → analytic G-buffer → tile binning → environment and
+//! direct lighting → image in host memory, as the frame's [`FramePlan`] says. A pass
+//! that contributes nothing is not run: no environment, no environment pass; no
+//! lights, no direct pass; no BRDF kind in a tile, no dispatch of that kind there.
 
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
@@ -8,8 +9,9 @@ use crate::gbuffer::{CpuGBuffer, GBuffer};
 use crate::gpu::GpuView;
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
-use crate::pass::{SceneTables, ShaderSource};
-use crate::plan::{Dispatch, FramePlan, PlanMode, VariantCache};
+use crate::pass::tiles::{self, TileBins, TileCounts};
+use crate::pass::{Coverage, SceneTables, ShaderSource};
+use crate::plan::{Dispatch, FramePlan, PassKind, PlanMode, VariantCache};
 use crate::scene::Scene;
 use crate::shader::Variant;
 use crate::vk::{raw, Context, GpuTimer, Image};
@@ -34,13 +36,30 @@ pub struct Rendered {
     pub frame: Frame,
     /// The G-buffer it was shaded from, read back.
     pub gbuffer: CpuGBuffer,
+    /// What the tile binning found, for a planned frame (`None` for an uber frame).
+    pub tiles: Option<TileCounts>,
+    /// GPU time of each shading stage (timestamps between them); they add up to
+    /// [`Frame::shading_ns`]. For the reference, summed over its batches.
+    pub stage_ns: StageTimes,
+}
+
+/// GPU time of the stages of a frame, in nanoseconds (0 for a stage the plan lacks).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Tile classification and list building.
+    pub binning: f64,
+    /// The environment pass.
+    pub environment: f64,
+    /// The direct pass.
+    pub direct: f64,
 }
 
 /// The pipelines of a frame, created once and reused for every frame.
 ///
-/// Each frame runs the passes of its [`FramePlan`]. The G-buffer generator and the
-/// direct pass's variants live in a [`VariantCache`]: a variant is compiled the first
-/// time a frame needs it, and never again ([`Renderer::compilations`]).
+/// Each frame runs the passes of its [`FramePlan`]. The G-buffer generator, the tile
+/// binning passes and the direct pass's variants live in a [`VariantCache`], the
+/// environment pass's in its own: a variant is compiled the first time a frame needs
+/// it, and never again ([`Renderer::compilations`]).
 pub struct Renderer {
     cache: VariantCache,
     mode: PlanMode,
@@ -117,7 +136,7 @@ impl Renderer {
             cache.destroy(ctx);
             return Err(e);
         }
-        let timer = match GpuTimer::new(ctx, 2, "renderer.timer") {
+        let timer = match GpuTimer::new(ctx, 4, "renderer.timer") {
             Ok(t) => t,
             Err(e) => {
                 cache.destroy(ctx);
@@ -148,13 +167,14 @@ impl Renderer {
         FramePlan::with_mode(scene, env, self.mode)
     }
 
-    /// Pipelines this renderer's variant cache has compiled so far (the G-buffer
-    /// generator and the direct pass's variants; the environment pass is not counted).
+    /// Pipelines compiled so far: the G-buffer generator, the tile binning passes, and
+    /// the direct and environment passes' variants.
     pub fn compilations(&self) -> usize {
-        self.cache.compilations()
+        self.cache.compilations() + self.environment.as_ref().map_or(0, |e| e.compilations())
     }
 
-    /// The (shader, variant) pipelines compiled so far, sorted.
+    /// The (shader, variant) pipelines of the renderer's own cache (all but the
+    /// environment pass's) compiled so far, sorted.
     pub fn compiled_variants(&self) -> Vec<(String, Variant)> {
         self.cache.keys()
     }
@@ -176,14 +196,76 @@ impl Renderer {
         }
     }
 
-    /// Compiles the direct variants `plan` needs that the cache does not have yet.
+    /// Compiles the pipelines `plan` needs that are not compiled yet.
     fn prepare(&self, ctx: &Context, plan: &FramePlan) -> Result<()> {
-        if let Some(p) = plan.direct() {
-            for d in &p.dispatches {
-                self.ensure_direct(ctx, &self.direct_variant(d))?;
+        for p in &plan.passes {
+            match p.kind {
+                PassKind::AnalyticGBuffer => {}
+                PassKind::TileBinning => {
+                    self.cache.ensure(
+                        ctx,
+                        tiles::CLASSIFY_SHADER,
+                        &Variant::default(),
+                        &tiles::CLASSIFY_BINDINGS,
+                        tiles::CLASSIFY_PUSH_SIZE,
+                    )?;
+                    self.cache.ensure(
+                        ctx,
+                        tiles::COMPACT_SHADER,
+                        &Variant::default(),
+                        &tiles::COMPACT_BINDINGS,
+                        tiles::COMPACT_PUSH_SIZE,
+                    )?;
+                }
+                PassKind::Direct => {
+                    for d in &p.dispatches {
+                        self.ensure_direct(ctx, &self.direct_variant(d))?;
+                    }
+                }
+                PassKind::Environment(_) => {
+                    let pass = self.environment.as_ref().ok_or_else(|| {
+                        crate::Error::InvalidArgument(
+                            "the plan has an environment pass but the renderer has none".into(),
+                        )
+                    })?;
+                    for d in &p.dispatches {
+                        pass.prepare(ctx, d.brdf)?;
+                    }
+                }
             }
         }
         Ok(())
+    }
+
+    fn cached(
+        &self,
+        shader: &str,
+        variant: &Variant,
+    ) -> Result<std::cell::Ref<'_, crate::vk::ComputePipeline>> {
+        self.cache.get(shader, variant).ok_or_else(|| {
+            crate::Error::InvalidArgument(format!("{shader} variant {variant:?} not prepared"))
+        })
+    }
+
+    /// Records the tile binning of `plan` (nothing if it has none).
+    #[allow(clippy::too_many_arguments)]
+    fn record_binning(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        plan: &FramePlan,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        tiles: &TileBins,
+        view: &GpuView,
+        output: &Image,
+    ) -> Result<()> {
+        if !plan.binned() {
+            return Ok(());
+        }
+        let classify = self.cached(tiles::CLASSIFY_SHADER, &Variant::default())?;
+        let compact = self.cached(tiles::COMPACT_SHADER, &Variant::default())?;
+        tiles.record(ctx, cmd, &classify, &compact, gbuffer, tables, view, output)
     }
 
     /// Records the direct pass of `plan` (nothing if it has none).
@@ -195,6 +277,7 @@ impl Renderer {
         plan: &FramePlan,
         gbuffer: &GBuffer,
         tables: &SceneTables,
+        tiles: &TileBins,
         view: &GpuView,
         output: &Image,
     ) -> Result<()> {
@@ -202,15 +285,18 @@ impl Renderer {
             return Ok(());
         };
         for d in &p.dispatches {
-            let variant = self.direct_variant(d);
-            let pipeline = self.cache.get(direct::SHADER, &variant).ok_or_else(|| {
-                crate::Error::InvalidArgument(format!("direct variant {variant:?} not prepared"))
-            })?;
-            let view = GpuView {
-                write_unshaded: d.writes_unshaded as u32,
-                ..*view
-            };
-            direct::record_with(&pipeline, ctx, cmd, gbuffer, tables, &view, output)?;
+            let pipeline = self.cached(direct::SHADER, &self.direct_variant(d))?;
+            direct::record_with(
+                &pipeline,
+                ctx,
+                cmd,
+                gbuffer,
+                tables,
+                tiles,
+                view,
+                output,
+                coverage(d, tiles),
+            )?;
         }
         Ok(())
     }
@@ -241,6 +327,10 @@ impl Renderer {
         source: &ShaderSource,
     ) -> Result<Renderer> {
         let mut r = Renderer::new(ctx)?;
+        if matches!(source, ShaderSource::Spirv(_)) {
+            // Given SPIR-V is one pipeline: the uber variant.
+            r.mode = PlanMode::Uber;
+        }
         match EnvironmentPass::from_source(ctx, strategy, source) {
             Ok(p) => r.environment = Some(p),
             Err(e) => {
@@ -299,11 +389,19 @@ impl Renderer {
         view.accumulate = env.is_some() as u32;
         let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
         self.prepare(ctx, &plan)?;
-        let tables = SceneTables::new(ctx, &scene.materials, &scene.lights)?;
+        let tiles = TileBins::new(ctx, w, h)?;
+        let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
+            Ok(t) => t,
+            Err(e) => {
+                tiles.destroy(ctx);
+                return Err(e);
+            }
+        };
         let geometry = match AnalyticGeometry::new(ctx, scene) {
             Ok(g) => g,
             Err(e) => {
                 tables.destroy(ctx);
+                tiles.destroy(ctx);
                 return Err(e);
             }
         };
@@ -318,6 +416,7 @@ impl Renderer {
             Err(e) => {
                 geometry.destroy(ctx);
                 tables.destroy(ctx);
+                tiles.destroy(ctx);
                 return Err(e);
             }
         };
@@ -329,31 +428,36 @@ impl Renderer {
                     ctx.compute_barrier(cmd);
                 }
                 self.timer.write(ctx, cmd, 0)?;
-                if let (Some(e), Some(pass)) = (&env, &self.environment) {
-                    pass.record(
-                        ctx,
-                        cmd,
-                        gbuffer,
-                        &tables,
-                        view.material_count,
-                        view.eye,
-                        e.map,
-                        &e.settings,
-                        &output,
+                self.record_binning(ctx, cmd, &plan, gbuffer, &tables, &tiles, &view, &output)?;
+                self.timer.write(ctx, cmd, 1)?;
+                if let (Some(e), Some(p)) = (&env, plan.environment()) {
+                    self.record_environment(
+                        ctx, cmd, p, gbuffer, &tables, &tiles, &view, e, None, &output,
                     )?;
                     ctx.compute_barrier(cmd);
                 }
+                self.timer.write(ctx, cmd, 2)?;
                 // With an environment and no lights, the plan has no direct pass.
-                self.record_direct(ctx, cmd, &plan, gbuffer, &tables, &view, &output)?;
-                self.timer.write(ctx, cmd, 1)?;
+                self.record_direct(ctx, cmd, &plan, gbuffer, &tables, &tiles, &view, &output)?;
+                self.timer.write(ctx, cmd, 3)?;
                 Ok(())
             })?;
-            let shading_ns = self.timer.elapsed_ns(ctx, 0, 1)?;
+            let stage_ns = StageTimes {
+                binning: self.timer.elapsed_ns(ctx, 0, 1)?,
+                environment: self.timer.elapsed_ns(ctx, 1, 2)?,
+                direct: self.timer.elapsed_ns(ctx, 2, 3)?,
+            };
+            let shading_ns = self.timer.elapsed_ns(ctx, 0, 3)?;
             let pixels = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
             let gbuffer = if generate {
                 gbuffer.download(ctx)?
             } else {
                 CpuGBuffer::background(0, 0)
+            };
+            let tiles = if plan.binned() {
+                Some(tiles.counts()?)
+            } else {
+                None
             };
             Ok(Rendered {
                 frame: Frame {
@@ -363,12 +467,54 @@ impl Renderer {
                     shading_ns,
                 },
                 gbuffer,
+                tiles,
+                stage_ns,
             })
         })();
         output.destroy(ctx);
         geometry.destroy(ctx);
         tables.destroy(ctx);
+        tiles.destroy(ctx);
         result
+    }
+
+    /// Records the environment pass `p` of a plan: each of its dispatches, over the
+    /// tiles of its BRDF or the whole image; `batch` = (first sample, total) for the
+    /// reference's batches.
+    #[allow(clippy::too_many_arguments)]
+    fn record_environment(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        p: &crate::plan::PlannedPass,
+        gbuffer: &GBuffer,
+        tables: &SceneTables,
+        tiles: &TileBins,
+        view: &GpuView,
+        env: &Environment,
+        batch: Option<(u32, u32)>,
+        output: &Image,
+    ) -> Result<()> {
+        let pass = self.environment.as_ref().ok_or_else(|| {
+            crate::Error::InvalidArgument("the renderer has no environment pass".into())
+        })?;
+        for d in &p.dispatches {
+            pass.record_batch(
+                ctx,
+                cmd,
+                gbuffer,
+                tables,
+                tiles,
+                view.material_count,
+                view.eye,
+                env.map,
+                &env.settings,
+                batch.unwrap_or((0, env.settings.samples)),
+                output,
+                coverage(d, tiles),
+            )?;
+        }
+        Ok(())
     }
 
     /// The converged reference: `total` MIS sample pairs per pixel (≥ 65,536 for the
@@ -384,8 +530,8 @@ impl Renderer {
         batch: u32,
     ) -> Result<Rendered> {
         scene.validate()?;
-        let pass = match &self.environment {
-            Some(p) if p.strategy() == Strategy::Reference => p,
+        match &self.environment {
+            Some(p) if p.strategy() == Strategy::Reference => {}
             _ => {
                 return Err(crate::Error::InvalidArgument(
                     "render_reference needs a renderer built with Strategy::Reference".into(),
@@ -402,11 +548,19 @@ impl Renderer {
         let (w, h) = (scene.width, scene.height);
         let plan = self.plan(scene, Some(&settings));
         self.prepare(ctx, &plan)?;
-        let gbuffer = GBuffer::new(ctx, w, h)?;
+        let tiles = TileBins::new(ctx, w, h)?;
+        let gbuffer = match GBuffer::new(ctx, w, h) {
+            Ok(g) => g,
+            Err(e) => {
+                tiles.destroy(ctx);
+                return Err(e);
+            }
+        };
         let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
             Ok(t) => t,
             Err(e) => {
                 gbuffer.destroy(ctx);
+                tiles.destroy(ctx);
                 return Err(e);
             }
         };
@@ -415,6 +569,7 @@ impl Renderer {
             Err(e) => {
                 tables.destroy(ctx);
                 gbuffer.destroy(ctx);
+                tiles.destroy(ctx);
                 return Err(e);
             }
         };
@@ -430,13 +585,22 @@ impl Renderer {
                 geometry.destroy(ctx);
                 tables.destroy(ctx);
                 gbuffer.destroy(ctx);
+                tiles.destroy(ctx);
                 return Err(e);
             }
         };
         let view = scene.view();
+        let environment = Environment { map: env, settings };
         let result = (|| {
+            // The binning writes the background and unknown-material pixels once; the
+            // batches leave them as they are.
             ctx.one_shot("reference.gbuffer", |cmd| {
-                self.record_generator(ctx, cmd, &geometry, &gbuffer)
+                self.record_generator(ctx, cmd, &geometry, &gbuffer)?;
+                ctx.compute_barrier(cmd);
+                self.record_binning(ctx, cmd, &plan, &gbuffer, &tables, &tiles, &view, &output)
+            })?;
+            let env_pass = plan.environment().ok_or_else(|| {
+                crate::Error::InvalidArgument("the reference plan has no environment pass".into())
             })?;
             let mut sum = vec![[0.0f64; 3]; (w * h) as usize];
             let mut alpha = vec![0.0f32; (w * h) as usize];
@@ -453,16 +617,16 @@ impl Renderer {
                 ctx.one_shot("reference.batch", |cmd| {
                     self.timer.reset(ctx, cmd);
                     self.timer.write(ctx, cmd, 0)?;
-                    pass.record_batch(
+                    self.record_environment(
                         ctx,
                         cmd,
+                        env_pass,
                         &gbuffer,
                         &tables,
-                        view.material_count,
-                        view.eye,
-                        env,
-                        &settings,
-                        (first, total),
+                        &tiles,
+                        &view,
+                        &environment,
+                        Some((first, total)),
                         &output,
                     )?;
                     self.timer.write(ctx, cmd, 1)
@@ -475,7 +639,7 @@ impl Renderer {
             }
             if plan.direct().is_some() {
                 ctx.one_shot("reference.direct", |cmd| {
-                    self.record_direct(ctx, cmd, &plan, &gbuffer, &tables, &view, &output)
+                    self.record_direct(ctx, cmd, &plan, &gbuffer, &tables, &tiles, &view, &output)
                 })?;
                 add(bytemuck::pod_collect_to_vec(&output.download(ctx)?), 1.0);
             }
@@ -492,12 +656,22 @@ impl Renderer {
                     shading_ns,
                 },
                 gbuffer: gbuffer.download(ctx)?,
+                tiles: if plan.binned() {
+                    Some(tiles.counts()?)
+                } else {
+                    None
+                },
+                stage_ns: StageTimes {
+                    environment: shading_ns,
+                    ..StageTimes::default()
+                },
             })
         })();
         output.destroy(ctx);
         geometry.destroy(ctx);
         tables.destroy(ctx);
         gbuffer.destroy(ctx);
+        tiles.destroy(ctx);
         result
     }
 
@@ -527,5 +701,13 @@ impl Renderer {
         }
         self.timer.destroy(ctx);
         self.cache.destroy(ctx);
+    }
+}
+
+/// Where dispatch `d` of a shading pass runs: over its BRDF's tiles, or the image.
+fn coverage<'a>(d: &Dispatch, tiles: &'a TileBins) -> Coverage<'a> {
+    match d.brdf {
+        Some(k) => Coverage::Tiles(tiles, k),
+        None => Coverage::Image,
     }
 }

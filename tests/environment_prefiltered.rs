@@ -8,10 +8,11 @@ mod common;
 use burnish::brdf::frame::Frame;
 use burnish::brdf::{BrdfKind, Material};
 use burnish::env::prefilter::{self, Irradiance, Prefiltered};
-use burnish::env::{EnvMap, GpuEnvMap};
+use burnish::env::{EnvMap, GpuEnvMap, GpuEnvironment};
 use burnish::gbuffer::{CpuGBuffer, GBuffer};
-use burnish::pass::prefiltered::PrefilteredPass;
-use burnish::pass::SceneTables;
+use burnish::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
+use burnish::pass::tiles::TileBins;
+use burnish::pass::{Coverage, SceneTables};
 use burnish::vk::{raw, Context, Image};
 use common::Gpu;
 use glam::{DVec2, DVec3, DVec4};
@@ -65,17 +66,19 @@ fn tilted_gbuffer(count: u32, material: u32) -> (CpuGBuffer, Vec<DVec3>) {
     (g, wos)
 }
 
-/// Runs the pass over `cpu` with `materials`; returns the output texels.
+/// Runs the pass (its uber variant, over the whole image) on `cpu` with `materials`;
+/// returns the output texels.
 fn shade(
     ctx: &Context,
-    pass: &PrefilteredPass,
-    pre: &Prefiltered,
+    pass: &EnvironmentPass,
+    env: &GpuEnvironment,
     materials: &[Material],
     cpu: &CpuGBuffer,
 ) -> Vec<[f32; 4]> {
     let gbuffer = GBuffer::new(ctx, cpu.width, cpu.height).unwrap();
     gbuffer.upload(ctx, cpu).unwrap();
     let tables = SceneTables::new(ctx, materials, &[]).unwrap();
+    let tiles = TileBins::new(ctx, cpu.width, cpu.height).unwrap();
     let out = Image::new_2d(
         ctx,
         cpu.width,
@@ -84,21 +87,26 @@ fn shade(
         "prefiltered out",
     )
     .unwrap();
+    pass.prepare(ctx, None).unwrap();
     ctx.one_shot("prefiltered test", |cmd| {
         pass.record(
             ctx,
             cmd,
             &gbuffer,
             &tables,
+            &tiles,
             materials.len() as u32,
             [0.0, 0.0, 1.0, 0.0],
-            pre,
+            env,
+            &EnvSettings::new(Strategy::Prefiltered, 1),
             &out,
+            Coverage::Image,
         )
     })
     .unwrap();
     let px: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&out.download(ctx).unwrap());
     out.destroy(ctx);
+    tiles.destroy(ctx);
     tables.destroy(ctx);
     gbuffer.destroy(ctx);
     px
@@ -263,14 +271,13 @@ fn furnace_materials() -> Vec<Material> {
 fn white_furnace_lambert_is_kd_and_ggx_is_its_albedo() {
     let gpu = Gpu::new();
     let map = EnvMap::constant([1.0; 3], 64, 32).unwrap();
-    let env = GpuEnvMap::upload(&gpu, &map).unwrap();
-    let pre = Prefiltered::build(&gpu, &env, &map).unwrap();
-    let pass = PrefilteredPass::new(&gpu).unwrap();
+    let env = GpuEnvironment::upload_with_prefiltered(&gpu, &map).unwrap();
+    let pass = EnvironmentPass::new(&gpu, Strategy::Prefiltered).unwrap();
     let materials = furnace_materials();
     let count = 24;
     for (id, m) in materials.iter().enumerate() {
         let (g, wos) = tilted_gbuffer(count, id as u32);
-        let px = shade(&gpu, &pass, &pre, &materials, &g);
+        let px = shade(&gpu, &pass, &env, &materials, &g);
         let mut worst_rel = 0.0f64;
         let mut worst_abs = 0.0f64;
         for (p, wo) in px.iter().zip(&wos) {
@@ -300,7 +307,6 @@ fn white_furnace_lambert_is_kd_and_ggx_is_its_albedo() {
         }
     }
     pass.destroy(&gpu);
-    pre.destroy(&gpu);
     env.destroy(&gpu);
 }
 
@@ -314,8 +320,8 @@ const GGX_FURNACE_TOLERANCE: f64 = 5e-3;
 fn sun_map_output_is_finite_and_non_negative() {
     let gpu = Gpu::new();
     let sun = common::sun_map();
-    let env = GpuEnvMap::upload(&gpu, &sun).unwrap();
-    let pre = Prefiltered::build(&gpu, &env, &sun).unwrap();
+    let env = GpuEnvironment::upload_with_prefiltered(&gpu, &sun).unwrap();
+    let pre = env.prefiltered.as_ref().unwrap();
     for level in 0..pre.levels {
         let texels = pre.download_level(&gpu, level).unwrap();
         assert!(
@@ -326,14 +332,14 @@ fn sun_map_output_is_finite_and_non_negative() {
             "level {level}"
         );
     }
-    let pass = PrefilteredPass::new(&gpu).unwrap();
+    let pass = EnvironmentPass::new(&gpu, Strategy::Prefiltered).unwrap();
     let mut materials = furnace_materials();
     let mut g = Material::new(BrdfKind::GgxAniso);
     (g.params.alpha_x, g.params.alpha_y) = (0.01, 0.05);
     materials.push(g);
     for (id, m) in materials.iter().enumerate() {
         let (gb, _) = tilted_gbuffer(32, id as u32);
-        let px = shade(&gpu, &pass, &pre, &materials, &gb);
+        let px = shade(&gpu, &pass, &env, &materials, &gb);
         for p in &px {
             for &v in &p[..3] {
                 assert!(v.is_finite() && v >= 0.0, "{}: {v}", m.kind.name());
@@ -341,6 +347,5 @@ fn sun_map_output_is_finite_and_non_negative() {
         }
     }
     pass.destroy(&gpu);
-    pre.destroy(&gpu);
     env.destroy(&gpu);
 }

@@ -1,13 +1,14 @@
-//! Frame plans: which passes run, which variants are compiled, and planned frames
-//! (one specialized direct pipeline per BRDF) against the uber shader.
+//! Frame plans: which passes run, which variants are compiled, the per-tile binning,
+//! and planned frames (one specialized pipeline per BRDF, over its tiles) against the
+//! uber shaders.
 
 mod common;
 
 use burnish::brdf::{BrdfKind, Material};
-use burnish::env::{EnvMap, GpuEnvironment};
+use burnish::env::GpuEnvironment;
 use burnish::gbuffer::BACKGROUND_ID;
-use burnish::pass::direct;
 use burnish::pass::environment::{EnvSettings, Strategy};
+use burnish::pass::{direct, tiles};
 use burnish::plan::{FramePlan, PassKind, PlanMode};
 use burnish::render::{Environment, Frame, Renderer};
 use burnish::scene::{Scene, BUILTIN_SCENES};
@@ -25,23 +26,25 @@ fn no_environment_means_no_environment_pass() {
     assert!(plan.environment().is_none(), "{plan}");
     assert_eq!(
         kinds(&plan),
-        [&PassKind::AnalyticGBuffer, &PassKind::Direct]
+        [
+            &PassKind::AnalyticGBuffer,
+            &PassKind::TileBinning,
+            &PassKind::Direct
+        ]
     );
     let direct = plan.direct().unwrap();
     assert_eq!(direct.brdfs, BrdfKind::ALL.to_vec());
     assert_eq!(direct.dispatches.len(), 8);
-    assert_eq!(
-        direct
-            .dispatches
-            .iter()
-            .filter(|d| d.writes_unshaded)
-            .count(),
-        1,
-        "exactly one dispatch writes background and error pixels"
-    );
+    for (d, k) in direct.dispatches.iter().zip(BrdfKind::ALL) {
+        assert_eq!(d.brdf, Some(k), "one dispatch per kind, over its tiles");
+    }
     let text = plan.to_string();
     assert!(!text.contains("environment"), "{text}");
-    assert!(text.contains("BRDF_ONLY = 4 (ward)"), "{text}");
+    assert!(
+        text.contains("BRDF_ONLY = 4 (ward), over its tiles"),
+        "{text}"
+    );
+    assert!(text.contains("tile binning"), "{text}");
 }
 
 #[test]
@@ -53,9 +56,19 @@ fn environment_without_lights_means_no_direct_pass() {
     assert!(plan.direct().is_none(), "{plan}");
     assert_eq!(
         kinds(&plan),
-        [&PassKind::AnalyticGBuffer, &PassKind::Environment(env)]
+        [
+            &PassKind::AnalyticGBuffer,
+            &PassKind::TileBinning,
+            &PassKind::Environment(env)
+        ]
     );
-    assert_eq!(plan.environment().unwrap().brdfs, [BrdfKind::Ward]);
+    let e = plan.environment().unwrap();
+    assert_eq!(e.brdfs, [BrdfKind::Ward]);
+    assert_eq!(
+        e.dispatches.iter().map(|d| d.brdf).collect::<Vec<_>>(),
+        [Some(BrdfKind::Ward)],
+        "the environment pass is specialized too"
+    );
     assert!(plan.to_string().contains("'fis' strategy, 16 sample(s)"));
 
     // No lights and no environment: the direct pass still writes the output.
@@ -80,7 +93,9 @@ fn plan_modes_parse_and_uber_has_one_direct_dispatch() {
     assert_eq!(d.dispatches.len(), 1);
     assert_eq!(d.dispatches[0].variant, Variant::default());
     assert_eq!(plan.pipelines().len(), 2);
-    assert_eq!(FramePlan::new(&scene, None).pipelines().len(), 9);
+    assert!(!plan.binned());
+    // G-buffer + classify + compact + 8 direct variants.
+    assert_eq!(FramePlan::new(&scene, None).pipelines().len(), 11);
 }
 
 #[test]
@@ -98,27 +113,28 @@ fn a_brdf_absent_from_the_scene_is_never_compiled() {
     renderer.render(&gpu, &scene).unwrap();
     assert_eq!(
         renderer.compilations(),
-        2,
-        "G-buffer pass + the ward direct variant"
+        4,
+        "G-buffer pass + the two binning passes + the ward direct variant"
     );
     let ward = Variant::default().with(BRDF_CONSTANT_ID, BrdfKind::Ward as u32);
-    assert_eq!(
-        renderer.compiled_variants(),
-        vec![
-            (direct::SHADER.to_string(), ward),
-            (
-                burnish::gbuffer::analytic::SHADER.to_string(),
-                Variant::default()
-            ),
-        ]
-    );
+    let mut expected = vec![
+        (direct::SHADER.to_string(), ward),
+        (
+            burnish::gbuffer::analytic::SHADER.to_string(),
+            Variant::default(),
+        ),
+        (tiles::CLASSIFY_SHADER.to_string(), Variant::default()),
+        (tiles::COMPACT_SHADER.to_string(), Variant::default()),
+    ];
+    expected.sort();
+    assert_eq!(renderer.compiled_variants(), expected);
     // The same variant is never compiled twice.
     renderer.render(&gpu, &scene).unwrap();
-    assert_eq!(renderer.compilations(), 2);
+    assert_eq!(renderer.compilations(), 4);
     // A new BRDF adds exactly its own variant.
     scene.materials[0] = Material::new(BrdfKind::Lambert);
     renderer.render(&gpu, &scene).unwrap();
-    assert_eq!(renderer.compilations(), 3);
+    assert_eq!(renderer.compilations(), 5);
     renderer.destroy(&gpu);
 
     let uber = Renderer::with_mode(&gpu, PlanMode::Uber).unwrap();
@@ -177,31 +193,138 @@ fn planned_and_uber_frames_agree_for_every_builtin_scene() {
 }
 
 #[test]
-fn planned_and_uber_agree_on_top_of_an_environment() {
+fn planned_and_uber_agree_for_every_environment_strategy() {
     let gpu = Gpu::new();
-    let map = EnvMap::constant([0.6, 0.5, 0.4], 32, 16).unwrap();
-    let map = GpuEnvironment::upload(&gpu, &map).unwrap();
-    let settings = EnvSettings::new(Strategy::Mc, 4);
-    let mut planned = Renderer::with_environment(&gpu, Strategy::Mc).unwrap();
-    planned.set_mode(PlanMode::Planned);
-    let mut uber = Renderer::with_environment(&gpu, Strategy::Mc).unwrap();
-    uber.set_mode(PlanMode::Uber);
+    let map = common::sun_map();
+    let map = GpuEnvironment::upload_with_prefiltered(&gpu, &map).unwrap();
     let mut scene = Scene::builtin("default", None).unwrap();
     (scene.width, scene.height) = (64, 32);
-    let env = Some(Environment {
-        map: &map,
-        settings,
-    });
-    let a = planned.render_lit(&gpu, &scene, env).unwrap().frame;
-    let b = uber.render_lit(&gpu, &scene, env).unwrap().frame;
-    let worst = worst_relative(&a, &b);
-    assert!(
-        worst <= 1e-5,
-        "planned vs uber with an environment: {worst:e}"
+    for strategy in Strategy::ALL {
+        let mut planned = Renderer::with_environment(&gpu, strategy).unwrap();
+        planned.set_mode(PlanMode::Planned);
+        let mut uber = Renderer::with_environment(&gpu, strategy).unwrap();
+        uber.set_mode(PlanMode::Uber);
+        let (a, b) = if strategy == Strategy::Reference {
+            let a = planned
+                .render_reference(&gpu, &scene, &map, 64, 32)
+                .unwrap();
+            let b = uber.render_reference(&gpu, &scene, &map, 64, 32).unwrap();
+            (a, b)
+        } else {
+            let env = Some(Environment {
+                map: &map,
+                settings: EnvSettings::new(strategy, 8),
+            });
+            let a = planned.render_lit(&gpu, &scene, env).unwrap();
+            let b = uber.render_lit(&gpu, &scene, env).unwrap();
+            (a, b)
+        };
+        assert!(
+            a.tiles.is_some() && b.tiles.is_none(),
+            "only planned frames bin"
+        );
+        let worst = worst_relative(&a.frame, &b.frame);
+        println!(
+            "{}: worst relative difference planned vs uber {worst:.2e}",
+            strategy.name()
+        );
+        assert!(
+            worst <= 1e-5,
+            "{}: planned vs uber with an environment: {worst:e}",
+            strategy.name()
+        );
+        planned.destroy(&gpu);
+        uber.destroy(&gpu);
+    }
+    map.destroy(&gpu);
+}
+
+#[test]
+fn background_tiles_are_not_dispatched() {
+    let gpu = Gpu::new();
+    let mut scene = Scene::builtin("default", None).unwrap();
+    // Not a multiple of 8: the last column and row of tiles are partial.
+    (scene.width, scene.height) = (203, 101);
+    let renderer = Renderer::new(&gpu).unwrap();
+    let r = renderer.render(&gpu, &scene).unwrap();
+    renderer.destroy(&gpu);
+    let counts = r.tiles.expect("a planned frame bins its tiles");
+    let (tx, ty) = (203u32.div_ceil(8), 101u32.div_ceil(8));
+    assert_eq!(counts.tiles, tx * ty);
+    // The GPU's masks against the masks of the read-back G-buffer, computed on the CPU.
+    let want = tiles::cpu_masks(&r.gbuffer, &scene.materials);
+    assert_eq!(counts.masks, want, "tile masks");
+    for (k, n) in &counts.per_kind {
+        let expected = want.iter().filter(|&&m| m & (1 << *k as u32) != 0).count() as u32;
+        assert_eq!(*n, expected, "{}: tiles in its list", k.name());
+        assert!(*n > 0, "{}: the default scene shows every BRDF", k.name());
+    }
+    let background = want.iter().filter(|&&m| m == 0).count() as u32;
+    println!(
+        "{} tiles: {background} background only, {} dispatched, {} workgroups over the 8 kinds",
+        counts.tiles,
+        counts.shaded_tiles(),
+        counts.dispatched_workgroups()
     );
+    assert!(
+        background > 0,
+        "the default scene has background-only tiles"
+    );
+    assert_eq!(counts.shaded_tiles(), counts.tiles - background);
+    assert_eq!(
+        counts.dispatched_workgroups(),
+        want.iter().map(|m| m.count_ones()).sum::<u32>(),
+        "one workgroup per (tile, kind it holds); none for background tiles"
+    );
+}
+
+#[test]
+fn mixed_tiles_shade_each_pixel_once_by_its_own_brdf() {
+    let gpu = Gpu::new();
+    let mut scene = Scene::builtin("default", None).unwrap();
+    (scene.width, scene.height) = (96, 48);
+    let planned = Renderer::new(&gpu).unwrap();
+    let uber = Renderer::with_mode(&gpu, PlanMode::Uber).unwrap();
+    let mut g = planned.render(&gpu, &scene).unwrap().gbuffer;
+    // Every covered pixel gets a random id: one of the 8 materials, an id outside
+    // the table, or background; so nearly every tile is mixed.
+    let mut rng = common::Rng::new(17);
+    let n = scene.materials.len() as u64;
+    for id in g.material.iter_mut().filter(|m| **m != BACKGROUND_ID) {
+        *id = match rng.next_u64() % (n + 2) {
+            k if k < n => k as u32,
+            k if k == n => 1000,
+            _ => BACKGROUND_ID,
+        };
+    }
+    for mode_env in [false, true] {
+        let a;
+        let b;
+        if mode_env {
+            // Lights on top of nothing: accumulate must not double-count any pixel.
+            let mut lit = scene.clone();
+            lit.lights.push(lit.lights[0]);
+            a = planned.shade(&gpu, &lit, &g).unwrap();
+            b = uber.shade(&gpu, &lit, &g).unwrap();
+        } else {
+            a = planned.shade(&gpu, &scene, &g).unwrap();
+            b = uber.shade(&gpu, &scene, &g).unwrap();
+        }
+        let worst = worst_relative(&a, &b);
+        assert!(worst <= 1e-5, "mixed tiles: planned vs uber {worst:e}");
+        let magenta = a
+            .pixels
+            .iter()
+            .filter(|p| **p == [1.0, 0.0, 1.0, 1.0])
+            .count();
+        let unknown = g.material.iter().filter(|&&m| m == 1000).count();
+        assert_eq!(
+            magenta, unknown,
+            "every unknown id, and only those, is magenta"
+        );
+    }
     planned.destroy(&gpu);
     uber.destroy(&gpu);
-    map.destroy(&gpu);
 }
 
 #[test]

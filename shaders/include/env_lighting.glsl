@@ -1,8 +1,8 @@
 #ifndef BURNISH_INCLUDE_ENV_LIGHTING_GLSL
 #define BURNISH_INCLUDE_ENV_LIGHTING_GLSL
 
-// What every environment-lighting pass shares: the shading bindings (0-5), the
-// environment map as a mip-chained texture with a sampler (6, 7), the push
+// What every environment-lighting pass shares: the shading bindings (0-6), the
+// environment map as a mip-chained texture with a sampler (7, 8), the push
 // constants, and the estimators. Each pass file (shaders/pass/env_<strategy>.comp)
 // is a thin main() choosing its estimator, so the strategies differ only where
 // they really differ. All estimators return the full reflected radiance (diffuse
@@ -12,8 +12,8 @@
 #include "env.glsl"
 #include "sequence.glsl"
 
-layout(set = 0, binding = 6) uniform texture2D env_tex;
-layout(set = 0, binding = 7) uniform sampler env_smp;
+layout(set = 0, binding = 7) uniform texture2D env_tex;
+layout(set = 0, binding = 8) uniform sampler env_smp;
 
 layout(push_constant) uniform Push { GpuEnvParams p; } pc;
 

@@ -3,12 +3,12 @@
 
 // Multiple importance sampling of BRDF and environment (Veach & Guibas 1995): for
 // each sequence index one BRDF sample and one environment sample (luminance x
-// solid-angle tables, binding 8), each weighted by the balance heuristic
+// solid-angle tables, binding 9), each weighted by the balance heuristic
 // w_a = p_a / (p_a + p_b) or the power heuristic w_a = p_a^2 / (p_a^2 + p_b^2)
 // (GpuEnvParams.heuristic). This is what handles an environment that is dark except
 // for a small sun: the environment samples find the sun, the BRDF samples the lobe.
 
-#define ENV_SAMPLING_BINDING 8
+#define ENV_SAMPLING_BINDING 9
 #include "env_lighting.glsl"
 #include "env_sampling.glsl"
 

@@ -13,6 +13,9 @@ const uint BRDF_WARD = 4u;
 const uint BRDF_WARD_GMD = 5u;
 const uint BRDF_ASHIKHMIN_SHIRLEY = 6u;
 const uint BRDF_GGX_ANISO = 7u;
+const uint TILE_SIZE = 8u;
+const uint TILE_BINS = 8u;
+const uint TILE_HEADER_WORDS = 32u;
 
 struct GpuMaterial {
     vec4 diffuse;
@@ -43,7 +46,7 @@ struct GpuView {
     uint light_count;
     uint material_count;
     uint accumulate;
-    uint write_unshaded;
+    uint pad0;
     uint pad1;
     uint pad2;
 };
@@ -134,6 +137,13 @@ struct GpuPrefilteredParams {
     uint height;
     uint material_count;
     uint levels;
+};
+
+struct GpuTileParams {
+    uint tiles_x;
+    uint tiles_y;
+    uint pad0;
+    uint pad1;
 };
 
 #endif // BURNISH_INCLUDE_LAYOUT_GLSL

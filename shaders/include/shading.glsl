@@ -2,9 +2,10 @@
 #define BURNISH_INCLUDE_SHADING_GLSL
 
 // What every shading pass shares: the G-buffer (bindings 0-3), the output radiance
-// image (4), the material table (5), and the per-pixel setup that turns a G-buffer
-// texel into a shading point, applying the invalid-pixel rules of src/gbuffer/mod.rs
-// in one place.
+// image (4), the material table (5), the tile lists of the per-tile binning (6), the
+// choice of the pixel an invocation shades, and the per-pixel setup that turns a
+// G-buffer texel into a shading point, applying the invalid-pixel rules of
+// src/gbuffer/mod.rs in one place.
 
 #include "gbuffer.glsl"
 #include "frame.glsl"
@@ -12,6 +13,24 @@
 
 layout(set = 0, binding = 4, rgba32f) uniform image2D out_radiance;
 layout(set = 0, binding = 5, std430) readonly buffer Materials { GpuMaterial materials[]; };
+
+// The tile buffer (layout: src/pass/tiles.rs): per bin an indirect-dispatch header,
+// then one BRDF-kind mask per tile, then per bin its list of tiles (x | y << 16).
+// Only the classification passes write it.
+#ifdef BURNISH_TILES_WRITABLE
+layout(set = 0, binding = 6, std430) buffer Tiles { uint tile_words[]; };
+#else
+layout(set = 0, binding = 6, std430) readonly buffer Tiles { uint tile_words[]; };
+#endif
+
+uint tile_count(uint width, uint height) {
+    return ((width + TILE_SIZE - 1u) / TILE_SIZE) * ((height + TILE_SIZE - 1u) / TILE_SIZE);
+}
+
+// Word index of entry 0 of a bin's tile list.
+uint tile_list_start(uint bin, uint tiles) {
+    return TILE_HEADER_WORDS + tiles + bin * tiles;
+}
 
 // Shown where the G-buffer names a material the table does not have: loud on
 // purpose, and finite, so the mistake is visible rather than a GPU fault.
@@ -37,6 +56,35 @@ struct ShadingPoint {
 bool finite3(vec3 v) {
     // Ordered comparisons are false for NaN, and |inf| > FLT_MAX.
     return all(lessThanEqual(abs(v), vec3(FLT_MAX)));
+}
+
+// The pixel this invocation shades, or ivec2(-1) if it has none.
+//
+// The uber variant (BRDF_ONLY == BRDF_ALL) covers the image, one invocation per
+// pixel, and shades or writes every pixel. A variant specialized to one BRDF runs one
+// 8x8 workgroup per tile of its kind's list (indirect dispatch, src/pass/tiles.rs) and
+// shades only the pixels whose material has that kind: the classification pass has
+// already written background and unknown-material pixels, and a mixed tile is in
+// the list of every kind it holds, so each pixel is written by exactly one dispatch.
+// The material id is looked at alone first, so a pixel of another kind costs one load.
+ivec2 shading_pixel(uint width, uint height, uint material_count) {
+    ivec2 px;
+    if (BRDF_ONLY == BRDF_ALL) {
+        px = ivec2(gl_GlobalInvocationID.xy);
+    } else {
+        uint entry = tile_words[tile_list_start(BRDF_ONLY, tile_count(width, height)) + gl_WorkGroupID.x];
+        px = ivec2(int(entry & 0xFFFFu), int(entry >> 16u)) * int(TILE_SIZE) + ivec2(gl_LocalInvocationID.xy);
+    }
+    if (px.x >= int(width) || px.y >= int(height)) {
+        return ivec2(-1);
+    }
+    if (BRDF_ONLY != BRDF_ALL) {
+        uint id = imageLoad(g_material, px).x;
+        if (id == BACKGROUND_ID || id >= material_count || materials[id].kind != BRDF_ONLY) {
+            return ivec2(-1);
+        }
+    }
+    return px;
 }
 
 // eye: GpuView.eye (w = 1: camera position; w = 0: unit direction to the viewer).
@@ -66,12 +114,16 @@ ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
     return s;
 }
 
-// The value written for a pixel that is not SHADE_OK (alpha 0 marks background).
-vec4 unshaded_value(ShadingPoint s) {
-    if (s.state == SHADE_BACKGROUND) {
+// The value written for a pixel in a state other than SHADE_OK (alpha 0 marks background).
+vec4 unshaded_value_of(uint state) {
+    if (state == SHADE_BACKGROUND) {
         return vec4(0.0);
     }
-    return vec4(s.state == SHADE_BAD_MATERIAL ? MATERIAL_ERROR_COLOR : vec3(0.0), 1.0);
+    return vec4(state == SHADE_BAD_MATERIAL ? MATERIAL_ERROR_COLOR : vec3(0.0), 1.0);
+}
+
+vec4 unshaded_value(ShadingPoint s) {
+    return unshaded_value_of(s.state);
 }
 
 #endif // BURNISH_INCLUDE_SHADING_GLSL

@@ -8,7 +8,7 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-layout(set = 0, binding = 6, std430) readonly buffer Lights { GpuLight lights[]; };
+layout(set = 0, binding = 7, std430) readonly buffer Lights { GpuLight lights[]; };
 
 layout(push_constant) uniform Push { GpuView view; } pc;
 
@@ -44,32 +44,11 @@ vec3 shade(ShadingPoint s) {
 }
 
 void main() {
-    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (px.x >= int(pc.view.width) || px.y >= int(pc.view.height)) {
+    ivec2 px = shading_pixel(pc.view.width, pc.view.height, pc.view.material_count);
+    if (px.x < 0) {
         return;
     }
-    // A specialized variant first looks at the material id alone, and leaves at once
-    // (before the G-buffer loads and the frame) a pixel that is not its own to shade
-    // when it does not write the unshaded pixels either.
-    if (BRDF_ONLY != BRDF_ALL && pc.view.write_unshaded == 0u) {
-        uint id = imageLoad(g_material, px).x;
-        if (id == BACKGROUND_ID || id >= pc.view.material_count || materials[id].kind != BRDF_ONLY) {
-            return;
-        }
-    }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
-    // A variant specialized to one BRDF (src/plan/) only writes the pixels of its own
-    // kind, and the pixels nobody shades when told to: the planned frame runs one
-    // such dispatch per BRDF the scene uses, and exactly one of them writes those.
-    if (BRDF_ONLY != BRDF_ALL) {
-        if (s.state == SHADE_OK) {
-            if (materials[s.material].kind != BRDF_ONLY) {
-                return;
-            }
-        } else if (pc.view.write_unshaded == 0u) {
-            return;
-        }
-    }
     vec4 value = s.state == SHADE_OK ? vec4(shade(s), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;

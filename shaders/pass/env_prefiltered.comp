@@ -13,13 +13,13 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-layout(set = 0, binding = 6) uniform texture2D pf_tex;
-layout(set = 0, binding = 7) uniform sampler pf_smp;
-layout(set = 0, binding = 8) uniform texture2D dfg_tex;
-layout(set = 0, binding = 9) uniform sampler dfg_smp;
+layout(set = 0, binding = 7) uniform texture2D pf_tex;
+layout(set = 0, binding = 8) uniform sampler pf_smp;
+layout(set = 0, binding = 9) uniform texture2D dfg_tex;
+layout(set = 0, binding = 10) uniform sampler dfg_smp;
 // SH9 irradiance, pre-convolved: E(n) = k0 + k1 x + k2 y + k3 z + k4 xy + k5 yz
 // + k6 xz + k7 (3 y^2 - 1) + k8 (x^2 - z^2) (src/env/prefilter.rs, Irradiance).
-layout(set = 0, binding = 10, std430) readonly buffer Sh { vec4 sh[9]; };
+layout(set = 0, binding = 11, std430) readonly buffer Sh { vec4 sh[9]; };
 
 layout(push_constant) uniform Push { GpuPrefilteredParams p; } pc;
 
@@ -117,8 +117,8 @@ vec3 irradiance(vec3 n) {
 }
 
 void main() {
-    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (px.x >= int(pc.p.width) || px.y >= int(pc.p.height)) {
+    ivec2 px = shading_pixel(pc.p.width, pc.p.height, pc.p.material_count);
+    if (px.x < 0) {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.p.eye, pc.p.material_count);

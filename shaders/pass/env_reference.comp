@@ -11,8 +11,8 @@
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 void main() {
-    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (px.x >= int(pc.p.width) || px.y >= int(pc.p.height)) {
+    ivec2 px = shading_pixel(pc.p.width, pc.p.height, pc.p.material_count);
+    if (px.x < 0) {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.p.eye, pc.p.material_count);

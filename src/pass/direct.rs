@@ -2,7 +2,8 @@
 //! L = f(wi, wo) · E · cos θi, E = I / r² for a point light of intensity I (W/sr),
 //! the light's irradiance for a directional light.
 
-use super::{groups_2d, load_pipeline_from, SceneTables, ShaderSource};
+use super::tiles::TileBins;
+use super::{Coverage, SceneTables};
 use crate::gbuffer::GBuffer;
 use crate::gpu::GpuView;
 use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
@@ -11,80 +12,46 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/direct.comp";
 
-pub(crate) const BINDINGS: [BindingKind; 7] = [
+/// The shading slots 0–6, then the lights.
+pub(crate) const BINDINGS: [BindingKind; 8] = [
     BindingKind::StorageImage,  // G-buffer position
     BindingKind::StorageImage,  // normal
     BindingKind::StorageImage,  // tangent
     BindingKind::StorageImage,  // material id
     BindingKind::StorageImage,  // output radiance, RGBA32F
     BindingKind::StorageBuffer, // materials
+    BindingKind::StorageBuffer, // tile buffer
     BindingKind::StorageBuffer, // lights
 ];
-
-/// The direct-lighting pipeline.
-pub struct DirectPass {
-    pipeline: ComputePipeline,
-}
-
-impl DirectPass {
-    /// Builds the pass from naga's compile of its default variant.
-    pub fn new(ctx: &Context) -> Result<DirectPass> {
-        Self::from_source(ctx, &ShaderSource::Naga(Default::default()))
-    }
-
-    /// Builds the pass from a given shader source.
-    pub fn from_source(ctx: &Context, source: &ShaderSource) -> Result<DirectPass> {
-        let push = std::mem::size_of::<GpuView>() as u32;
-        let pipeline = load_pipeline_from(ctx, SHADER, source, &BINDINGS, push)?;
-        Ok(DirectPass { pipeline })
-    }
-
-    /// Time it took the driver to create the pipeline.
-    pub fn creation_time(&self) -> std::time::Duration {
-        self.pipeline.creation_time()
-    }
-
-    /// Records the pass: shades `gbuffer` into `output` (RGBA32F, same size).
-    pub fn record(
-        &self,
-        ctx: &Context,
-        cmd: raw::CommandBuffer,
-        gbuffer: &GBuffer,
-        tables: &SceneTables,
-        view: &GpuView,
-        output: &Image,
-    ) -> Result<()> {
-        record_with(&self.pipeline, ctx, cmd, gbuffer, tables, view, output)
-    }
-
-    /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
-    }
-}
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuView>() as u32;
 
-/// Records the pass with a pipeline built elsewhere (e.g. a specialized variant from
-/// a variant cache); `view.write_unshaded` matters only to a specialized variant.
+/// Records the pass with `pipeline` (a variant of [`SHADER`], as a variant cache
+/// holds them): shades the pixels of `gbuffer` that `coverage` names into `output`
+/// (RGBA32F, same size), adding to what is there when `view.accumulate` is 1.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn record_with(
     pipeline: &ComputePipeline,
     ctx: &Context,
     cmd: raw::CommandBuffer,
     gbuffer: &GBuffer,
     tables: &SceneTables,
+    tiles: &TileBins,
     view: &GpuView,
     output: &Image,
+    coverage: Coverage<'_>,
 ) -> Result<()> {
-    let mut bindings = super::shading_bindings(gbuffer, tables, output);
+    let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
     bindings.push(Binding::Buffer(&tables.lights));
-    pipeline.dispatch(
+    super::dispatch_shading(
+        pipeline,
         ctx,
         cmd,
         &bindings,
         bytemuck::bytes_of(view),
-        groups_2d(gbuffer.width(), gbuffer.height()),
+        (gbuffer.width(), gbuffer.height()),
+        coverage,
     )
 }
 

@@ -15,12 +15,15 @@
 //! trades a little blur for the removal of most aliasing at N ≈ 40.
 //! Every strategy integrates the whole BRDF, diffuse part included.
 
+use crate::brdf::BrdfKind;
 use crate::env::GpuEnvironment;
 use crate::gbuffer::GBuffer;
 use crate::gpu::GpuEnvParams;
-use crate::pass::{groups_2d, load_pipeline_from, SceneTables, ShaderSource};
+use crate::pass::tiles::TileBins;
+use crate::pass::{Coverage, SceneTables, ShaderSource};
+use crate::plan::VariantCache;
 use crate::shader::Variant;
-use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
+use crate::vk::{raw, Binding, BindingKind, Context, Image};
 use crate::{Error, Result};
 
 /// An environment-lighting strategy.
@@ -89,7 +92,7 @@ impl Strategy {
         }
     }
 
-    /// Whether the pass reads the environment's sampling table (binding 8).
+    /// Whether the pass reads the environment's sampling table (binding 9).
     fn uses_env_sampling(self) -> bool {
         matches!(self, Strategy::Mis | Strategy::Reference)
     }
@@ -156,60 +159,88 @@ impl EnvSettings {
     }
 }
 
-const BINDINGS: [BindingKind; 9] = [
+/// The shading slots 0–6, then the map and its sampling table.
+const BINDINGS: [BindingKind; 10] = [
     BindingKind::StorageImage,  // G-buffer position
     BindingKind::StorageImage,  // normal
     BindingKind::StorageImage,  // tangent
     BindingKind::StorageImage,  // material id
     BindingKind::StorageImage,  // output radiance
     BindingKind::StorageBuffer, // materials
+    BindingKind::StorageBuffer, // tile buffer
     BindingKind::SampledImage,  // environment map, all levels
     BindingKind::Sampler,       // its sampler
     BindingKind::StorageBuffer, // its importance-sampling table (mis, reference)
 ];
 
-/// One strategy's pipeline.
+/// One strategy's pass: its uber pipeline, and the variants specialized to one BRDF
+/// that planned frames ask for (compiled on first use, kept in a [`VariantCache`]).
 pub struct EnvironmentPass {
     strategy: Strategy,
-    pipeline: StrategyPipeline,
-}
-
-/// The sampling strategies share one binding layout; prefiltering has its own.
-enum StrategyPipeline {
-    Sampled(ComputePipeline),
-    Prefiltered(super::prefiltered::PrefilteredPass),
+    pipelines: VariantCache,
+    /// The variant [`Coverage::Image`] dispatches use.
+    uber: Variant,
+    /// Built from given SPIR-V: no other variant can be compiled.
+    fixed: bool,
 }
 
 impl EnvironmentPass {
-    /// Compiles the pass of `strategy`.
+    /// The pass of `strategy`; its variants are compiled by [`EnvironmentPass::prepare`].
     pub fn new(ctx: &Context, strategy: Strategy) -> Result<EnvironmentPass> {
         Self::from_source(ctx, strategy, &ShaderSource::Naga(Variant::default()))
     }
 
-    /// Builds the pass of `strategy` from a given shader source (e.g. a glslang build).
+    /// The pass of `strategy` from a given shader source. `Naga(v)`: `v` is the uber
+    /// variant, and every variant is compiled when first prepared. `Spirv(words)`
+    /// (e.g. a glslang build): those words are the uber pipeline, created now, and the
+    /// pass has no other; it dispatches over [`Coverage::Image`] only.
     pub fn from_source(
         ctx: &Context,
         strategy: Strategy,
         source: &ShaderSource,
     ) -> Result<EnvironmentPass> {
-        if strategy == Strategy::Prefiltered {
-            let pass = super::prefiltered::PrefilteredPass::from_source(ctx, source)?;
-            return Ok(EnvironmentPass {
-                strategy,
-                pipeline: StrategyPipeline::Prefiltered(pass),
-            });
-        }
-        let push = std::mem::size_of::<GpuEnvParams>() as u32;
-        let bindings = if strategy.uses_env_sampling() {
-            &BINDINGS[..]
-        } else {
-            &BINDINGS[..8]
+        let (uber, fixed) = match source {
+            ShaderSource::Naga(v) => (v.clone(), false),
+            ShaderSource::Spirv(_) => (Variant::default(), true),
         };
-        let pipeline = load_pipeline_from(ctx, strategy.shader(), source, bindings, push)?;
-        Ok(EnvironmentPass {
+        let pass = EnvironmentPass {
             strategy,
-            pipeline: StrategyPipeline::Sampled(pipeline),
-        })
+            pipelines: VariantCache::new(),
+            uber,
+            fixed,
+        };
+        let (bindings, push) = pass.layout();
+        let created = match source {
+            ShaderSource::Naga(_) => Ok(()),
+            ShaderSource::Spirv(words) => pass.pipelines.insert_spirv(
+                ctx,
+                strategy.shader(),
+                &pass.uber,
+                words,
+                bindings,
+                push,
+            ),
+        };
+        match created {
+            Ok(()) => Ok(pass),
+            Err(e) => {
+                pass.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn layout(&self) -> (&'static [BindingKind], u32) {
+        match self.strategy {
+            Strategy::Prefiltered => (
+                &super::prefiltered::BINDINGS[..],
+                super::prefiltered::PUSH_SIZE,
+            ),
+            s if s.uses_env_sampling() => {
+                (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32)
+            }
+            _ => (&BINDINGS[..9], std::mem::size_of::<GpuEnvParams>() as u32),
+        }
     }
 
     /// The strategy this pass runs.
@@ -217,16 +248,50 @@ impl EnvironmentPass {
         self.strategy
     }
 
-    /// Time it took the driver to create the pipeline.
-    pub fn creation_time(&self) -> std::time::Duration {
-        match &self.pipeline {
-            StrategyPipeline::Sampled(p) => p.creation_time(),
-            StrategyPipeline::Prefiltered(p) => p.creation_time(),
+    /// The variant a dispatch over `coverage` uses: the uber variant over the image,
+    /// the one specialized to the tile list's BRDF over tiles.
+    pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
+        match coverage {
+            Coverage::Image => self.uber.clone(),
+            Coverage::Tiles(_, kind) => crate::plan::specialized_variant(*kind),
         }
     }
 
-    /// Records the pass: writes the environment's reflected radiance for every pixel
-    /// of `gbuffer` into `output`. `eye` is [`crate::gpu::GpuView::eye`].
+    /// Compiles the variant specialized to `kind` (`None`: the uber variant), unless
+    /// it is compiled already.
+    pub fn prepare(&self, ctx: &Context, kind: Option<BrdfKind>) -> Result<()> {
+        let variant = match kind {
+            Some(k) => crate::plan::specialized_variant(k),
+            None => self.uber.clone(),
+        };
+        if self.pipelines.contains(self.strategy.shader(), &variant) {
+            return Ok(());
+        }
+        if let (true, Some(k)) = (self.fixed, kind) {
+            return Err(Error::InvalidArgument(format!(
+                "the '{}' pass was built from given SPIR-V and has no variant for {}; use the uber plan",
+                self.strategy.name(),
+                k.name()
+            )));
+        }
+        let (bindings, push) = self.layout();
+        self.pipelines
+            .ensure(ctx, self.strategy.shader(), &variant, bindings, push)
+    }
+
+    /// Driver time spent creating this pass's pipelines so far.
+    pub fn creation_time(&self) -> std::time::Duration {
+        self.pipelines.creation_time()
+    }
+
+    /// Pipelines this pass has compiled and created so far.
+    pub fn compilations(&self) -> usize {
+        self.pipelines.compilations()
+    }
+
+    /// Records the pass: writes the environment's reflected radiance for the pixels
+    /// of `gbuffer` that `coverage` names into `output`. `eye` is
+    /// [`crate::gpu::GpuView::eye`]; `tiles` is bound in any case (slot 6).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -234,23 +299,27 @@ impl EnvironmentPass {
         cmd: raw::CommandBuffer,
         gbuffer: &GBuffer,
         tables: &SceneTables,
+        tiles: &TileBins,
         material_count: u32,
         eye: [f32; 4],
         env: &GpuEnvironment,
         settings: &EnvSettings,
         output: &Image,
+        coverage: Coverage<'_>,
     ) -> Result<()> {
         self.record_batch(
             ctx,
             cmd,
             gbuffer,
             tables,
+            tiles,
             material_count,
             eye,
             env,
             settings,
             (0, settings.samples),
             output,
+            coverage,
         )
     }
 
@@ -263,35 +332,46 @@ impl EnvironmentPass {
         cmd: raw::CommandBuffer,
         gbuffer: &GBuffer,
         tables: &SceneTables,
+        tiles: &TileBins,
         material_count: u32,
         eye: [f32; 4],
         env: &GpuEnvironment,
         settings: &EnvSettings,
         batch: (u32, u32),
         output: &Image,
+        coverage: Coverage<'_>,
     ) -> Result<()> {
         settings.validate()?;
-        let pipeline = match &self.pipeline {
-            StrategyPipeline::Sampled(p) => p,
-            StrategyPipeline::Prefiltered(p) => {
-                let prefiltered = env.prefiltered.as_ref().ok_or_else(|| {
-                    Error::InvalidArgument(
-                        "the prefiltered strategy needs GpuEnvironment::upload_with_prefiltered"
-                            .into(),
-                    )
-                })?;
-                return p.record(
-                    ctx,
-                    cmd,
-                    gbuffer,
-                    tables,
-                    material_count,
-                    eye,
-                    prefiltered,
-                    output,
-                );
-            }
-        };
+        let variant = self.variant(&coverage);
+        let pipeline = self
+            .pipelines
+            .get(self.strategy.shader(), &variant)
+            .ok_or_else(|| {
+                Error::InvalidArgument(format!(
+                    "the '{}' pass has no pipeline for {variant:?} (call prepare first)",
+                    self.strategy.name()
+                ))
+            })?;
+        if self.strategy == Strategy::Prefiltered {
+            let prefiltered = env.prefiltered.as_ref().ok_or_else(|| {
+                Error::InvalidArgument(
+                    "the prefiltered strategy needs GpuEnvironment::upload_with_prefiltered".into(),
+                )
+            })?;
+            return super::prefiltered::record_with(
+                &pipeline,
+                ctx,
+                cmd,
+                gbuffer,
+                tables,
+                tiles,
+                material_count,
+                eye,
+                prefiltered,
+                output,
+                coverage,
+            );
+        }
         let params = GpuEnvParams {
             eye,
             width: gbuffer.width(),
@@ -310,31 +390,26 @@ impl EnvironmentPass {
                 Heuristic::Power => 1,
             },
         };
-        let mut bindings = super::shading_bindings(gbuffer, tables, output);
+        let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
         bindings.extend([
             Binding::SampledImage(&env.map.image),
             Binding::Sampler(&env.map.sampler),
             Binding::Buffer(&env.sampling),
         ]);
-        let n = if self.strategy.uses_env_sampling() {
-            9
-        } else {
-            8
-        };
-        pipeline.dispatch(
+        let n = self.layout().0.len();
+        super::dispatch_shading(
+            &pipeline,
             ctx,
             cmd,
             &bindings[..n],
             bytemuck::bytes_of(&params),
-            groups_2d(gbuffer.width(), gbuffer.height()),
+            (gbuffer.width(), gbuffer.height()),
+            coverage,
         )
     }
 
-    /// Destroys the pipeline.
+    /// Destroys the pipelines.
     pub fn destroy(self, ctx: &Context) {
-        match self.pipeline {
-            StrategyPipeline::Sampled(p) => p.destroy(ctx),
-            StrategyPipeline::Prefiltered(p) => p.destroy(ctx),
-        }
+        self.pipelines.destroy(ctx);
     }
 }

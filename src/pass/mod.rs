@@ -7,6 +7,7 @@ pub mod brdf_sample;
 pub mod direct;
 pub mod environment;
 pub mod prefiltered;
+pub mod tiles;
 
 use crate::brdf::Material;
 use crate::gpu::{GpuLight, GpuMaterial};
@@ -204,12 +205,24 @@ fn table_batch<Q: bytemuck::Pod>(
     Ok(read)
 }
 
-/// The resources of slots 0–5, which every shading pass shares
-/// (`shaders/include/shading.glsl`): the G-buffer, the output radiance and the
-/// material table. Passes append their own slots from 6 on.
+/// The kinds of slots 0–6, which every shading pass shares
+/// (`shaders/include/shading.glsl`): the G-buffer, the output radiance, the material
+/// table and the tile buffer. Passes append their own slots from 7 on.
+pub(crate) const SHADING_BINDINGS: [BindingKind; 7] = [
+    BindingKind::StorageImage,  // G-buffer position
+    BindingKind::StorageImage,  // normal
+    BindingKind::StorageImage,  // tangent
+    BindingKind::StorageImage,  // material id
+    BindingKind::StorageImage,  // output radiance, RGBA32F
+    BindingKind::StorageBuffer, // materials
+    BindingKind::StorageBuffer, // tile buffer (src/pass/tiles.rs)
+];
+
+/// The resources of slots 0–6 ([`SHADING_BINDINGS`]).
 pub(crate) fn shading_bindings<'a>(
     gbuffer: &'a crate::gbuffer::GBuffer,
     tables: &'a SceneTables,
+    tiles: &'a tiles::TileBins,
     output: &'a crate::vk::Image,
 ) -> Vec<Binding<'a>> {
     vec![
@@ -219,5 +232,45 @@ pub(crate) fn shading_bindings<'a>(
         Binding::Image(&gbuffer.material),
         Binding::Image(output),
         Binding::Buffer(&tables.materials),
+        Binding::Buffer(tiles.buffer()),
     ]
+}
+
+/// Where a shading pass's dispatch runs.
+#[derive(Clone, Copy)]
+pub enum Coverage<'a> {
+    /// The whole image, one invocation per pixel: the uber variant.
+    Image,
+    /// The tiles of `kind`'s list, by indirect dispatch: a variant specialized to
+    /// `kind` (its `BRDF_ONLY`), after [`tiles::TileBins::record`] ran.
+    Tiles(&'a tiles::TileBins, crate::brdf::BrdfKind),
+}
+
+/// Records a shading pass's dispatch over `coverage`.
+pub(crate) fn dispatch_shading(
+    pipeline: &ComputePipeline,
+    ctx: &Context,
+    cmd: raw::CommandBuffer,
+    bindings: &[Binding<'_>],
+    push_constants: &[u8],
+    size: (u32, u32),
+    coverage: Coverage<'_>,
+) -> Result<()> {
+    match coverage {
+        Coverage::Image => pipeline.dispatch(
+            ctx,
+            cmd,
+            bindings,
+            push_constants,
+            groups_2d(size.0, size.1),
+        ),
+        Coverage::Tiles(tiles, kind) => pipeline.dispatch_indirect(
+            ctx,
+            cmd,
+            bindings,
+            push_constants,
+            tiles.buffer(),
+            tiles::TileBins::command_offset(kind),
+        ),
+    }
 }

@@ -46,21 +46,23 @@
 use crate::env::prefilter::Prefiltered;
 use crate::gbuffer::GBuffer;
 use crate::gpu::GpuPrefilteredParams;
-use crate::pass::{groups_2d, load_pipeline_from, SceneTables, ShaderSource};
-use crate::shader::Variant;
+use crate::pass::tiles::TileBins;
+use crate::pass::{Coverage, SceneTables};
 use crate::vk::{raw, Binding, BindingKind, ComputePipeline, Context, Image};
 use crate::Result;
 
 /// The pass's shader file.
 pub const SHADER: &str = "pass/env_prefiltered.comp";
 
-const BINDINGS: [BindingKind; 11] = [
+/// The shading slots 0–6, then the split-sum tables.
+pub(crate) const BINDINGS: [BindingKind; 12] = [
     BindingKind::StorageImage,  // G-buffer position
     BindingKind::StorageImage,  // normal
     BindingKind::StorageImage,  // tangent
     BindingKind::StorageImage,  // material id
     BindingKind::StorageImage,  // output radiance
     BindingKind::StorageBuffer, // materials
+    BindingKind::StorageBuffer, // tile buffer
     BindingKind::SampledImage,  // prefiltered radiance chain
     BindingKind::Sampler,       // its sampler
     BindingKind::SampledImage,  // DFG table
@@ -68,69 +70,48 @@ const BINDINGS: [BindingKind; 11] = [
     BindingKind::StorageBuffer, // SH9 irradiance
 ];
 
-/// The split-sum pipeline.
-pub struct PrefilteredPass {
-    pipeline: ComputePipeline,
-}
+/// Push-constant size of the pass.
+pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuPrefilteredParams>() as u32;
 
-impl PrefilteredPass {
-    /// Compiles the pass.
-    pub fn new(ctx: &Context) -> Result<PrefilteredPass> {
-        Self::from_source(ctx, &ShaderSource::Naga(Variant::default()))
-    }
-
-    /// Builds the pass from a given shader source (e.g. a glslang build).
-    pub fn from_source(ctx: &Context, source: &ShaderSource) -> Result<PrefilteredPass> {
-        let push = std::mem::size_of::<GpuPrefilteredParams>() as u32;
-        let pipeline = load_pipeline_from(ctx, SHADER, source, &BINDINGS, push)?;
-        Ok(PrefilteredPass { pipeline })
-    }
-
-    /// Time it took the driver to create the pipeline.
-    pub fn creation_time(&self) -> std::time::Duration {
-        self.pipeline.creation_time()
-    }
-
-    /// Records the pass: writes the reflected radiance of `prefiltered`'s environment
-    /// for every pixel of `gbuffer` into `output`. `eye` is [`crate::gpu::GpuView::eye`].
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &Context,
-        cmd: raw::CommandBuffer,
-        gbuffer: &GBuffer,
-        tables: &SceneTables,
-        material_count: u32,
-        eye: [f32; 4],
-        prefiltered: &Prefiltered,
-        output: &Image,
-    ) -> Result<()> {
-        let params = GpuPrefilteredParams {
-            eye,
-            width: gbuffer.width(),
-            height: gbuffer.height(),
-            material_count,
-            levels: prefiltered.levels,
-        };
-        let mut bindings = super::shading_bindings(gbuffer, tables, output);
-        bindings.extend([
-            Binding::SampledImage(&prefiltered.radiance),
-            Binding::Sampler(&prefiltered.radiance_sampler),
-            Binding::SampledImage(&prefiltered.dfg),
-            Binding::Sampler(&prefiltered.dfg_sampler),
-            Binding::Buffer(&prefiltered.irradiance),
-        ]);
-        self.pipeline.dispatch(
-            ctx,
-            cmd,
-            &bindings,
-            bytemuck::bytes_of(&params),
-            groups_2d(gbuffer.width(), gbuffer.height()),
-        )
-    }
-
-    /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
-    }
+/// Records the pass with `pipeline` (a variant of [`SHADER`]): writes the reflected
+/// radiance of `prefiltered`'s environment for the pixels `coverage` names.
+/// `eye` is [`crate::gpu::GpuView::eye`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn record_with(
+    pipeline: &ComputePipeline,
+    ctx: &Context,
+    cmd: raw::CommandBuffer,
+    gbuffer: &GBuffer,
+    tables: &SceneTables,
+    tiles: &TileBins,
+    material_count: u32,
+    eye: [f32; 4],
+    prefiltered: &Prefiltered,
+    output: &Image,
+    coverage: Coverage<'_>,
+) -> Result<()> {
+    let params = GpuPrefilteredParams {
+        eye,
+        width: gbuffer.width(),
+        height: gbuffer.height(),
+        material_count,
+        levels: prefiltered.levels,
+    };
+    let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
+    bindings.extend([
+        Binding::SampledImage(&prefiltered.radiance),
+        Binding::Sampler(&prefiltered.radiance_sampler),
+        Binding::SampledImage(&prefiltered.dfg),
+        Binding::Sampler(&prefiltered.dfg_sampler),
+        Binding::Buffer(&prefiltered.irradiance),
+    ]);
+    super::dispatch_shading(
+        pipeline,
+        ctx,
+        cmd,
+        &bindings,
+        bytemuck::bytes_of(&params),
+        (gbuffer.width(), gbuffer.height()),
+        coverage,
+    )
 }

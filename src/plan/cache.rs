@@ -3,6 +3,7 @@
 
 use std::cell::{Cell, Ref, RefCell};
 use std::collections::HashMap;
+use std::time::Duration;
 
 use crate::shader::{self, Variant};
 use crate::vk::{BindingKind, ComputePipeline, Context};
@@ -13,6 +14,7 @@ use crate::Result;
 pub struct VariantCache {
     pipelines: RefCell<HashMap<(String, Variant), ComputePipeline>>,
     compilations: Cell<usize>,
+    creation_time: Cell<Duration>,
 }
 
 impl VariantCache {
@@ -62,6 +64,8 @@ impl VariantCache {
             &[],
         )?;
         self.compilations.set(self.compilations.get() + 1);
+        self.creation_time
+            .set(self.creation_time.get() + pipeline.creation_time());
         self.pipelines
             .borrow_mut()
             .insert((shader.to_string(), variant.clone()), pipeline);
@@ -86,6 +90,12 @@ impl VariantCache {
     /// How many pipelines this cache has compiled and created so far.
     pub fn compilations(&self) -> usize {
         self.compilations.get()
+    }
+
+    /// Driver time spent creating this cache's pipelines (see
+    /// [`ComputePipeline::creation_time`]).
+    pub fn creation_time(&self) -> Duration {
+        self.creation_time.get()
     }
 
     /// The cached (shader, variant) keys, sorted.

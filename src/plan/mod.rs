@@ -9,20 +9,19 @@
 //! - an environment pass runs only when an environment is given;
 //! - a direct pass runs when the scene has lights, **or** when there is no environment
 //!   either: then nothing else would write the output image, and the direct pass with
-//!   no lights writes black surfaces (and the background, error and invalid pixels);
+//!   no lights writes black surfaces;
 //! - the BRDF kinds of a pass are the kinds of the scene's material table (every
 //!   entry, referenced by a primitive or not: a G-buffer supplied to
 //!   [`Renderer::shade`](crate::render::Renderer::shade) may use any of them).
 //!
-//! In [`PlanMode::Planned`] the direct pass runs one pipeline per BRDF kind, with
-//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`]) set to that kind; each dispatch writes only the
-//! pixels whose material has its kind, and the first one also writes the pixels
-//! nobody shades (background, invalid pixels, unknown material ids: see
-//! [`crate::gbuffer`]). A BRDF no material uses is never compiled. A scene with an
-//! empty material table falls back to the uber variant, which writes those pixels.
-//! In [`PlanMode::Uber`] the direct pass is the single uber shader
-//! (`BRDF_ONLY = BRDF_ALL`), the baseline. The environment pass always runs its uber
-//! variant (its shaders dispatch on the material kind).
+//! In [`PlanMode::Planned`] the shading passes run one pipeline per BRDF kind, with
+//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`]) set to that kind, each over the tiles of its
+//! kind only ([`crate::pass::tiles`]): a tile-binning pass first sorts the screen's
+//! 8×8 tiles by the kinds they hold and writes the pixels no kind shades (background,
+//! unknown material ids); tiles of background only are never dispatched. A BRDF no
+//! material uses is never compiled. A scene with an empty material table falls back
+//! to the uber variants. In [`PlanMode::Uber`] every shading pass is its single uber
+//! shader (`BRDF_ONLY = BRDF_ALL`) over the whole image, the baseline.
 
 pub mod cache;
 
@@ -71,23 +70,25 @@ impl PlanMode {
 pub enum PassKind {
     /// Ray-casts the scene's analytic primitives into the G-buffer.
     AnalyticGBuffer,
+    /// Sorts the screen tiles by the BRDF kinds they hold ([`crate::pass::tiles`]).
+    TileBinning,
     /// Environment lighting with this strategy and sample count.
     Environment(EnvSettings),
     /// Point and directional lights.
     Direct,
 }
 
-/// One dispatch of a pass: the pipeline variant and, for a specialized direct pass,
-/// the BRDF whose pixels it writes.
+/// One dispatch of a pass: its shader, the pipeline variant and, for a variant
+/// specialized to one BRDF, that BRDF (it then runs over that kind's tiles only).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dispatch {
+    /// Its shader, relative to `shaders/`.
+    pub shader: &'static str,
     /// The pipeline variant (specialization constants).
     pub variant: Variant,
-    /// `Some(kind)`: a variant specialized to one BRDF; `None`: every BRDF.
+    /// `Some(kind)`: a variant specialized to one BRDF, dispatched over the tiles that
+    /// hold it; `None`: every BRDF (or no BRDF at all), over the whole image.
     pub brdf: Option<BrdfKind>,
-    /// Whether this dispatch writes the pixels nobody shades (background, invalid,
-    /// unknown material id). Exactly one dispatch of the direct pass does.
-    pub writes_unshaded: bool,
 }
 
 /// A pass of the plan.
@@ -95,11 +96,12 @@ pub struct Dispatch {
 pub struct PlannedPass {
     /// What it does.
     pub kind: PassKind,
-    /// Its shader, relative to `shaders/`.
+    /// Its (first) shader, relative to `shaders/`.
     pub shader: &'static str,
     /// Its dispatches, in recording order.
     pub dispatches: Vec<Dispatch>,
-    /// The BRDF kinds it shades (empty for the G-buffer pass), in [`BrdfKind::ALL`] order.
+    /// The BRDF kinds it shades (empty for the G-buffer and binning passes), in
+    /// [`BrdfKind::ALL`] order.
     pub brdfs: Vec<BrdfKind>,
     /// Why it runs, for people.
     pub reason: String,
@@ -108,10 +110,16 @@ pub struct PlannedPass {
 /// The passes a frame runs, in order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePlan {
-    /// How the direct pass is built.
+    /// How the shading passes are built.
     pub mode: PlanMode,
     /// The passes, in recording order.
     pub passes: Vec<PlannedPass>,
+}
+
+/// The variant of a shading pass specialized to `kind`: `BRDF_ONLY = kind`, which also
+/// makes it run over `kind`'s tile list (`shading_pixel` in `shaders/include/shading.glsl`).
+pub fn specialized_variant(kind: BrdfKind) -> Variant {
+    Variant::default().with(BRDF_CONSTANT_ID, kind as u32)
 }
 
 /// The BRDF kinds of a scene's material table, in [`BrdfKind::ALL`] order.
@@ -129,29 +137,60 @@ impl FramePlan {
         Self::with_mode(scene, env, PlanMode::Planned)
     }
 
-    /// The plan of a frame, with the direct pass built as `mode` says.
+    /// The plan of a frame, with the shading passes built as `mode` says.
     pub fn with_mode(scene: &Scene, env: Option<&EnvSettings>, mode: PlanMode) -> FramePlan {
         let brdfs = brdfs_used(scene);
-        let uber = || Dispatch {
+        let binned = mode == PlanMode::Planned && !brdfs.is_empty();
+        let whole = |shader| Dispatch {
+            shader,
             variant: Variant::default(),
             brdf: None,
-            writes_unshaded: true,
+        };
+        // A shading pass's dispatches: one per kind over its tiles, or the uber one.
+        let shading = |shader: &'static str| -> Vec<Dispatch> {
+            if binned {
+                brdfs
+                    .iter()
+                    .map(|&k| Dispatch {
+                        shader,
+                        variant: specialized_variant(k),
+                        brdf: Some(k),
+                    })
+                    .collect()
+            } else {
+                vec![whole(shader)]
+            }
         };
         let mut passes = vec![PlannedPass {
             kind: PassKind::AnalyticGBuffer,
             shader: crate::gbuffer::analytic::SHADER,
-            dispatches: vec![uber()],
+            dispatches: vec![whole(crate::gbuffer::analytic::SHADER)],
             brdfs: Vec::new(),
             reason: format!(
                 "ray-casts the {} analytic primitive(s) into the G-buffer",
                 scene.primitives.len()
             ),
         }];
+        if binned {
+            use crate::pass::tiles::{CLASSIFY_SHADER, COMPACT_SHADER};
+            passes.push(PlannedPass {
+                kind: PassKind::TileBinning,
+                shader: CLASSIFY_SHADER,
+                dispatches: vec![whole(CLASSIFY_SHADER), whole(COMPACT_SHADER)],
+                brdfs: Vec::new(),
+                reason: format!(
+                    "lists the 8×8 tiles of each of the {} BRDF kind(s), so each specialized \
+                     pipeline runs on its own tiles and background tiles on none; writes \
+                     background and unknown-material pixels",
+                    brdfs.len()
+                ),
+            });
+        }
         if let Some(e) = env {
             passes.push(PlannedPass {
                 kind: PassKind::Environment(*e),
                 shader: e.strategy.shader(),
-                dispatches: vec![uber()],
+                dispatches: shading(e.strategy.shader()),
                 brdfs: brdfs.clone(),
                 reason: format!(
                     "an environment is given: '{}' strategy, {} sample(s) per pixel",
@@ -168,28 +207,20 @@ impl FramePlan {
             None
         };
         if let Some(reason) = direct_reason {
-            let dispatches = if mode == PlanMode::Uber || brdfs.is_empty() {
-                vec![uber()]
-            } else {
-                brdfs
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &k)| Dispatch {
-                        variant: Variant::default().with(BRDF_CONSTANT_ID, k as u32),
-                        brdf: Some(k),
-                        writes_unshaded: i == 0,
-                    })
-                    .collect()
-            };
             passes.push(PlannedPass {
                 kind: PassKind::Direct,
                 shader: crate::pass::direct::SHADER,
-                dispatches,
+                dispatches: shading(crate::pass::direct::SHADER),
                 brdfs: brdfs.clone(),
                 reason,
             });
         }
         FramePlan { mode, passes }
+    }
+
+    /// Whether the plan bins tiles (and its shading passes run per BRDF kind).
+    pub fn binned(&self) -> bool {
+        self.passes.iter().any(|p| p.kind == PassKind::TileBinning)
     }
 
     /// The environment pass, if the plan has one.
@@ -209,8 +240,8 @@ impl FramePlan {
         let mut out: Vec<(&'static str, Variant)> = Vec::new();
         for p in &self.passes {
             for d in &p.dispatches {
-                if !out.iter().any(|(s, v)| *s == p.shader && *v == d.variant) {
-                    out.push((p.shader, d.variant.clone()));
+                if !out.iter().any(|(s, v)| *s == d.shader && *v == d.variant) {
+                    out.push((d.shader, d.variant.clone()));
                 }
             }
         }
@@ -220,9 +251,11 @@ impl FramePlan {
 
 fn variant_text(p: &PlannedPass, d: &Dispatch) -> String {
     match (d.brdf, p.kind) {
-        (Some(k), _) => format!("BRDF_ONLY = {} ({})", k as u32, k.name()),
-        (None, PassKind::AnalyticGBuffer) => "default variant".into(),
-        (None, _) => "default variant (BRDF_ONLY = BRDF_ALL: uber)".into(),
+        (Some(k), _) => format!("BRDF_ONLY = {} ({}), over its tiles", k as u32, k.name()),
+        (None, PassKind::AnalyticGBuffer | PassKind::TileBinning) => {
+            format!("{}, default variant", d.shader)
+        }
+        (None, _) => "default variant (BRDF_ONLY = BRDF_ALL: uber), whole image".into(),
     }
 }
 
@@ -237,6 +270,7 @@ impl fmt::Display for FramePlan {
         for (i, p) in self.passes.iter().enumerate() {
             let name = match p.kind {
                 PassKind::AnalyticGBuffer => "analytic G-buffer".to_string(),
+                PassKind::TileBinning => "tile binning".to_string(),
                 PassKind::Environment(e) => format!("environment ({})", e.strategy.name()),
                 PassKind::Direct => "direct lights".to_string(),
             };
@@ -247,16 +281,7 @@ impl fmt::Display for FramePlan {
                 writeln!(f, "   BRDFs: {}", names.join(", "))?;
             }
             for d in &p.dispatches {
-                let extra = if p.kind == PassKind::Direct && d.brdf.is_some() {
-                    if d.writes_unshaded {
-                        ": its pixels, plus background and error pixels"
-                    } else {
-                        ": its pixels only"
-                    }
-                } else {
-                    ""
-                };
-                writeln!(f, "   dispatch: {}{extra}", variant_text(p, d))?;
+                writeln!(f, "   dispatch: {}", variant_text(p, d))?;
             }
         }
         Ok(())

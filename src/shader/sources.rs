@@ -45,6 +45,8 @@ shader_table!(
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
     "pass/env_sample_test.comp",
+    "pass/tile_classify.comp",
+    "pass/tile_compact.comp",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.

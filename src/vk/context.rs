@@ -611,6 +611,30 @@ impl Context {
         }
     }
 
+    /// Records a global barrier making compute-shader writes visible to later indirect
+    /// dispatches' reads of their arguments, and to later compute shaders.
+    pub fn indirect_barrier(&self, cmd: vk::CommandBuffer) {
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::INDIRECT_COMMAND_READ
+                    | vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE,
+            );
+        // SAFETY: documented precondition: `cmd` is recording on this device.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+    }
+
     /// Records a global barrier making compute-shader and transfer writes visible to the
     /// host, needed before reading a host-visible buffer the GPU wrote (the fence wait
     /// alone orders execution but does not make the writes visible).

@@ -258,7 +258,65 @@ impl ComputePipeline {
         groups: [u32; 3],
     ) -> Result<()> {
         self.check_dispatch(ctx, bindings, push_constants, groups)?;
+        self.bind(ctx, cmd, bindings, push_constants);
+        // SAFETY: `cmd` is recording with this pipeline bound; `groups` was checked.
+        unsafe {
+            ctx.device()
+                .cmd_dispatch(cmd, groups[0], groups[1], groups[2])
+        };
+        Ok(())
+    }
 
+    /// Like [`ComputePipeline::dispatch`], with the workgroup counts read by the device
+    /// from `args` at byte `offset` (a `VkDispatchIndirectCommand`, three u32), as
+    /// written by an earlier pass; that pass's writes must be made visible to indirect
+    /// reads first ([`Context::indirect_barrier`]).
+    ///
+    /// Returns [`Error::InvalidArgument`] without recording anything for the same
+    /// reasons as `dispatch`, and when `args` lacks `INDIRECT_BUFFER` usage or the
+    /// command does not fit in it at a 4-byte aligned `offset`. The counts themselves
+    /// must be within the device limits (the passes that write them ensure it).
+    pub fn dispatch_indirect(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        bindings: &[Binding<'_>],
+        push_constants: &[u8],
+        args: &crate::vk::Buffer,
+        offset: u64,
+    ) -> Result<()> {
+        self.check_dispatch(ctx, bindings, push_constants, [0; 3])?;
+        if !args.usage().contains(vk::BufferUsageFlags::INDIRECT_BUFFER) {
+            return Err(Error::InvalidArgument(format!(
+                "indirect dispatch of '{}': buffer '{}' lacks INDIRECT_BUFFER usage",
+                self.name,
+                args.name()
+            )));
+        }
+        if !offset.is_multiple_of(4) || offset + 12 > args.size() {
+            return Err(Error::InvalidArgument(format!(
+                "indirect dispatch of '{}': offset {offset} is not a 4-byte aligned command within buffer '{}' of {} bytes",
+                self.name,
+                args.name(),
+                args.size()
+            )));
+        }
+        self.bind(ctx, cmd, bindings, push_constants);
+        // SAFETY: `cmd` is recording with this pipeline bound; the command lies within
+        // the buffer, which has INDIRECT_BUFFER usage.
+        unsafe { ctx.device().cmd_dispatch_indirect(cmd, args.raw(), offset) };
+        Ok(())
+    }
+
+    /// Binds the pipeline, pushes `bindings` as set 0 and the push constants
+    /// (both already checked by `check_dispatch`).
+    fn bind(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        bindings: &[Binding<'_>],
+        push_constants: &[u8],
+    ) {
         // The write structs point into these, so they are filled completely first.
         let buffer_infos: Vec<vk::DescriptorBufferInfo> = bindings
             .iter()
@@ -333,9 +391,7 @@ impl ComputePipeline {
                     push_constants,
                 );
             }
-            device.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
         }
-        Ok(())
     }
 
     fn check_dispatch(
