@@ -229,7 +229,7 @@ impl Renderer {
                         )
                     })?;
                     for d in &p.dispatches {
-                        pass.prepare(ctx, d.brdf)?;
+                        pass.prepare(ctx, d.brdf, d.tiled)?;
                     }
                 }
             }
@@ -707,7 +707,7 @@ impl Renderer {
 /// Where dispatch `d` of a shading pass runs: over its BRDF's tiles, or the image.
 fn coverage<'a>(d: &Dispatch, tiles: &'a TileBins) -> Coverage<'a> {
     match d.brdf {
-        Some(k) => Coverage::Tiles(tiles, k),
-        None => Coverage::Image,
+        Some(k) if d.tiled => Coverage::Tiles(tiles, k),
+        brdf => Coverage::Image(brdf),
     }
 }

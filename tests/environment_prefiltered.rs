@@ -87,7 +87,7 @@ fn shade(
         "prefiltered out",
     )
     .unwrap();
-    pass.prepare(ctx, None).unwrap();
+    pass.prepare(ctx, None, false).unwrap();
     ctx.one_shot("prefiltered test", |cmd| {
         pass.record(
             ctx,
@@ -100,7 +100,7 @@ fn shade(
             env,
             &EnvSettings::new(Strategy::Prefiltered, 1),
             &out,
-            Coverage::Image,
+            Coverage::Image(None),
         )
     })
     .unwrap();

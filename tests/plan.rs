@@ -56,18 +56,18 @@ fn environment_without_lights_means_no_direct_pass() {
     assert!(plan.direct().is_none(), "{plan}");
     assert_eq!(
         kinds(&plan),
-        [
-            &PassKind::AnalyticGBuffer,
-            &PassKind::TileBinning,
-            &PassKind::Environment(env)
-        ]
+        [&PassKind::AnalyticGBuffer, &PassKind::Environment(env)],
+        "one BRDF kind: no binning"
     );
     let e = plan.environment().unwrap();
     assert_eq!(e.brdfs, [BrdfKind::Ward]);
     assert_eq!(
-        e.dispatches.iter().map(|d| d.brdf).collect::<Vec<_>>(),
-        [Some(BrdfKind::Ward)],
-        "the environment pass is specialized too"
+        e.dispatches
+            .iter()
+            .map(|d| (d.brdf, d.tiled))
+            .collect::<Vec<_>>(),
+        [(Some(BrdfKind::Ward), false)],
+        "the environment pass is specialized too, over the whole image"
     );
     assert!(plan.to_string().contains("'fis' strategy, 16 sample(s)"));
 
@@ -113,28 +113,46 @@ fn a_brdf_absent_from_the_scene_is_never_compiled() {
     renderer.render(&gpu, &scene).unwrap();
     assert_eq!(
         renderer.compilations(),
-        4,
-        "G-buffer pass + the two binning passes + the ward direct variant"
+        2,
+        "G-buffer pass + the ward direct variant (one kind: no binning)"
     );
     let ward = Variant::default().with(BRDF_CONSTANT_ID, BrdfKind::Ward as u32);
-    let mut expected = vec![
-        (direct::SHADER.to_string(), ward),
-        (
-            burnish::gbuffer::analytic::SHADER.to_string(),
-            Variant::default(),
-        ),
-        (tiles::CLASSIFY_SHADER.to_string(), Variant::default()),
-        (tiles::COMPACT_SHADER.to_string(), Variant::default()),
-    ];
-    expected.sort();
-    assert_eq!(renderer.compiled_variants(), expected);
+    assert_eq!(
+        renderer.compiled_variants(),
+        vec![
+            (direct::SHADER.to_string(), ward),
+            (
+                burnish::gbuffer::analytic::SHADER.to_string(),
+                Variant::default()
+            ),
+        ]
+    );
     // The same variant is never compiled twice.
     renderer.render(&gpu, &scene).unwrap();
-    assert_eq!(renderer.compilations(), 4);
+    assert_eq!(renderer.compilations(), 2);
     // A new BRDF adds exactly its own variant.
     scene.materials[0] = Material::new(BrdfKind::Lambert);
     renderer.render(&gpu, &scene).unwrap();
-    assert_eq!(renderer.compilations(), 5);
+    assert_eq!(renderer.compilations(), 3);
+    // Two kinds: the binning passes and the two tiled variants.
+    scene.materials.push(Material::new(BrdfKind::Ward));
+    renderer.render(&gpu, &scene).unwrap();
+    assert_eq!(renderer.compilations(), 7);
+    let tiled = |k: BrdfKind| {
+        (
+            direct::SHADER.to_string(),
+            burnish::plan::shading_variant(Some(k), true),
+        )
+    };
+    let compiled = renderer.compiled_variants();
+    for key in [
+        tiled(BrdfKind::Lambert),
+        tiled(BrdfKind::Ward),
+        (tiles::CLASSIFY_SHADER.to_string(), Variant::default()),
+        (tiles::COMPACT_SHADER.to_string(), Variant::default()),
+    ] {
+        assert!(compiled.contains(&key), "{key:?} in {compiled:?}");
+    }
     renderer.destroy(&gpu);
 
     let uber = Renderer::with_mode(&gpu, PlanMode::Uber).unwrap();

@@ -58,18 +58,24 @@ bool finite3(vec3 v) {
     return all(lessThanEqual(abs(v), vec3(FLT_MAX)));
 }
 
+// Specialization constant (naga override): 1 runs a variant specialized to one BRDF
+// over its kind's tile list, 0 over the whole image (src/shader/mod.rs, TILED_CONSTANT_ID).
+layout(constant_id = 1) const uint TILED = 0u;
+
 // The pixel this invocation shades, or ivec2(-1) if it has none.
 //
-// The uber variant (BRDF_ONLY == BRDF_ALL) covers the image, one invocation per
-// pixel, and shades or writes every pixel. A variant specialized to one BRDF runs one
+// Untiled (TILED == 0), the pass covers the image, one invocation per pixel, and
+// shades or writes every pixel but those of a BRDF kind other than BRDF_ONLY (the
+// uber variant has none; a variant specialized to one BRDF runs untiled only for a
+// material table of that one kind). Tiled, a variant specialized to one BRDF runs one
 // 8x8 workgroup per tile of its kind's list (indirect dispatch, src/pass/tiles.rs) and
 // shades only the pixels whose material has that kind: the classification pass has
-// already written background and unknown-material pixels, and a mixed tile is in
-// the list of every kind it holds, so each pixel is written by exactly one dispatch.
-// The material id is looked at alone first, so a pixel of another kind costs one load.
+// already written background and unknown-material pixels, and a mixed tile is in the
+// list of every kind it holds, so each pixel is written by exactly one dispatch. The
+// material id is looked at alone first, so a pixel of another kind costs one load.
 ivec2 shading_pixel(uint width, uint height, uint material_count) {
     ivec2 px;
-    if (BRDF_ONLY == BRDF_ALL) {
+    if (TILED == 0u) {
         px = ivec2(gl_GlobalInvocationID.xy);
     } else {
         uint entry = tile_words[tile_list_start(BRDF_ONLY, tile_count(width, height)) + gl_WorkGroupID.x];
@@ -80,7 +86,8 @@ ivec2 shading_pixel(uint width, uint height, uint material_count) {
     }
     if (BRDF_ONLY != BRDF_ALL) {
         uint id = imageLoad(g_material, px).x;
-        if (id == BACKGROUND_ID || id >= material_count || materials[id].kind != BRDF_ONLY) {
+        bool unshaded = id == BACKGROUND_ID || id >= material_count;
+        if (unshaded ? TILED != 0u : materials[id].kind != BRDF_ONLY) {
             return ivec2(-1);
         }
     }

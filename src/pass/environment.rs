@@ -193,7 +193,7 @@ impl EnvironmentPass {
     /// The pass of `strategy` from a given shader source. `Naga(v)`: `v` is the uber
     /// variant, and every variant is compiled when first prepared. `Spirv(words)`
     /// (e.g. a glslang build): those words are the uber pipeline, created now, and the
-    /// pass has no other; it dispatches over [`Coverage::Image`] only.
+    /// pass has no other; it dispatches over `Coverage::Image(None)` only.
     pub fn from_source(
         ctx: &Context,
         strategy: Strategy,
@@ -248,20 +248,20 @@ impl EnvironmentPass {
         self.strategy
     }
 
-    /// The variant a dispatch over `coverage` uses: the uber variant over the image,
-    /// the one specialized to the tile list's BRDF over tiles.
+    /// The variant a dispatch over `coverage` uses ([`Coverage::variant`], with this
+    /// pass's own uber variant).
     pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
         match coverage {
-            Coverage::Image => self.uber.clone(),
-            Coverage::Tiles(_, kind) => crate::plan::specialized_variant(*kind),
+            Coverage::Image(None) => self.uber.clone(),
+            c => c.variant(),
         }
     }
 
-    /// Compiles the variant specialized to `kind` (`None`: the uber variant), unless
-    /// it is compiled already.
-    pub fn prepare(&self, ctx: &Context, kind: Option<BrdfKind>) -> Result<()> {
+    /// Compiles the variant for `kind` (`None`: the uber variant), tiled or not,
+    /// unless it is compiled already.
+    pub fn prepare(&self, ctx: &Context, kind: Option<BrdfKind>, tiled: bool) -> Result<()> {
         let variant = match kind {
-            Some(k) => crate::plan::specialized_variant(k),
+            Some(k) => crate::plan::shading_variant(Some(k), tiled),
             None => self.uber.clone(),
         };
         if self.pipelines.contains(self.strategy.shader(), &variant) {

@@ -236,14 +236,26 @@ pub(crate) fn shading_bindings<'a>(
     ]
 }
 
-/// Where a shading pass's dispatch runs.
+/// Where a shading pass's dispatch runs, which also says its variant
+/// ([`crate::plan::shading_variant`]).
 #[derive(Clone, Copy)]
 pub enum Coverage<'a> {
-    /// The whole image, one invocation per pixel: the uber variant.
-    Image,
-    /// The tiles of `kind`'s list, by indirect dispatch: a variant specialized to
-    /// `kind` (its `BRDF_ONLY`), after [`tiles::TileBins::record`] ran.
+    /// The whole image, one invocation per pixel: the uber variant (`None`), or the
+    /// variant specialized to one kind for a material table of that kind only.
+    Image(Option<crate::brdf::BrdfKind>),
+    /// The tiles of `kind`'s list, by indirect dispatch: the tiled variant
+    /// specialized to `kind`, after [`tiles::TileBins::record`] ran.
     Tiles(&'a tiles::TileBins, crate::brdf::BrdfKind),
+}
+
+impl Coverage<'_> {
+    /// The variant a dispatch over this coverage runs.
+    pub fn variant(&self) -> Variant {
+        match *self {
+            Coverage::Image(brdf) => crate::plan::shading_variant(brdf, false),
+            Coverage::Tiles(_, k) => crate::plan::shading_variant(Some(k), true),
+        }
+    }
 }
 
 /// Records a shading pass's dispatch over `coverage`.
@@ -257,7 +269,7 @@ pub(crate) fn dispatch_shading(
     coverage: Coverage<'_>,
 ) -> Result<()> {
     match coverage {
-        Coverage::Image => pipeline.dispatch(
+        Coverage::Image(_) => pipeline.dispatch(
             ctx,
             cmd,
             bindings,

@@ -15,12 +15,13 @@
 //!   [`Renderer::shade`](crate::render::Renderer::shade) may use any of them).
 //!
 //! In [`PlanMode::Planned`] the shading passes run one pipeline per BRDF kind, with
-//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`]) set to that kind, each over the tiles of its
-//! kind only ([`crate::pass::tiles`]): a tile-binning pass first sorts the screen's
-//! 8×8 tiles by the kinds they hold and writes the pixels no kind shades (background,
-//! unknown material ids); tiles of background only are never dispatched. A BRDF no
-//! material uses is never compiled. A scene with an empty material table falls back
-//! to the uber variants. In [`PlanMode::Uber`] every shading pass is its single uber
+//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`]) set to that kind. With two kinds or more, each
+//! runs over the tiles of its kind only (`TILED = 1`, [`crate::pass::tiles`]): a
+//! tile-binning pass first sorts the screen's 8×8 tiles by the kinds they hold and
+//! writes the pixels no kind shades (background, unknown material ids); tiles of
+//! background only are never dispatched. With one kind, its variant runs over the
+//! whole image, without binning. A BRDF no material uses is never compiled. A scene
+//! with an empty material table falls back to the uber variants. In [`PlanMode::Uber`] every shading pass is its single uber
 //! shader (`BRDF_ONLY = BRDF_ALL`) over the whole image, the baseline.
 
 pub mod cache;
@@ -30,7 +31,7 @@ use std::fmt;
 use crate::brdf::BrdfKind;
 use crate::pass::environment::EnvSettings;
 use crate::scene::Scene;
-use crate::shader::{Variant, BRDF_CONSTANT_ID};
+use crate::shader::{Variant, BRDF_CONSTANT_ID, TILED_CONSTANT_ID};
 
 pub use cache::VariantCache;
 
@@ -79,16 +80,19 @@ pub enum PassKind {
 }
 
 /// One dispatch of a pass: its shader, the pipeline variant and, for a variant
-/// specialized to one BRDF, that BRDF (it then runs over that kind's tiles only).
+/// specialized to one BRDF, that BRDF and whether it runs over that kind's tiles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dispatch {
     /// Its shader, relative to `shaders/`.
     pub shader: &'static str,
-    /// The pipeline variant (specialization constants).
+    /// The pipeline variant (specialization constants): [`shading_variant`] of the
+    /// two fields below for a shading pass.
     pub variant: Variant,
-    /// `Some(kind)`: a variant specialized to one BRDF, dispatched over the tiles that
-    /// hold it; `None`: every BRDF (or no BRDF at all), over the whole image.
+    /// `Some(kind)`: a variant specialized to one BRDF; `None`: every BRDF (or no
+    /// BRDF at all: the G-buffer and binning passes).
     pub brdf: Option<BrdfKind>,
+    /// Dispatched over the tiles of its BRDF's list (indirect) rather than the image.
+    pub tiled: bool,
 }
 
 /// A pass of the plan.
@@ -116,10 +120,17 @@ pub struct FramePlan {
     pub passes: Vec<PlannedPass>,
 }
 
-/// The variant of a shading pass specialized to `kind`: `BRDF_ONLY = kind`, which also
-/// makes it run over `kind`'s tile list (`shading_pixel` in `shaders/include/shading.glsl`).
-pub fn specialized_variant(kind: BrdfKind) -> Variant {
-    Variant::default().with(BRDF_CONSTANT_ID, kind as u32)
+/// The variant of a shading pass for `brdf` (`None`: the uber variant): `BRDF_ONLY`
+/// set to the kind, and `TILED = 1` if it runs over the kind's tile list
+/// (`shading_pixel` in `shaders/include/shading.glsl`).
+pub fn shading_variant(brdf: Option<BrdfKind>, tiled: bool) -> Variant {
+    match brdf {
+        None => Variant::default(),
+        Some(k) if tiled => Variant::default()
+            .with(BRDF_CONSTANT_ID, k as u32)
+            .with(TILED_CONSTANT_ID, 1),
+        Some(k) => Variant::default().with(BRDF_CONSTANT_ID, k as u32),
+    }
 }
 
 /// The BRDF kinds of a scene's material table, in [`BrdfKind::ALL`] order.
@@ -140,21 +151,28 @@ impl FramePlan {
     /// The plan of a frame, with the shading passes built as `mode` says.
     pub fn with_mode(scene: &Scene, env: Option<&EnvSettings>, mode: PlanMode) -> FramePlan {
         let brdfs = brdfs_used(scene);
-        let binned = mode == PlanMode::Planned && !brdfs.is_empty();
+        let planned = mode == PlanMode::Planned && !brdfs.is_empty();
+        // Binning pays only when tiles differ in kind: with one kind, a specialized
+        // variant over the whole image costs what the classification alone would
+        // (one material-id load for a background pixel).
+        let binned = planned && brdfs.len() > 1;
         let whole = |shader| Dispatch {
             shader,
             variant: Variant::default(),
             brdf: None,
+            tiled: false,
         };
-        // A shading pass's dispatches: one per kind over its tiles, or the uber one.
+        // A shading pass's dispatches: one per kind (over its tiles when binned), or
+        // the uber one.
         let shading = |shader: &'static str| -> Vec<Dispatch> {
-            if binned {
+            if planned {
                 brdfs
                     .iter()
                     .map(|&k| Dispatch {
                         shader,
-                        variant: specialized_variant(k),
+                        variant: shading_variant(Some(k), binned),
                         brdf: Some(k),
+                        tiled: binned,
                     })
                     .collect()
             } else {
@@ -251,7 +269,16 @@ impl FramePlan {
 
 fn variant_text(p: &PlannedPass, d: &Dispatch) -> String {
     match (d.brdf, p.kind) {
-        (Some(k), _) => format!("BRDF_ONLY = {} ({}), over its tiles", k as u32, k.name()),
+        (Some(k), _) if d.tiled => format!(
+            "BRDF_ONLY = {} ({}), TILED = 1: over its tiles",
+            k as u32,
+            k.name()
+        ),
+        (Some(k), _) => format!(
+            "BRDF_ONLY = {} ({}): the material table's one kind, whole image",
+            k as u32,
+            k.name()
+        ),
         (None, PassKind::AnalyticGBuffer | PassKind::TileBinning) => {
             format!("{}, default variant", d.shader)
         }

@@ -49,3 +49,8 @@ pub const BRDF_CONSTANT_ID: u32 = 0;
 
 /// Value of [`BRDF_CONSTANT_ID`] meaning "every BRDF".
 pub const BRDF_ALL: u32 = u32::MAX;
+
+/// `constant_id` of `TILED` in `shaders/include/shading.glsl`: 1 makes a variant
+/// specialized to one BRDF run over that kind's tile list (indirect dispatch, see
+/// [`crate::pass::tiles`]); 0 (the default) runs it over the whole image.
+pub const TILED_CONSTANT_ID: u32 = 1;
