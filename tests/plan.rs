@@ -41,7 +41,7 @@ fn no_environment_means_no_environment_pass() {
     let text = plan.to_string();
     assert!(!text.contains("environment"), "{text}");
     assert!(
-        text.contains("BRDF_ONLY = 4 (ward), over its tiles"),
+        text.contains("BRDF_ONLY = 4 (ward), TILED = 1: over its tiles"),
         "{text}"
     );
     assert!(text.contains("tile binning"), "{text}");
