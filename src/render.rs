@@ -675,6 +675,16 @@ impl Renderer {
         result
     }
 
+    /// Time spent so far making this renderer's pipelines: (naga's GLSL → SPIR-V
+    /// compiles, the driver's pipeline creation).
+    pub fn pipeline_times(&self) -> (std::time::Duration, std::time::Duration) {
+        let env = self.environment.as_ref();
+        (
+            self.cache.compile_time() + env.map_or_else(Default::default, |e| e.compile_time()),
+            self.cache.creation_time() + env.map_or_else(Default::default, |e| e.creation_time()),
+        )
+    }
+
     /// Pipeline creation time of the environment pass, if the renderer has one.
     pub fn environment_creation_time(&self) -> Option<std::time::Duration> {
         self.environment.as_ref().map(|p| p.creation_time())

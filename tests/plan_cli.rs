@@ -1,4 +1,5 @@
-//! `burnish render --plan uber|planned --explain`, run as a user would.
+//! `burnish render --plan uber|planned --explain` and `burnish bench plan`, run as a
+//! user would.
 
 #[path = "common/cli.rs"]
 mod cli_support;
@@ -52,4 +53,47 @@ fn unknown_plan_fails_cleanly() {
         out.to_str().unwrap(),
     ]);
     assert_clean_failure(&o, "unknown plan 'fast'");
+}
+
+#[test]
+fn bench_plan_writes_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = burnish(&[
+        "bench",
+        "plan",
+        "--size",
+        "32",
+        "--samples",
+        "4",
+        "--runs",
+        "1",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    for row in [
+        "| planned |",
+        "| uber |",
+        "| hand-written blinn_phong |",
+        "| cold |",
+        "| warm |",
+    ] {
+        assert!(report.contains(row), "{row} in\n{report}");
+    }
+    // Planned and uber frames are the same image: the report's difference column.
+    for line in report.lines().filter(|l| l.contains("| planned |")) {
+        let diff: f64 = line.split('|').nth(9).unwrap().trim().parse().unwrap();
+        assert!(diff <= 1e-5, "{line}");
+    }
+}
+
+#[test]
+fn bench_plan_rejects_bad_arguments() {
+    let o = burnish(&["bench", "plan", "--strategy", "fastest"]);
+    assert_clean_failure(&o, "unknown strategy 'fastest'");
+    let o = burnish(&["bench", "plan", "--samples", "0"]);
+    assert_clean_failure(&o, "--samples 0 must be between 1 and");
+    let o = burnish(&["bench", "plan", "--map", "/nonexistent/x.hdr"]);
+    assert_clean_failure(&o, "/nonexistent/x.hdr");
 }

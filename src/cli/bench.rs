@@ -11,6 +11,32 @@ use crate::vk::Context;
 pub enum BenchCommand {
     /// Environment strategies × N on the sphere: GPU time and error against the reference.
     Env(EnvArgs),
+    /// What the frame plan saves: planned vs uber frames, a one-BRDF scene vs a
+    /// hand-written shader, and pipeline creation with a cold and a warm cache.
+    Plan(PlanArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// Frame size (square).
+    #[arg(long, default_value_t = 1024)]
+    size: u32,
+    /// Environment strategy of the mixed case.
+    #[arg(long, default_value = "fis")]
+    strategy: String,
+    /// Its samples per pixel.
+    #[arg(long, default_value_t = 40)]
+    samples: u32,
+    /// Environment map; default: studio_small_05_1k.hdr from $BURNISH_DATA/env if
+    /// present, else a synthetic sun map.
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Timed frames per case, after one warm-up frame.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    /// Output directory for report.md.
+    #[arg(long, default_value = "out/bench/plan")]
+    out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -66,8 +92,63 @@ fn machine(ctx: &Context) -> String {
     )
 }
 
+fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
+    let strategy = crate::pass::environment::Strategy::from_name(&args.strategy)?;
+    let env = crate::pass::environment::EnvSettings::new(strategy, args.samples);
+    env.validate()?;
+    let studio = default_maps().pop().filter(|p| p.exists());
+    let (map, map_name) = match args.map.or(studio) {
+        Some(path) => {
+            let (map, report) = crate::env::EnvMap::load(&path)?;
+            if let Some(w) = report.warning(&path.display().to_string()) {
+                eprintln!("{w}");
+            }
+            let name = path.file_name().map_or_else(
+                || path.display().to_string(),
+                |f| f.to_string_lossy().into_owned(),
+            );
+            (map, name)
+        }
+        None => (
+            crate::env::EnvMap::sun(
+                512,
+                256,
+                glam::DVec3::new(0.3, 0.8, 0.5),
+                0.02,
+                [2.0e4; 3],
+                [0.2, 0.3, 0.5],
+            )?,
+            "synthetic sun".to_string(),
+        ),
+    };
+    let cfg = bench::plan::PlanBenchConfig {
+        size: args.size,
+        env,
+        map,
+        map_name,
+        runs: args.runs,
+    };
+    let ctx = Context::new(&Default::default())?;
+    let header = machine(&ctx);
+    eprintln!("{header}");
+    let report = bench::plan::run_plan(&ctx, &cfg, |what| eprintln!("bench plan: {what}"))?;
+    drop(ctx);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let md = format!(
+        "# Frame plan benchmark\n\n{header}. GPU timestamps of the shading stages, median (min–max) of {} frames after a warm-up; both sides of a row pair run in one process.\n\n{}",
+        cfg.runs,
+        report.markdown()
+    );
+    let path = args.out.join("report.md");
+    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    println!("{md}");
+    Ok(())
+}
+
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
+        BenchCommand::Plan(args) => run_plan(args),
         BenchCommand::Env(args) => {
             let maps = if args.maps.is_empty() {
                 default_maps()

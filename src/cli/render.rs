@@ -49,12 +49,11 @@ pub struct RenderArgs {
     /// Without point lights: light the scene by the environment alone.
     #[arg(long)]
     no_lights: bool,
-    /// How the direct pass is built: planned (one pipeline per BRDF the scene uses)
-    /// or uber (one shader dispatching on the material kind).
-    /// The default is uber for now: without per-tile binning each specialized
-    /// dispatch still visits every pixel, and on lavapipe the planned frame of the
-    /// default scene measured 80 ms against 28 ms for uber.
-    #[arg(long, default_value = "uber")]
+    /// How the shading passes are built: planned (one pipeline per BRDF the scene
+    /// uses, each over the screen tiles holding that BRDF) or uber (one shader per
+    /// pass dispatching on the material kind, the baseline; `burnish bench plan`
+    /// measures the two).
+    #[arg(long, default_value = "planned")]
     plan: String,
     /// Print the frame plan (passes, variants and why) before rendering.
     #[arg(long)]
@@ -76,7 +75,7 @@ impl RenderArgs {
             samples: None,
             lod_bias: 1.0,
             no_lights: false,
-            plan: "uber".into(),
+            plan: "planned".into(),
             explain: false,
         }
     }

@@ -284,6 +284,11 @@ impl EnvironmentPass {
         self.pipelines.creation_time()
     }
 
+    /// Time naga spent compiling this pass's variants so far.
+    pub fn compile_time(&self) -> std::time::Duration {
+        self.pipelines.compile_time()
+    }
+
     /// Pipelines this pass has compiled and created so far.
     pub fn compilations(&self) -> usize {
         self.pipelines.compilations()

@@ -15,6 +15,7 @@ pub struct VariantCache {
     pipelines: RefCell<HashMap<(String, Variant), ComputePipeline>>,
     compilations: Cell<usize>,
     creation_time: Cell<Duration>,
+    compile_time: Cell<Duration>,
 }
 
 impl VariantCache {
@@ -36,7 +37,10 @@ impl VariantCache {
         if self.contains(shader, variant) {
             return Ok(());
         }
+        let started = std::time::Instant::now();
         let words = shader::compile(shader, variant)?;
+        self.compile_time
+            .set(self.compile_time.get() + started.elapsed());
         self.insert_spirv(ctx, shader, variant, &words, bindings, push_constant_size)
     }
 
@@ -96,6 +100,11 @@ impl VariantCache {
     /// [`ComputePipeline::creation_time`]).
     pub fn creation_time(&self) -> Duration {
         self.creation_time.get()
+    }
+
+    /// Time naga spent compiling GLSL to SPIR-V for this cache.
+    pub fn compile_time(&self) -> Duration {
+        self.compile_time.get()
     }
 
     /// The cached (shader, variant) keys, sorted.

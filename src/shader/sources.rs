@@ -47,6 +47,7 @@ shader_table!(
     "pass/env_sample_test.comp",
     "pass/tile_classify.comp",
     "pass/tile_compact.comp",
+    "bench/direct_blinn_phong.comp",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.

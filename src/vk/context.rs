@@ -33,6 +33,9 @@ pub struct ContextOptions {
     /// Case-insensitive substring the device name must contain; `None` takes the first
     /// usable device.
     pub device_filter: Option<String>,
+    /// Directory of the on-disk pipeline cache (see [`Context::pipeline_cache_file`]);
+    /// `None` keeps the cache in memory only.
+    pub pipeline_cache_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for ContextOptions {
@@ -40,7 +43,9 @@ impl Default for ContextOptions {
     /// in release builds; `BURNISH_VALIDATION=1` forces it on ([`Validation::Required`],
     /// since asking for it explicitly and silently not getting it would be misleading)
     /// and `BURNISH_VALIDATION=0` forces it off. The device filter comes from
-    /// `BURNISH_DEVICE`.
+    /// `BURNISH_DEVICE`. The pipeline cache lives in
+    /// [`cache_dir`](crate::cache::cache_dir)`/pipelines`, unless
+    /// `BURNISH_PIPELINE_CACHE=0`.
     fn default() -> Self {
         let validation = match std::env::var("BURNISH_VALIDATION").as_deref() {
             Ok("1") => Validation::Required,
@@ -51,6 +56,10 @@ impl Default for ContextOptions {
         Self {
             validation,
             device_filter: device_filter_from_env(),
+            pipeline_cache_dir: match std::env::var("BURNISH_PIPELINE_CACHE").as_deref() {
+                Ok("0") => None,
+                _ => Some(crate::cache::cache_dir().join("pipelines")),
+            },
         }
     }
 }
@@ -59,7 +68,7 @@ impl ContextOptions {
     /// Options for tests: validation whenever the layer is installed, and mandatory on CI
     /// (env `CI` set to anything but empty, `0` or `false`) so that a CI image missing the
     /// layer fails loudly instead of silently testing less. The device filter still
-    /// comes from `BURNISH_DEVICE`.
+    /// comes from `BURNISH_DEVICE`. No on-disk pipeline cache: tests stay hermetic.
     pub fn for_tests() -> Self {
         let on_ci = std::env::var("CI")
             .map(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
@@ -71,6 +80,7 @@ impl ContextOptions {
                 Validation::IfAvailable
             },
             device_filter: device_filter_from_env(),
+            pipeline_cache_dir: None,
         }
     }
 }
@@ -114,6 +124,7 @@ pub struct Context {
     validation_enabled: bool,
     messages: Box<MessageLog>,
     live_resources: AtomicUsize,
+    pipeline_cache: super::pipeline_cache::PipelineCache,
 }
 
 /// Records WARNING and ERROR messages into the context's log (and echoes them to stderr,
@@ -355,6 +366,11 @@ impl Context {
             }
         };
 
+        let cache_file = opts
+            .pipeline_cache_dir
+            .as_deref()
+            .map(|d| super::pipeline_cache::file_name(d, &props));
+        let pipeline_cache = super::pipeline_cache::PipelineCache::new(&device, &props, cache_file);
         let (instance, debug_utils_instance, messenger) = partial.disarm();
         let ctx = Context {
             _entry: entry,
@@ -377,6 +393,7 @@ impl Context {
             validation_enabled,
             messages,
             live_resources: AtomicUsize::new(0),
+            pipeline_cache,
         };
         ctx.set_name(ctx.device.handle(), "burnish device");
         ctx.set_name(ctx.queue, "burnish compute queue");
@@ -387,6 +404,27 @@ impl Context {
     /// The logical device.
     pub fn device(&self) -> &ash::Device {
         &self.device
+    }
+
+    /// The pipeline cache every pipeline is created with (null if the driver has none).
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.pipeline_cache.raw
+    }
+
+    /// The file the pipeline cache is saved to, if it is saved.
+    pub fn pipeline_cache_file(&self) -> Option<&std::path::Path> {
+        self.pipeline_cache.path()
+    }
+
+    /// Bytes of saved cache data the context started with (0: a cold cache).
+    pub fn pipeline_cache_loaded_bytes(&self) -> usize {
+        self.pipeline_cache.loaded_bytes
+    }
+
+    /// Writes the pipeline cache to its file now (dropping the context also does, and
+    /// reports a failure on stderr).
+    pub fn save_pipeline_cache(&self) -> Result<()> {
+        self.pipeline_cache.save(&self.device)
     }
 
     /// The Vulkan instance.
@@ -674,6 +712,10 @@ impl Drop for Context {
                  not destroyed (buffers, images, pipelines or timers leaked)"
             );
         }
+        if let Err(e) = self.pipeline_cache.save(&self.device) {
+            eprintln!("burnish: warning: pipeline cache not saved: {e}");
+        }
+        self.pipeline_cache.destroy(&self.device);
         let pool = *self
             .submit_lock
             .get_mut()

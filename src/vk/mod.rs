@@ -25,6 +25,7 @@ mod buffer;
 mod context;
 mod image;
 mod pipeline;
+mod pipeline_cache;
 mod sampler;
 mod timing;
 
@@ -102,6 +103,7 @@ mod tests {
         let opts = ContextOptions {
             validation: Validation::Off,
             device_filter: Some("no such device zzz".into()),
+            pipeline_cache_dir: None,
         };
         match Context::new(&opts) {
             Err(Error::NoDevice(msg)) => {

@@ -199,7 +199,7 @@ impl ComputePipeline {
             .layout(objects.layout);
         // SAFETY: every referenced object and slice is alive for the call.
         let pipeline = unsafe {
-            device.create_compute_pipelines(vk::PipelineCache::null(), &[pipeline_info], None)
+            device.create_compute_pipelines(ctx.pipeline_cache(), &[pipeline_info], None)
         }
         .map_err(|(_, result)| result)
         .vk("vkCreateComputePipelines")?[0];
