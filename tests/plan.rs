@@ -12,7 +12,7 @@ use burnish::pass::{direct, tiles};
 use burnish::plan::{FramePlan, PassKind, PlanMode};
 use burnish::render::{Environment, Frame, Renderer};
 use burnish::scene::{Scene, BUILTIN_SCENES};
-use burnish::shader::{Variant, BRDF_CONSTANT_ID};
+use burnish::shader::{Variant, BRDF_CONSTANT_ID, TANGENT_CONSTANT_ID};
 use common::Gpu;
 
 fn kinds(plan: &FramePlan) -> Vec<&PassKind> {
@@ -83,6 +83,52 @@ fn environment_without_lights_means_no_direct_pass() {
 }
 
 #[test]
+fn isotropic_materials_get_no_tangent_frame_variant() {
+    // Only isotropic materials: no dispatch reads the tangent in the direct pass.
+    let mut scene = Scene::builtin("sphere", Some(Material::new(BrdfKind::BlinnPhong))).unwrap();
+    let mut ggx = Material::new(BrdfKind::GgxAniso);
+    (ggx.params.alpha_x, ggx.params.alpha_y) = (0.2, 0.2);
+    scene.materials.push(ggx);
+    scene.materials.push(Material::new(BrdfKind::Lambert));
+    let plan = FramePlan::new(&scene, None);
+    let direct = plan.direct().unwrap();
+    assert_eq!(direct.dispatches.len(), 3);
+    for d in &direct.dispatches {
+        assert!(!d.tangent_frame, "{plan}");
+        assert_eq!(
+            d.variant
+                .constants()
+                .find(|(id, _)| *id == TANGENT_CONSTANT_ID),
+            Some((TANGENT_CONSTANT_ID, 0))
+        );
+    }
+    assert!(plan.to_string().contains("TANGENT_FRAME = 0"), "{plan}");
+    // One anisotropic GGX makes its kind read the tangent; the others still do not.
+    let mut aniso = Material::new(BrdfKind::GgxAniso);
+    (aniso.params.alpha_x, aniso.params.alpha_y) = (0.05, 0.3);
+    scene.materials.push(aniso);
+    let plan = FramePlan::new(&scene, None);
+    for d in &plan.direct().unwrap().dispatches {
+        assert_eq!(
+            d.tangent_frame,
+            d.brdf == Some(BrdfKind::GgxAniso),
+            "{plan}"
+        );
+    }
+    // Banks needs the tangent whatever its parameters.
+    assert!(!Material::new(BrdfKind::Banks).is_isotropic());
+    // Environment passes keep the tangent frame (their samples are generated in it).
+    let env = EnvSettings::new(Strategy::Mc, 4);
+    let plan = FramePlan::new(&scene, Some(&env));
+    assert!(plan
+        .environment()
+        .unwrap()
+        .dispatches
+        .iter()
+        .all(|d| d.tangent_frame));
+}
+
+#[test]
 fn plan_modes_parse_and_uber_has_one_direct_dispatch() {
     assert_eq!(PlanMode::from_name("uber").unwrap(), PlanMode::Uber);
     assert_eq!(PlanMode::from_name("planned").unwrap(), PlanMode::Planned);
@@ -138,21 +184,15 @@ fn a_brdf_absent_from_the_scene_is_never_compiled() {
     scene.materials.push(Material::new(BrdfKind::Ward));
     renderer.render(&gpu, &scene).unwrap();
     assert_eq!(renderer.compilations(), 7);
-    let tiled = |k: BrdfKind| {
-        (
-            direct::SHADER.to_string(),
-            burnish::plan::shading_variant(Some(k), true),
-        )
-    };
+    // Exactly the plan's pipelines (and the single-kind variants of before) exist.
     let compiled = renderer.compiled_variants();
-    for key in [
-        tiled(BrdfKind::Lambert),
-        tiled(BrdfKind::Ward),
-        (tiles::CLASSIFY_SHADER.to_string(), Variant::default()),
-        (tiles::COMPACT_SHADER.to_string(), Variant::default()),
-    ] {
+    let plan = FramePlan::new(&scene, None);
+    assert!(plan.binned());
+    for (shader, variant) in plan.pipelines() {
+        let key = (shader.to_string(), variant);
         assert!(compiled.contains(&key), "{key:?} in {compiled:?}");
     }
+    assert!(compiled.contains(&(tiles::CLASSIFY_SHADER.to_string(), Variant::default())));
     renderer.destroy(&gpu);
 
     let uber = Renderer::with_mode(&gpu, PlanMode::Uber).unwrap();

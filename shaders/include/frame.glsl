@@ -65,6 +65,24 @@ Frame make_frame(vec3 n_in, vec4 t_in) {
     return Frame(tt, sgn * cross(n, tt), n, true);
 }
 
+// The frame from a normal alone, for materials that need no tangent: n as in
+// make_frame, t and b from Duff et al. 2017 (the fallback above), handedness +1.
+// Invalid when n is not finite or (nearly) zero.
+Frame make_frame_from_normal(vec3 n_in) {
+    Frame invalid = Frame(vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 0.0, 1.0), false);
+    float mn = frame_max_abs(n_in);
+    if (!frame_finite4(vec4(n_in, 0.0)) || mn < FRAME_TINY) {
+        return invalid;
+    }
+    vec3 n = normalize(n_in / mn);
+    // Duff et al. 2017, Listing 3.
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    return Frame(t, cross(n, t), n, true);
+}
+
 // World -> local: (v.t, v.b, v.n).
 vec3 to_local(Frame f, vec3 v) {
     return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n));

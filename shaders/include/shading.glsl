@@ -58,6 +58,12 @@ bool finite3(vec3 v) {
     return all(lessThanEqual(abs(v), vec3(FLT_MAX)));
 }
 
+// Specialization constant (naga override): 0 builds the shading frame from the normal
+// alone and never reads the tangent, for a variant whose materials are all isotropic
+// (src/brdf, Material::is_isotropic); an invalid tangent then does not invalidate the
+// pixel, since nothing depends on it. 1 (the default) uses the G-buffer's tangent.
+layout(constant_id = 2) const uint TANGENT_FRAME = 1u;
+
 // Specialization constant (naga override): 1 runs a variant specialized to one BRDF
 // over its kind's tile list, 0 over the whole image (src/shader/mod.rs, TILED_CONSTANT_ID).
 layout(constant_id = 1) const uint TILED = 0u;
@@ -110,7 +116,11 @@ ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
         return s;
     }
     s.pos = imageLoad(g_position, px).xyz;
-    s.frame = make_frame(imageLoad(g_normal, px).xyz, imageLoad(g_tangent, px));
+    if (TANGENT_FRAME != 0u) {
+        s.frame = make_frame(imageLoad(g_normal, px).xyz, imageLoad(g_tangent, px));
+    } else {
+        s.frame = make_frame_from_normal(imageLoad(g_normal, px).xyz);
+    }
     if (!s.frame.valid || !finite3(s.pos)) {
         s.state = SHADE_INVALID;
         return s;

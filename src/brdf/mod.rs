@@ -317,6 +317,20 @@ pub struct Material {
 }
 
 impl Material {
+    /// Whether the material's value is unchanged by a rotation about the normal, so
+    /// that shading it needs no tangent: Lambert, Phong and Blinn–Phong always; Ward,
+    /// Ward–GMD and GGX with αx = αy; Ashikhmin–Shirley with nu = nv; Banks never
+    /// (its lobe is around the tangent).
+    pub fn is_isotropic(&self) -> bool {
+        let p = &self.params;
+        match self.kind {
+            BrdfKind::Lambert | BrdfKind::Phong | BrdfKind::BlinnPhong => true,
+            BrdfKind::Banks => false,
+            BrdfKind::Ward | BrdfKind::WardGmd | BrdfKind::GgxAniso => p.alpha_x == p.alpha_y,
+            BrdfKind::AshikhminShirley => p.nu == p.nv,
+        }
+    }
+
     /// A material with default parameters.
     pub fn new(kind: BrdfKind) -> Material {
         Material {

@@ -19,6 +19,11 @@
 //! built from the normal alone (see `shaders/include/frame.glsl`). A material id that
 //! is neither background nor in the table shades to magenta (1, 0, 1).
 //!
+//! One exception, by design: a planned direct pass whose materials are all isotropic
+//! (`TANGENT_FRAME = 0`, see [`crate::plan`]) does not read the tangent at all, so a
+//! bad tangent does not zero its pixels there; nothing it computes depends on the
+//! tangent. The uber pass, and every environment pass, apply the rule above.
+//!
 //! The analytic generator ([`analytic`]) fills it with exact test geometry; users
 //! with their own renderer can [`GBuffer::upload`] theirs or bind their own images
 //! of these formats.

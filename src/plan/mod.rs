@@ -31,7 +31,7 @@ use std::fmt;
 use crate::brdf::BrdfKind;
 use crate::pass::environment::EnvSettings;
 use crate::scene::Scene;
-use crate::shader::{Variant, BRDF_CONSTANT_ID, TILED_CONSTANT_ID};
+use crate::shader::{Variant, BRDF_CONSTANT_ID, TANGENT_CONSTANT_ID, TILED_CONSTANT_ID};
 
 pub use cache::VariantCache;
 
@@ -93,6 +93,11 @@ pub struct Dispatch {
     pub brdf: Option<BrdfKind>,
     /// Dispatched over the tiles of its BRDF's list (indirect) rather than the image.
     pub tiled: bool,
+    /// Reads the G-buffer tangent. A direct-pass variant whose materials are all
+    /// isotropic does not (`TANGENT_FRAME = 0`); environment passes always do, since
+    /// their sample directions are generated in the tangent frame and the planned
+    /// frame must stay the uber frame's image.
+    pub tangent_frame: bool,
 }
 
 /// A pass of the plan.
@@ -161,18 +166,35 @@ impl FramePlan {
             variant: Variant::default(),
             brdf: None,
             tiled: false,
+            tangent_frame: true,
+        };
+        let isotropic = |k: BrdfKind| {
+            scene
+                .materials
+                .iter()
+                .filter(|m| m.kind == k)
+                .all(|m| m.is_isotropic())
         };
         // A shading pass's dispatches: one per kind (over its tiles when binned), or
-        // the uber one.
-        let shading = |shader: &'static str| -> Vec<Dispatch> {
+        // the uber one; `drop_tangent`: isotropic kinds skip the tangent frame.
+        let shading = |shader: &'static str, drop_tangent: bool| -> Vec<Dispatch> {
             if planned {
                 brdfs
                     .iter()
-                    .map(|&k| Dispatch {
-                        shader,
-                        variant: shading_variant(Some(k), binned),
-                        brdf: Some(k),
-                        tiled: binned,
+                    .map(|&k| {
+                        let tangent_frame = !(drop_tangent && isotropic(k));
+                        let variant = shading_variant(Some(k), binned);
+                        Dispatch {
+                            shader,
+                            variant: if tangent_frame {
+                                variant
+                            } else {
+                                variant.with(TANGENT_CONSTANT_ID, 0)
+                            },
+                            brdf: Some(k),
+                            tiled: binned,
+                            tangent_frame,
+                        }
                     })
                     .collect()
             } else {
@@ -208,7 +230,7 @@ impl FramePlan {
             passes.push(PlannedPass {
                 kind: PassKind::Environment(*e),
                 shader: e.strategy.shader(),
-                dispatches: shading(e.strategy.shader()),
+                dispatches: shading(e.strategy.shader(), false),
                 brdfs: brdfs.clone(),
                 reason: format!(
                     "an environment is given: '{}' strategy, {} sample(s) per pixel",
@@ -228,7 +250,7 @@ impl FramePlan {
             passes.push(PlannedPass {
                 kind: PassKind::Direct,
                 shader: crate::pass::direct::SHADER,
-                dispatches: shading(crate::pass::direct::SHADER),
+                dispatches: shading(crate::pass::direct::SHADER, true),
                 brdfs: brdfs.clone(),
                 reason,
             });
@@ -269,15 +291,20 @@ impl FramePlan {
 
 fn variant_text(p: &PlannedPass, d: &Dispatch) -> String {
     match (d.brdf, p.kind) {
-        (Some(k), _) if d.tiled => format!(
-            "BRDF_ONLY = {} ({}), TILED = 1: over its tiles",
-            k as u32,
-            k.name()
-        ),
         (Some(k), _) => format!(
-            "BRDF_ONLY = {} ({}): the material table's one kind, whole image",
+            "BRDF_ONLY = {} ({}){}{}",
             k as u32,
-            k.name()
+            k.name(),
+            if d.tangent_frame {
+                ""
+            } else {
+                ", TANGENT_FRAME = 0 (isotropic: no tangent)"
+            },
+            if d.tiled {
+                ", TILED = 1: over its tiles"
+            } else {
+                ": the material table's one kind, whole image"
+            }
         ),
         (None, PassKind::AnalyticGBuffer | PassKind::TileBinning) => {
             format!("{}, default variant", d.shader)

@@ -54,3 +54,8 @@ pub const BRDF_ALL: u32 = u32::MAX;
 /// specialized to one BRDF run over that kind's tile list (indirect dispatch, see
 /// [`crate::pass::tiles`]); 0 (the default) runs it over the whole image.
 pub const TILED_CONSTANT_ID: u32 = 1;
+
+/// `constant_id` of `TANGENT_FRAME` in `shaders/include/shading.glsl`: 0 builds the
+/// shading frame from the normal alone (the tangent is not read), for a variant whose
+/// materials are all isotropic; 1 (the default) uses the G-buffer's tangent.
+pub const TANGENT_CONSTANT_ID: u32 = 2;
