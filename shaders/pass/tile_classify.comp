@@ -2,9 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // Per-tile binning, step 1 of 2 (src/pass/tiles.rs): one invocation per 8x8 screen
 // tile looks at the material id of each of its pixels and ORs their BRDF kinds into
-// the tile's mask (bit k: kind k is present). The pixels no specialized pass shades
-// are written here, once: background (0, alpha 0) and material ids outside the table
-// (the error colour), as the uber pass writes them.
+// the tile's mask (bit k: kind k is present). Material ids outside the table get the
+// error colour here, as the uber pass writes it; background pixels were cleared to 0
+// before this pass, so they need no store.
 //
 // One invocation per tile rather than per pixel: naga's GLSL front end has no
 // atomics, and a shared-memory reduction needs barriers, which lavapipe runs by
@@ -17,22 +17,24 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 layout(push_constant) uniform Push { GpuView view; } pc;
 
-// The kind bit of one pixel (0 for a pixel no specialized pass shades, which is
-// written here instead).
+// With at most 32 materials a pixel contributes its material's bit (no buffer read
+// per pixel; the kinds are looked up once per tile); otherwise its kind's bit.
+bool by_material() {
+    return pc.view.material_count <= 32u;
+}
+
 uint classify_pixel(ivec2 px) {
     if (px.x >= int(pc.view.width) || px.y >= int(pc.view.height)) {
         return 0u;
     }
     uint id = imageLoad(g_material, px).x;
-    if (id == BACKGROUND_ID) {
-        imageStore(out_radiance, px, unshaded_value_of(SHADE_BACKGROUND));
-        return 0u;
+    if (id < pc.view.material_count) {
+        return by_material() ? 1u << id : 1u << materials[id].kind;
     }
-    if (id >= pc.view.material_count) {
+    if (id != BACKGROUND_ID) {
         imageStore(out_radiance, px, unshaded_value_of(SHADE_BAD_MATERIAL));
-        return 0u;
     }
-    return 1u << materials[id].kind;
+    return 0u;
 }
 
 // One row of a tile, written out: lavapipe runs straight-line code faster than a
@@ -56,5 +58,14 @@ void main() {
         | classify_row(o + ivec2(0, 3)) | classify_row(o + ivec2(0, 4))
         | classify_row(o + ivec2(0, 5)) | classify_row(o + ivec2(0, 6))
         | classify_row(o + ivec2(0, 7));
+    if (by_material()) {
+        uint kinds = 0u;
+        for (uint id = 0u; id < 32u; id++) {
+            if ((mask & (1u << id)) != 0u) {
+                kinds = kinds | (1u << materials[id].kind);
+            }
+        }
+        mask = kinds;
+    }
     tile_words[TILE_HEADER_WORDS + tile] = mask;
 }

@@ -2,9 +2,10 @@
 //! each pipeline specialized to one BRDF runs only on the tiles that need it.
 //!
 //! Two passes, recorded before the shading passes of a planned frame:
-//! 1. `shaders/pass/tile_classify.comp`, one invocation per tile, ORs the kinds of the
-//!    tile's pixels into a mask, and writes the pixels no specialized pass shades:
-//!    background (0, alpha 0) and material ids outside the table (the error colour);
+//! 1. the output image is cleared to 0 (the background value), and
+//!    `shaders/pass/tile_classify.comp`, one invocation per tile, ORs the kinds of the
+//!    tile's pixels into a mask and writes the error colour where a material id is
+//!    outside the table;
 //! 2. `shaders/pass/tile_compact.comp`, one workgroup, turns the masks into one list
 //!    of tiles per kind (in tile order, by a prefix sum) and writes each list's length
 //!    as the group count of that kind's indirect dispatch.
@@ -149,6 +150,9 @@ impl TileBins {
                 self.tiles_x, self.tiles_y
             )));
         }
+        // Background pixels are 0: a clear writes them far faster than the shader's
+        // per-pixel stores would (measured on lavapipe: they were most of the binning).
+        output.record_clear(ctx, cmd);
         let bindings = super::shading_bindings(gbuffer, tables, self, output);
         let tiles = self.tiles_x * self.tiles_y;
         classify.dispatch(

@@ -474,8 +474,17 @@ impl Image {
 
     /// Sets every texel of every level to zero.
     pub fn clear(&self, ctx: &Context) -> Result<()> {
-        let range = self.all_levels();
         ctx.one_shot(&format!("{} clear", self.name), |cmd| {
+            self.record_clear(ctx, cmd);
+            Ok(())
+        })
+    }
+
+    /// Records, into `cmd` (recording), setting every texel of every level to zero,
+    /// ordered after every earlier access and made visible to every later one.
+    pub fn record_clear(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        let range = self.all_levels();
+        {
             self.barrier(
                 ctx,
                 cmd,
@@ -499,8 +508,7 @@ impl Image {
                 );
             }
             self.back_to_general(ctx, cmd, range, vk::AccessFlags::TRANSFER_WRITE, LAYOUT);
-            Ok(())
-        })
+        }
     }
 
     /// Returns `range` to GENERAL after a transfer, making the transfer's accesses
