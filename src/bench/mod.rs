@@ -7,6 +7,8 @@
 //! covers: RMSE of linear rgb radiance, and the relative error
 //! sqrt(Σ (x − ref)² / Σ ref²).
 
+pub mod roofline;
+
 use std::path::PathBuf;
 
 use crate::brdf::{BrdfKind, Material};

@@ -11,6 +11,8 @@ use crate::vk::Context;
 pub enum BenchCommand {
     /// Environment strategies × N on the sphere: GPU time and error against the reference.
     Env(EnvArgs),
+    /// Attainable FLOP/s of this device: dependent FMA chains, median of timed dispatches.
+    Roofline,
 }
 
 #[derive(clap::Args, Debug)]
@@ -68,6 +70,19 @@ fn machine(ctx: &Context) -> String {
 
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
+        BenchCommand::Roofline => {
+            let ctx = Context::new(&Default::default())?;
+            let r = bench::roofline::measure(&ctx)?;
+            println!(
+                "{}: {:.1} GFLOP/s (median of {} dispatches of {:.2} GFLOP; runs {:.1?})",
+                machine(&ctx),
+                r.gflops,
+                r.runs.len(),
+                r.flops_per_dispatch as f64 * 1e-9,
+                r.runs
+            );
+            Ok(())
+        }
         BenchCommand::Env(args) => {
             let maps = if args.maps.is_empty() {
                 default_maps()

@@ -42,6 +42,14 @@ pub const ENTRY: &str = "main";
 /// The output is deterministic (no debug info, fixed writer flags), so the
 /// committed `spirv/` files can be compared byte for byte.
 pub fn compile(pass: &str, variant: &Variant) -> Result<Vec<u32>> {
+    let (module, info) = module(pass, variant)?;
+    write_spirv(pass, &module, &info)
+}
+
+/// Parses and validates a pass (path relative to `shaders/`) and resolves the
+/// variant's specialization constants: the naga IR that [`compile()`] writes as
+/// SPIR-V (used e.g. to count a pass's arithmetic, `crate::bench::roofline`).
+pub fn module(pass: &str, variant: &Variant) -> Result<(naga::Module, naga::valid::ModuleInfo)> {
     let src = preprocess::expand(pass)?;
     let module = glsl::Frontend::default()
         .parse(&glsl::Options::from(naga::ShaderStage::Compute), &src.text)
@@ -76,7 +84,14 @@ pub fn compile(pass: &str, variant: &Variant) -> Result<Vec<u32>> {
             format!("resolving specialization constants {variant:?}: {e}"),
         )
     })?;
+    Ok((module.into_owned(), info.into_owned()))
+}
 
+fn write_spirv(
+    pass: &str,
+    module: &naga::Module,
+    info: &naga::valid::ModuleInfo,
+) -> Result<Vec<u32>> {
     let options = spv::Options {
         // SPIR-V 1.3 is core in Vulkan 1.1; burnish targets Vulkan 1.2.
         lang_version: (1, 3),
@@ -89,7 +104,7 @@ pub fn compile(pass: &str, variant: &Variant) -> Result<Vec<u32>> {
         shader_stage: naga::ShaderStage::Compute,
         entry_point: ENTRY.to_string(),
     };
-    spv::write_vec(&module, &info, &options, Some(&pipeline))
+    spv::write_vec(module, info, &options, Some(&pipeline))
         .map_err(|e| shader_error(pass, format!("SPIR-V generation failed: {e}")))
 }
 

@@ -28,6 +28,7 @@ pub const PASSES: &[&str] = &[
     "pass/env_fis.comp",
     "pass/env_mis.comp",
     "pass/env_reference.comp",
+    "pass/roofline_fma.comp",
 ];
 
 /// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.

@@ -45,6 +45,7 @@ shader_table!(
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
     "pass/env_sample_test.comp",
+    "pass/roofline_fma.comp",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.

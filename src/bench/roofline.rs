@@ -1,0 +1,732 @@
+//! Same-run arithmetic roofline: the FLOP/s this device attains on dependent FMA
+//! chains (`shaders/pass/roofline_fma.comp`), measured in the same process as the
+//! passes it is compared with, and an op-count model that turns a pass's GPU time into
+//! a fraction of that limit.
+//!
+//! The op counts are not typed in by hand: [`pass_ops`] walks the naga IR of the
+//! specialized variant of a pass (the module that is written as SPIR-V) and counts
+//! its floating-point arithmetic, see [`OpCounts`] for the rules.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+
+use crate::brdf::BrdfKind;
+use crate::pass::environment::Strategy;
+use crate::shader::{self, Variant};
+use crate::vk::MemoryLocation;
+use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, GpuTimer};
+use crate::{Error, Result};
+
+/// The shader file of the microbenchmark.
+pub const SHADER: &str = "pass/roofline_fma.comp";
+
+/// Independent vec4 chains per invocation (`x0`..`x7` in the shader).
+pub const CHAINS: u64 = 8;
+/// Hand-unrolled steps of each chain per loop iteration.
+pub const UNROLL: u64 = 4;
+/// Loop trip count (`ITERATIONS` in the shader): 256 iterations per invocation,
+/// far below lavapipe's 65,535-iteration limit.
+pub const ITERATIONS: u64 = 256;
+/// FLOPs per invocation: chains × 4 lanes × 2 (FMA = multiply + add) × steps.
+pub const FLOPS_PER_INVOCATION: u64 = CHAINS * 4 * 2 * UNROLL * ITERATIONS;
+/// Invocations per dispatch: 512 workgroups of 64. 2.1 GFLOP per dispatch, about
+/// 50 ms at the ~40 GFLOP/s lavapipe reaches on 2 cores.
+pub const INVOCATIONS: u32 = 32_768;
+/// Timed dispatches (after one warm-up); the median is reported.
+pub const RUNS: usize = 7;
+
+/// Multiplier and addend of the chains (push constants). With a = 1 and small integer
+/// addends every step is exact in f32, fused or not, so the output is checkable.
+const A: [f32; 4] = [1.0; 4];
+const C: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
+
+/// The measured roofline.
+#[derive(Clone, Debug)]
+pub struct Roofline {
+    /// Median attained GFLOP/s over the timed runs.
+    pub gflops: f64,
+    /// GFLOP/s of each timed run, in order.
+    pub runs: Vec<f64>,
+    /// GPU time of each timed run, ms.
+    pub run_ms: Vec<f64>,
+    /// FLOPs one dispatch performs.
+    pub flops_per_dispatch: u64,
+    /// Invocations per dispatch.
+    pub invocations: u32,
+    /// What the shader wrote in the last run, one vec4 per invocation (checked
+    /// against [`expected_output`] before `measure` returns).
+    pub output: Vec<[f32; 4]>,
+}
+
+/// What invocation `i` must write: the sum over the chains of x_0 + steps·c, computed
+/// here by running the same chain step by step in f32.
+pub fn expected_output(i: u32) -> [f32; 4] {
+    let base = (i & 1023) as f32;
+    let mut out = [0.0f32; 4];
+    let mut chains = [[0.0f32; 4]; CHAINS as usize];
+    for (k, x) in chains.iter_mut().enumerate() {
+        *x = [base + 1024.0 * k as f32; 4];
+        for _ in 0..UNROLL * ITERATIONS {
+            for l in 0..4 {
+                x[l] = x[l] * A[l] + C[l];
+            }
+        }
+    }
+    // The shader's summation order: ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)).
+    for (l, o) in out.iter_mut().enumerate() {
+        let s = |a: usize, b: usize| chains[a][l] + chains[b][l];
+        *o = (s(0, 1) + s(2, 3)) + (s(4, 5) + s(6, 7));
+    }
+    out
+}
+
+fn push_constants(count: u32) -> Vec<u8> {
+    let mut p = Vec::with_capacity(36);
+    p.extend_from_slice(bytemuck::cast_slice(&A));
+    p.extend_from_slice(bytemuck::cast_slice(&C));
+    p.extend_from_slice(&count.to_le_bytes());
+    p
+}
+
+/// Measures the roofline: one warm-up dispatch, then [`RUNS`] dispatches each timed
+/// with GPU timestamps; the median is reported. Fails if the shader's output is not
+/// exactly what the chains compute (so the counted work was really done).
+pub fn measure(ctx: &Context) -> Result<Roofline> {
+    let pipeline = ComputePipeline::new(
+        ctx,
+        SHADER,
+        &shader::compile(SHADER, &Variant::default())?,
+        shader::compile::ENTRY,
+        &[BindingKind::StorageBuffer],
+        36,
+        &[],
+    )?;
+    let result = with_pipeline(ctx, &pipeline);
+    pipeline.destroy(ctx);
+    result
+}
+
+fn with_pipeline(ctx: &Context, pipeline: &ComputePipeline) -> Result<Roofline> {
+    let out = Buffer::new(
+        ctx,
+        u64::from(INVOCATIONS) * 16,
+        raw::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuToCpu,
+        "roofline.results",
+    )?;
+    let timer = match GpuTimer::new(ctx, 2, "roofline.timer") {
+        Ok(t) => t,
+        Err(e) => {
+            out.destroy(ctx);
+            return Err(e);
+        }
+    };
+    let result = timed_runs(ctx, pipeline, &out, &timer);
+    timer.destroy(ctx);
+    out.destroy(ctx);
+    result
+}
+
+fn timed_runs(
+    ctx: &Context,
+    pipeline: &ComputePipeline,
+    out: &Buffer,
+    timer: &GpuTimer,
+) -> Result<Roofline> {
+    let push = push_constants(INVOCATIONS);
+    let groups = [INVOCATIONS.div_ceil(64), 1, 1];
+    let mut run_ms = Vec::with_capacity(RUNS);
+    // Run 0 is the warm-up: on lavapipe the first dispatch pays for LLVM's lazy work.
+    for run in 0..=RUNS {
+        ctx.one_shot("roofline", |cmd| {
+            timer.reset(ctx, cmd);
+            timer.write(ctx, cmd, 0)?;
+            pipeline.dispatch(ctx, cmd, &[Binding::Buffer(out)], &push, groups)?;
+            timer.write(ctx, cmd, 1)?;
+            ctx.transfer_to_host_barrier(cmd);
+            Ok(())
+        })?;
+        let ns = timer.elapsed_ns(ctx, 0, 1)?;
+        if run > 0 {
+            run_ms.push(ns * 1e-6);
+        }
+    }
+    let mut output = out.read::<[f32; 4]>()?;
+    output.truncate(INVOCATIONS as usize);
+    check_output(&output)?;
+    let flops_per_dispatch = FLOPS_PER_INVOCATION * u64::from(INVOCATIONS);
+    let runs: Vec<f64> = run_ms
+        .iter()
+        .map(|&ms| flops_per_dispatch as f64 / (ms * 1e-3) * 1e-9)
+        .collect();
+    Ok(Roofline {
+        gflops: median(runs.clone()),
+        runs,
+        run_ms,
+        flops_per_dispatch,
+        invocations: INVOCATIONS,
+        output,
+    })
+}
+
+/// Compares every invocation's output with [`expected_output`]; it depends only on
+/// `i mod 1024`, so 1024 CPU evaluations cover all invocations.
+fn check_output(output: &[[f32; 4]]) -> Result<()> {
+    if output.len() != INVOCATIONS as usize {
+        return Err(Error::InvalidArgument(format!(
+            "roofline: {} results for {INVOCATIONS} invocations",
+            output.len()
+        )));
+    }
+    let expected: Vec<[f32; 4]> = (0..1024).map(expected_output).collect();
+    for (i, got) in output.iter().enumerate() {
+        let want = expected[i & 1023];
+        if *got != want {
+            return Err(Error::InvalidArgument(format!(
+                "roofline: invocation {i} wrote {got:?}, the FMA chains give {want:?}: \
+                 the dispatch did not do the work it is credited with"
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Fraction of the measured peak a pass attained: (pixels × FLOPs per pixel) /
+/// time, divided by the roofline's median FLOP/s.
+pub fn fraction_of_peak(
+    gpu_ms: f64,
+    pixels: u64,
+    flops_per_pixel: f64,
+    roofline: &Roofline,
+) -> f64 {
+    let flops_per_s = pixels as f64 * flops_per_pixel / (gpu_ms * 1e-3);
+    flops_per_s / (roofline.gflops * 1e9)
+}
+
+// ---------------------------------------------------------------------------------
+// Op counts from the naga IR.
+
+/// FLOPs credited to one transcendental (sqrt, inversesqrt, exp, exp2, log, log2, pow,
+/// sin, cos, tan, asin, acos, atan, atan2, …) per component: 1, the usual GPU
+/// convention of one special-function instruction. On lavapipe these are polynomial
+/// expansions costing more, so [`OpCounts::transcendental`] is kept apart to re-weight.
+pub const TRANSCENDENTAL_FLOPS: f64 = 1.0;
+
+/// FLOPs credited to one filtered texture read (`textureLod`): 24 = bilinear
+/// filtering of 4 channels, 3 lerps per channel, 2 FLOPs per lerp. Trilinear reads
+/// (fractional lod) do twice that and more; this is a lower bound.
+pub const TEXTURE_SAMPLE_FLOPS: f64 = 24.0;
+
+/// Floating-point operations, counted statically from the naga IR.
+///
+/// Rules, per component of the result (f32 scalars and vectors only; integer and
+/// boolean operations, comparisons, selects, loads and stores count 0):
+/// `+ - * /` 1; unary minus 0; `fma` 2; `mix` 3; `min max abs floor ceil fract
+/// round trunc sign step saturate` 1; `clamp` 2; `dot` over n components 2n − 1;
+/// `length` 2n − 1 plus a sqrt; `distance` 3n − 1 plus a sqrt; `normalize` 3n − 1
+/// plus an inversesqrt; `cross` 9; matrix × vector r(2c − 1). Every expression is
+/// counted once where it is emitted; a call adds the callee's counts; both arms of an
+/// `if` whose condition is not a constant are counted (an upper bound), as is the
+/// largest case of a non-constant `switch`; a branch or switch on a constant (a
+/// specialization constant, after naga resolves the variant) counts only the taken
+/// path, so a specialized BRDF counts one model.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OpCounts {
+    /// Adds, multiplies etc. by the rules above (FMA = 2).
+    pub arith: f64,
+    /// Transcendental operations (component count).
+    pub transcendental: f64,
+    /// Texture reads.
+    pub texture_samples: f64,
+}
+
+impl OpCounts {
+    /// FLOPs with transcendentals at [`TRANSCENDENTAL_FLOPS`] and texture reads at
+    /// [`TEXTURE_SAMPLE_FLOPS`].
+    pub fn flops(&self) -> f64 {
+        self.arith
+            + TRANSCENDENTAL_FLOPS * self.transcendental
+            + TEXTURE_SAMPLE_FLOPS * self.texture_samples
+    }
+
+    fn add(&mut self, o: OpCounts) {
+        self.arith += o.arith;
+        self.transcendental += o.transcendental;
+        self.texture_samples += o.texture_samples;
+    }
+
+    fn max(self, o: OpCounts) -> OpCounts {
+        if o.flops() > self.flops() {
+            o
+        } else {
+            self
+        }
+    }
+}
+
+/// The counts of a pass split by where they run: once per pixel, or inside a loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PassOps {
+    /// Operations outside every loop (executed once per invocation).
+    pub fixed: OpCounts,
+    /// Operations inside loops, each counted once: per sample for the environment
+    /// passes, whose loops run once per sample. Loops nested in the sample loop (the
+    /// 24-step integer bisections of `sequence.glsl` and `env_sampling.glsl`, the row
+    /// loop of `grid`) are counted once per sample, not per trip.
+    pub in_loops: OpCounts,
+}
+
+/// Counts the operations of a pass's entry point, for the given variant.
+pub fn pass_ops(pass: &str, variant: &Variant) -> Result<PassOps> {
+    let (module, info) = shader::compile::module(pass, variant)?;
+    let ep = module
+        .entry_points
+        .iter()
+        .position(|e| e.name == shader::compile::ENTRY)
+        .ok_or_else(|| Error::Shader {
+            file: pass.into(),
+            message: "no entry point `main`".into(),
+        })?;
+    let counter = Counter {
+        module: &module,
+        info: &info,
+    };
+    let f = &module.entry_points[ep].function;
+    let frame = Frame::new(f, info.get_entry_point(ep), Vec::new());
+    let mut ops = PassOps::default();
+    counter.block(&frame, &f.body, false, &mut ops, 0);
+    Ok(ops)
+}
+
+/// Modelled FLOPs per pixel of an environment strategy with `samples` samples and
+/// the pass specialized to `brdf`: fixed + samples × in-loop counts from
+/// [`pass_ops`]. `prefiltered` has no sample loop (its tables are built once per map
+/// and not counted). For `grid`, rows × cols ≤ samples directions are taken; this
+/// uses samples, an upper bound.
+pub fn flops_per_pixel(strategy: Strategy, samples: u32, brdf: BrdfKind) -> Result<f64> {
+    let variant = Variant::default().with(shader::BRDF_CONSTANT_ID, brdf as u32);
+    let ops = pass_ops(strategy.shader(), &variant)?;
+    Ok(ops.fixed.flops() + f64::from(samples) * ops.in_loops.flops())
+}
+
+/// Calls deeper than this are refused (GLSL has no recursion; this guards the walk).
+const MAX_CALL_DEPTH: usize = 64;
+
+struct Counter<'a> {
+    module: &'a naga::Module,
+    info: &'a naga::valid::ModuleInfo,
+}
+
+/// One function being walked, with the arguments of the call that reached it where
+/// they are constants (so `sum_brdf_samples(…, filtered = false)` skips the FIS arm).
+struct Frame<'a> {
+    f: &'a naga::Function,
+    fi: &'a naga::valid::FunctionInfo,
+    args: Vec<Option<u64>>,
+    /// Evaluated expressions and locals of this frame: without them, every `if`
+    /// condition met while looking for a local's stores is evaluated again, which
+    /// grows exponentially with the nesting of ternaries.
+    memo: RefCell<HashMap<naga::Handle<naga::Expression>, Option<u64>>>,
+    locals: RefCell<HashMap<naga::Handle<naga::LocalVariable>, Option<u64>>>,
+}
+
+impl<'a> Frame<'a> {
+    fn new(
+        f: &'a naga::Function,
+        fi: &'a naga::valid::FunctionInfo,
+        args: Vec<Option<u64>>,
+    ) -> Frame<'a> {
+        Frame {
+            f,
+            fi,
+            args,
+            memo: RefCell::default(),
+            locals: RefCell::default(),
+        }
+    }
+}
+
+/// Expression evaluations deeper than this give up (not a constant).
+const MAX_EVAL_DEPTH: usize = 32;
+
+impl Counter<'_> {
+    fn block(
+        &self,
+        fr: &Frame,
+        block: &naga::Block,
+        in_loop: bool,
+        ops: &mut PassOps,
+        depth: usize,
+    ) {
+        use naga::Statement as S;
+        for stmt in block.iter() {
+            match stmt {
+                S::Emit(range) => {
+                    let mut c = OpCounts::default();
+                    for h in range.clone() {
+                        c.add(self.expression(fr.f, fr.fi, h));
+                    }
+                    add(ops, c, in_loop);
+                }
+                S::Block(b) => self.block(fr, b, in_loop, ops, depth),
+                S::If {
+                    condition,
+                    accept,
+                    reject,
+                } => match self.eval(fr, *condition, 0) {
+                    Some(v) => {
+                        let taken = if v != 0 { accept } else { reject };
+                        self.block(fr, taken, in_loop, ops, depth);
+                    }
+                    None => {
+                        self.block(fr, accept, in_loop, ops, depth);
+                        self.block(fr, reject, in_loop, ops, depth);
+                    }
+                },
+                S::Switch { selector, cases } => {
+                    // From a case, fall-through continues into the following ones.
+                    let run_from = |start: usize, ops: &mut PassOps| {
+                        for c in &cases[start..] {
+                            self.block(fr, &c.body, in_loop, ops, depth);
+                            // naga marks a case that ends in `return` as falling
+                            // through; it does not.
+                            let ends = matches!(
+                                c.body.last(),
+                                Some(S::Return { .. } | S::Break | S::Continue | S::Kill)
+                            );
+                            if !c.fall_through || ends {
+                                break;
+                            }
+                        }
+                    };
+                    match self.eval(fr, *selector, 0).map(|v| taken_case(cases, v)) {
+                        Some(Some(i)) => run_from(i, ops),
+                        Some(None) => {}
+                        None => {
+                            let mut worst = PassOps::default();
+                            for i in 0..cases.len() {
+                                let mut o = PassOps::default();
+                                run_from(i, &mut o);
+                                worst.fixed = worst.fixed.max(o.fixed);
+                                worst.in_loops = worst.in_loops.max(o.in_loops);
+                            }
+                            ops.fixed.add(worst.fixed);
+                            ops.in_loops.add(worst.in_loops);
+                        }
+                    }
+                }
+                S::Loop {
+                    body, continuing, ..
+                } => {
+                    self.block(fr, body, true, ops, depth);
+                    self.block(fr, continuing, true, ops, depth);
+                }
+                S::Call {
+                    function,
+                    arguments,
+                    ..
+                } if depth < MAX_CALL_DEPTH => {
+                    let callee = Frame::new(
+                        &self.module.functions[*function],
+                        &self.info[*function],
+                        arguments.iter().map(|a| self.eval(fr, *a, 0)).collect(),
+                    );
+                    let mut inner = PassOps::default();
+                    self.block(&callee, &callee.f.body, false, &mut inner, depth + 1);
+                    // A callee's fixed part runs wherever the call is.
+                    add(ops, inner.fixed, in_loop);
+                    ops.in_loops.add(inner.in_loops);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// The value of an expression that is constant in this variant and call (bools as
+    /// 0/1), if it is one.
+    fn eval(&self, fr: &Frame, h: naga::Handle<naga::Expression>, depth: usize) -> Option<u64> {
+        if let Some(v) = fr.memo.borrow().get(&h) {
+            return *v;
+        }
+        let v = self.eval_uncached(fr, h, depth);
+        fr.memo.borrow_mut().insert(h, v);
+        v
+    }
+
+    fn eval_uncached(
+        &self,
+        fr: &Frame,
+        h: naga::Handle<naga::Expression>,
+        depth: usize,
+    ) -> Option<u64> {
+        use naga::Expression as E;
+        if depth > MAX_EVAL_DEPTH {
+            return None;
+        }
+        let d = depth + 1;
+        match &fr.f.expressions[h] {
+            E::Constant(c) => self.eval_global(self.module.constants[*c].init, d),
+            E::FunctionArgument(i) => fr.args.get(*i as usize).copied().flatten(),
+            E::Unary {
+                op: naga::UnaryOperator::LogicalNot,
+                expr,
+            } => self.eval(fr, *expr, d).map(|v| u64::from(v == 0)),
+            E::Binary { op, left, right } => {
+                binary(*op, self.eval(fr, *left, d)?, self.eval(fr, *right, d)?)
+            }
+            E::Select {
+                condition,
+                accept,
+                reject,
+            } => {
+                let c = self.eval(fr, *condition, d)?;
+                self.eval(fr, if c != 0 { *accept } else { *reject }, d)
+            }
+            // A local with one reaching store of a constant: the GLSL front end keeps
+            // `uint kind = c ? a : b;` as locals written in the arms of an `if`, and
+            // copies arguments into locals.
+            E::Load { pointer } => {
+                let E::LocalVariable(lv) = fr.f.expressions[*pointer] else {
+                    return None;
+                };
+                if let Some(v) = fr.locals.borrow().get(&lv) {
+                    return *v;
+                }
+                // Not a constant while being worked out: breaks cycles through
+                // conditions that read the same local.
+                fr.locals.borrow_mut().insert(lv, None);
+                let mut stores = Vec::new();
+                self.collect_stores(fr, &fr.f.body, lv, &mut stores, d);
+                if let Some(init) = fr.f.local_variables[lv].init {
+                    stores.push(init);
+                }
+                let v = match stores.as_slice() {
+                    [only] => self.eval(fr, *only, d),
+                    _ => None,
+                };
+                fr.locals.borrow_mut().insert(lv, v);
+                v
+            }
+            e => literal(e),
+        }
+    }
+
+    fn eval_global(&self, h: naga::Handle<naga::Expression>, depth: usize) -> Option<u64> {
+        use naga::Expression as E;
+        if depth > MAX_EVAL_DEPTH {
+            return None;
+        }
+        match &self.module.global_expressions[h] {
+            E::Constant(c) => self.eval_global(self.module.constants[*c].init, depth + 1),
+            E::Binary { op, left, right } => binary(
+                *op,
+                self.eval_global(*left, depth + 1)?,
+                self.eval_global(*right, depth + 1)?,
+            ),
+            e => literal(e),
+        }
+    }
+
+    /// Values stored to local `lv` in `block`, skipping arms of `if`s and `switch`es
+    /// that are constant and not taken.
+    fn collect_stores(
+        &self,
+        fr: &Frame,
+        block: &naga::Block,
+        lv: naga::Handle<naga::LocalVariable>,
+        out: &mut Vec<naga::Handle<naga::Expression>>,
+        depth: usize,
+    ) {
+        use naga::Statement as S;
+        for stmt in block.iter() {
+            match stmt {
+                S::Store { pointer, value } => {
+                    if matches!(fr.f.expressions[*pointer], naga::Expression::LocalVariable(l) if l == lv)
+                    {
+                        out.push(*value);
+                    }
+                }
+                S::Block(b) => self.collect_stores(fr, b, lv, out, depth),
+                S::If {
+                    condition,
+                    accept,
+                    reject,
+                } => match self.eval(fr, *condition, depth) {
+                    Some(0) => self.collect_stores(fr, reject, lv, out, depth),
+                    Some(_) => self.collect_stores(fr, accept, lv, out, depth),
+                    None => {
+                        self.collect_stores(fr, accept, lv, out, depth);
+                        self.collect_stores(fr, reject, lv, out, depth);
+                    }
+                },
+                S::Switch { cases, .. } => {
+                    for c in cases {
+                        self.collect_stores(fr, &c.body, lv, out, depth);
+                    }
+                }
+                S::Loop {
+                    body, continuing, ..
+                } => {
+                    self.collect_stores(fr, body, lv, out, depth);
+                    self.collect_stores(fr, continuing, lv, out, depth);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn expression(
+        &self,
+        f: &naga::Function,
+        fi: &naga::valid::FunctionInfo,
+        h: naga::Handle<naga::Expression>,
+    ) -> OpCounts {
+        use naga::{BinaryOperator as B, Expression as E, MathFunction as M};
+        let types = &self.module.types;
+        let shape = |h: naga::Handle<naga::Expression>| -> Option<(u32, u32)> {
+            // (columns, rows) of a float value: scalars (1, 1), vectors (1, n).
+            match fi[h].ty.inner_with(types) {
+                naga::TypeInner::Scalar(s) if s.kind == naga::ScalarKind::Float => Some((1, 1)),
+                naga::TypeInner::Vector { size, scalar }
+                    if scalar.kind == naga::ScalarKind::Float =>
+                {
+                    Some((1, *size as u32))
+                }
+                naga::TypeInner::Matrix { columns, rows, .. } => {
+                    Some((*columns as u32, *rows as u32))
+                }
+                _ => None,
+            }
+        };
+        let Some((_, n)) = shape(h) else {
+            return OpCounts::default();
+        };
+        let n = f64::from(n);
+        let arith = |a: f64| OpCounts {
+            arith: a,
+            ..OpCounts::default()
+        };
+        let trans = |a: f64, t: f64| OpCounts {
+            arith: a,
+            transcendental: t,
+            ..OpCounts::default()
+        };
+        match &f.expressions[h] {
+            E::Binary { op, left, right } => match op {
+                B::Add | B::Subtract | B::Divide | B::Modulo => arith(n),
+                B::Multiply => match (shape(*left), shape(*right)) {
+                    // matrix (c columns, r rows) × vector: r dot products of length c.
+                    (Some((c, r)), Some((1, _))) if c > 1 => {
+                        arith(f64::from(r) * (2.0 * f64::from(c) - 1.0))
+                    }
+                    _ => arith(n),
+                },
+                _ => OpCounts::default(),
+            },
+            E::Math { fun, arg, .. } => {
+                let m = shape(*arg).map_or(n, |(_, r)| f64::from(r));
+                match fun {
+                    M::Fma => arith(2.0 * n),
+                    M::Mix => arith(3.0 * n),
+                    M::Clamp => arith(2.0 * n),
+                    M::Min
+                    | M::Max
+                    | M::Abs
+                    | M::Floor
+                    | M::Ceil
+                    | M::Fract
+                    | M::Round
+                    | M::Trunc
+                    | M::Sign
+                    | M::Step
+                    | M::Saturate => arith(n),
+                    M::Dot => arith(2.0 * m - 1.0),
+                    M::Length => trans(2.0 * m - 1.0, 1.0),
+                    M::Distance => trans(3.0 * m - 1.0, 1.0),
+                    M::Normalize => trans(3.0 * m - 1.0, 1.0),
+                    M::Cross => arith(9.0),
+                    M::Sqrt
+                    | M::InverseSqrt
+                    | M::Exp
+                    | M::Exp2
+                    | M::Log
+                    | M::Log2
+                    | M::Pow
+                    | M::Sin
+                    | M::Cos
+                    | M::Tan
+                    | M::Asin
+                    | M::Acos
+                    | M::Atan
+                    | M::Atan2
+                    | M::Sinh
+                    | M::Cosh
+                    | M::Tanh => trans(0.0, n),
+                    _ => OpCounts::default(),
+                }
+            }
+            E::ImageSample { .. } => OpCounts {
+                texture_samples: 1.0,
+                ..OpCounts::default()
+            },
+            _ => OpCounts::default(),
+        }
+    }
+}
+
+fn add(ops: &mut PassOps, c: OpCounts, in_loop: bool) {
+    if in_loop {
+        ops.in_loops.add(c);
+    } else {
+        ops.fixed.add(c);
+    }
+}
+
+/// The case a switch on the constant `v` enters, if any.
+fn taken_case(cases: &[naga::SwitchCase], v: u64) -> Option<usize> {
+    cases
+        .iter()
+        .position(|c| match c.value {
+            naga::SwitchValue::U32(x) => u64::from(x) == v,
+            naga::SwitchValue::I32(x) => x as u64 == v,
+            naga::SwitchValue::Default => false,
+        })
+        .or_else(|| {
+            cases
+                .iter()
+                .position(|c| c.value == naga::SwitchValue::Default)
+        })
+}
+
+fn literal(e: &naga::Expression) -> Option<u64> {
+    match e {
+        naga::Expression::Literal(naga::Literal::U32(v)) => Some(u64::from(*v)),
+        naga::Expression::Literal(naga::Literal::I32(v)) => Some(*v as u64),
+        naga::Expression::Literal(naga::Literal::Bool(b)) => Some(u64::from(*b)),
+        _ => None,
+    }
+}
+
+fn binary(op: naga::BinaryOperator, l: u64, r: u64) -> Option<u64> {
+    use naga::BinaryOperator as B;
+    match op {
+        B::Equal => Some(u64::from(l == r)),
+        B::NotEqual => Some(u64::from(l != r)),
+        B::LogicalAnd => Some(u64::from(l != 0 && r != 0)),
+        B::LogicalOr => Some(u64::from(l != 0 || r != 0)),
+        _ => None,
+    }
+}
