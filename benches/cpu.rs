@@ -149,7 +149,10 @@ fn plane_gbuffer(size: u32) -> CpuGBuffer {
 fn direct_reference(c: &mut Criterion) {
     let mut scene =
         Scene::builtin("default", None).unwrap_or_else(|e| panic!("default scene: {e}"));
-    scene.materials = BrdfKind::ALL.iter().map(|&k| showcase_material(k)).collect();
+    scene.materials = BrdfKind::ALL
+        .iter()
+        .map(|&k| showcase_material(k))
+        .collect();
     scene.lights = default_lights();
     (scene.width, scene.height) = (128, 128);
     let gbuffer = plane_gbuffer(128);
