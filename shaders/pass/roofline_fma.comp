@@ -12,7 +12,9 @@
 // unrolled by hand UNROLL times so the loop overhead is small.
 //
 // naga's GLSL front end accepts the `fma()` builtin and writes it as GLSL.std.450 Fma
-// (one fused operation, which llvmpipe lowers to vfmadd on FMA-capable hosts).
+// (one fused operation, which llvmpipe lowers to vfmadd on FMA-capable hosts). The
+// unfused form `x * a + c` (OpFMul + OpFAdd, which LLVM may contract) measured the
+// same within the noise on lavapipe (2 cores, 35-43 GFLOP/s for both).
 //
 // The multiplier and addend come from push constants so the compiler cannot fold the
 // chains. With a = 1 and small integer c every step is exact in f32 (fused or not),

@@ -205,7 +205,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Fraction of the measured peak a pass attained: (pixels × FLOPs per pixel) /
-/// time, divided by the roofline's median FLOP/s.
+/// time, divided by the roofline's median FLOP/s. `pixels` are the pixels the pass
+/// shaded (background pixels exit before any arithmetic); `gpu_ms` must be positive.
 pub fn fraction_of_peak(
     gpu_ms: f64,
     pixels: u64,
