@@ -8,6 +8,7 @@
 //! sqrt(Σ (x − ref)² / Σ ref²).
 
 pub mod plan;
+pub mod roofline;
 
 use std::path::PathBuf;
 

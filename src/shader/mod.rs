@@ -30,6 +30,7 @@ pub const PASSES: &[&str] = &[
     "pass/env_reference.comp",
     "pass/tile_classify.comp",
     "pass/tile_compact.comp",
+    "pass/roofline_fma.comp",
 ];
 
 /// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.

@@ -48,6 +48,7 @@ shader_table!(
     "pass/tile_classify.comp",
     "pass/tile_compact.comp",
     "bench/direct_blinn_phong.comp",
+    "pass/roofline_fma.comp",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.
