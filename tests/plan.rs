@@ -8,6 +8,7 @@ use burnish::brdf::{BrdfKind, Material};
 use burnish::env::GpuEnvironment;
 use burnish::gbuffer::BACKGROUND_ID;
 use burnish::pass::environment::{EnvSettings, Strategy};
+use burnish::pass::tiles::TileBins;
 use burnish::pass::{direct, tiles};
 use burnish::plan::{FramePlan, PassKind, PlanMode};
 use burnish::render::{Environment, Frame, Renderer};
@@ -412,4 +413,43 @@ fn unknown_material_id_shows_the_error_colour_in_the_planned_frame() {
             assert_eq!(shaded.pixels[i], r.frame.pixels[i], "pixel {i}");
         }
     }
+}
+
+#[test]
+fn tile_lists_are_exact_at_the_largest_frame() {
+    let gpu = Gpu::new();
+    // 896,000 tiles, the limit: the list builder's invocations then run
+    // the most loop iterations lavapipe allows them (it silently cuts loops beyond).
+    let (tx, ty) = (1000u32, 896u32);
+    assert!(tx * ty <= tiles::MAX_TILES && (tx + 1) * ty > tiles::MAX_TILES);
+    let mut bins = TileBins::new(&gpu, tx * 8, ty * 8).unwrap();
+    let mut rng = common::Rng::new(5);
+    let masks: Vec<u32> = (0..tx * ty)
+        .map(|_| match rng.next_u64() % 4 {
+            0 => 0,
+            _ => (rng.next_u64() & 0xff) as u32,
+        })
+        .collect();
+    bins.write_masks(&masks).unwrap();
+    let compact = tiles::compact_pipeline(&gpu).unwrap();
+    gpu.one_shot("lists", |cmd| bins.record_lists(&gpu, cmd, &compact))
+        .unwrap();
+    let lists = bins.lists().unwrap();
+    for (k, list) in BrdfKind::ALL.into_iter().zip(&lists) {
+        let want: Vec<u32> = (0..tx * ty)
+            .filter(|&t| masks[t as usize] & (1 << k as u32) != 0)
+            .map(|t| (t % tx) | ((t / tx) << 16))
+            .collect();
+        assert_eq!(list.len(), want.len(), "{}: list length", k.name());
+        assert!(*list == want, "{}: entries", k.name());
+    }
+    let counts = bins.counts().unwrap();
+    assert_eq!(counts.masks, masks);
+    compact.destroy(&gpu);
+    bins.destroy(&gpu);
+
+    // One row of tiles more is refused with the numbers, before any allocation.
+    let e = TileBins::new(&gpu, (tx + 1) * 8, ty * 8).err().unwrap();
+    let msg = e.to_string();
+    assert!(msg.contains("8008×7168") && msg.contains("896000"), "{msg}");
 }

@@ -53,6 +53,19 @@ const MAX_CHUNK: u32 = 3500;
 /// Most tiles a frame may have (896,000: about 7,680 × 7,460 pixels).
 pub const MAX_TILES: u32 = COMPACT_LANES * MAX_CHUNK;
 
+/// Compiles the list-building pass on its own (the renderer keeps its pipelines in
+/// its variant cache), e.g. to build lists from masks given by
+/// [`TileBins::write_masks`].
+pub fn compact_pipeline(ctx: &Context) -> Result<ComputePipeline> {
+    super::load_pipeline(
+        ctx,
+        COMPACT_SHADER,
+        &crate::shader::Variant::default(),
+        &COMPACT_BINDINGS,
+        COMPACT_PUSH_SIZE,
+    )
+}
+
 /// The tile buffer of one frame size.
 pub struct TileBins {
     buffer: Buffer,
@@ -163,6 +176,18 @@ impl TileBins {
             [tiles.div_ceil(64), 1, 1],
         )?;
         ctx.compute_barrier(cmd);
+        self.record_lists(ctx, cmd, compact)
+    }
+
+    /// Records the list-building pass alone, from the masks already in the buffer
+    /// (written by the classification, or by [`TileBins::write_masks`]), and the
+    /// barrier before the indirect dispatches.
+    pub fn record_lists(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        compact: &ComputePipeline,
+    ) -> Result<()> {
         let params = GpuTileParams {
             tiles_x: self.tiles_x,
             tiles_y: self.tiles_y,
@@ -178,6 +203,36 @@ impl TileBins {
         )?;
         ctx.indirect_barrier(cmd);
         Ok(())
+    }
+
+    /// Writes per-tile kind masks from the host (one per tile, row by row), for a
+    /// caller that classifies tiles itself, and for testing the list building.
+    pub fn write_masks(&mut self, masks: &[u32]) -> Result<()> {
+        let tiles = (self.tiles_x * self.tiles_y) as usize;
+        if masks.len() != tiles {
+            return Err(Error::InvalidArgument(format!(
+                "{} tile masks given for {tiles} tiles",
+                masks.len()
+            )));
+        }
+        let mut words = vec![0u32; TILE_HEADER_WORDS as usize];
+        words.extend_from_slice(masks);
+        self.buffer.write(&words)
+    }
+
+    /// Reads back each kind's tile list (entries `x | y << 16`), in [`BrdfKind::ALL`]
+    /// order, after a submission that built them finished.
+    pub fn lists(&self) -> Result<Vec<Vec<u32>>> {
+        let words: Vec<u32> = self.buffer.read()?;
+        let tiles = (self.tiles_x * self.tiles_y) as usize;
+        Ok(BrdfKind::ALL
+            .into_iter()
+            .map(|k| {
+                let n = words[4 * k as usize] as usize;
+                let start = TILE_HEADER_WORDS as usize + tiles + k as usize * tiles;
+                words[start..start + n.min(tiles)].to_vec()
+            })
+            .collect())
     }
 
     /// Reads back what the last recorded binning found (after its submission finished).
