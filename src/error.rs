@@ -82,6 +82,16 @@ pub enum Error {
     /// An external tool (glslangValidator, spirv-val) failed or is missing.
     #[error("{0}")]
     Tool(String),
+    /// A benchmark suite file is malformed or names something that does not exist.
+    #[error("{path}:{line}: {message}")]
+    Suite {
+        /// The suite file (or `builtin:NAME`).
+        path: PathBuf,
+        /// 1-based line of the offending value.
+        line: usize,
+        /// What is wrong there.
+        message: String,
+    },
 }
 
 /// Converts an `ash` error code into [`Error::Vk`] naming the call.

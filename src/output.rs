@@ -32,11 +32,7 @@ pub fn write_png(path: &Path, frame: &Frame, exposure: f32) -> Result<()> {
         .pixels
         .iter()
         .flat_map(|p| {
-            let c = |x: f32| {
-                let x = (x * exposure).max(0.0);
-                // NaN never reaches here from the passes; max() maps it to 0 anyway.
-                (srgb_oetf(x / (1.0 + x)) * 255.0 + 0.5) as u8
-            };
+            let c = |x: f32| (tone_map(x, exposure) * 255.0 + 0.5) as u8;
             [c(p[0]), c(p[1]), c(p[2]), if p[3] > 0.0 { 255 } else { 0 }]
         })
         .collect();
@@ -52,6 +48,14 @@ pub fn write_png(path: &Path, frame: &Frame, exposure: f32) -> Result<()> {
             path: path.to_path_buf(),
             source,
         })
+}
+
+/// The PNG tone map of one linear channel value: Reinhard after the exposure, then
+/// sRGB, in [0, 1] (see the module docs). Negative values and NaN map to 0.
+pub fn tone_map(x: f32, exposure: f32) -> f32 {
+    // NaN never reaches here from the passes; max() maps it to 0 anyway.
+    let x = (x * exposure).max(0.0);
+    srgb_oetf(x / (1.0 + x))
 }
 
 /// The sRGB transfer function (IEC 61966-2-1) for x in [0, 1].

@@ -1,11 +1,21 @@
 //! Benchmarks that measure what accuracy costs in time, on whatever device is present.
 //!
+//! `burnish bench [--suite quick|full|FILE.toml]` runs a [`suite::Suite`] (the matrix
+//! harness: [`harness`], [`metrics`], [`report`], [`plot`]); `burnish bench env` is the
+//! older fixed environment benchmark below.
+//!
 //! Times are GPU timestamps around the shading pass (G-buffer generation and
 //! read-back excluded): the median of `runs` dispatches after one warm-up dispatch.
 //! Errors are against the converged `reference` (65,536 MIS sample pairs per pixel
 //! by default, cached on disk, see [`crate::cache`]), over the pixels the object
 //! covers: RMSE of linear rgb radiance, and the relative error
 //! sqrt(Σ (x − ref)² / Σ ref²).
+
+pub mod harness;
+pub mod metrics;
+pub mod plot;
+pub mod report;
+pub mod suite;
 
 use std::path::PathBuf;
 

@@ -1,11 +1,46 @@
-//! `burnish bench`.
+//! `burnish bench`: a suite run (`burnish bench [--suite ...]`) or a subcommand.
 
+use std::io::IsTerminal as _;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 
+use crate::bench::harness::{self, Event, Machine};
+use crate::bench::suite::Suite;
 use crate::bench::{self, EnvBenchConfig};
-use crate::vk::Context;
+use crate::vk::{Context, ContextOptions};
+
+/// `burnish bench`: with no subcommand, runs a suite.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    command: Option<BenchCommand>,
+    #[command(flatten)]
+    suite: SuiteArgs,
+}
+
+/// Options of a suite run.
+#[derive(clap::Args, Debug)]
+pub struct SuiteArgs {
+    /// `quick` (under a minute), `full` (under 10 minutes; behind docs/results.md) or a
+    /// suite file (TOML, see docs/bench.md).
+    #[arg(long, default_value = "quick")]
+    suite: String,
+    /// Vulkan device: a case-insensitive substring of its name (default: $BURNISH_DEVICE,
+    /// else the first device).
+    #[arg(long)]
+    device: Option<String>,
+    /// Output directory (default out/bench/<UTC date>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Also write DIR/results.md and its figures under DIR/results/ (e.g. `--write-docs docs`).
+    #[arg(long, value_name = "DIR")]
+    write_docs: Option<PathBuf>,
+}
 
 #[derive(clap::Subcommand, Debug)]
 pub enum BenchCommand {
@@ -66,7 +101,92 @@ fn machine(ctx: &Context) -> String {
     )
 }
 
-pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    match args.command {
+        None => run_suite(args.suite),
+        Some(cmd) => run_command(cmd),
+    }
+}
+
+fn run_suite(args: SuiteArgs) -> anyhow::Result<()> {
+    // The suite is checked before any Vulkan work, so a bad file fails at once.
+    let suite = Suite::load(&args.suite)?;
+    let out = args.out.unwrap_or_else(harness::default_out_dir);
+    let mut opts = ContextOptions::default();
+    if let Some(d) = args.device {
+        opts.device_filter = Some(d);
+    }
+    let ctx = Context::new(&opts)?;
+    let machine = Machine::detect(&ctx);
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    if !args.quiet {
+        eprintln!(
+            "suite {} ({} cases) on {}",
+            suite.name,
+            suite.cases.len(),
+            machine.line()
+        );
+        for s in &suite.skipped {
+            eprintln!("skipped: {s}");
+        }
+    }
+    let costs = harness::estimated_cost(&suite);
+    let total: f64 = costs.iter().sum();
+    // Progress in units of estimated cost, so that the ETA accounts for expensive cases.
+    let bar = if show {
+        indicatif::ProgressBar::new(total.max(1.0) as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {percent:>3}% ETA {eta} case {msg}",
+        )
+        .map_err(|e| anyhow::anyhow!("progress bar template: {e}"))?
+        .progress_chars("=> "),
+    );
+    let n = suite.cases.len();
+    let mut done = 0.0;
+    let result = harness::run_suite(&ctx, &suite, &out, machine, &mut |e| match e {
+        Event::Start { index, label, .. } => bar.set_message(format!("{}/{n}: {label}", index + 1)),
+        Event::Done { cost, .. } => {
+            done += cost;
+            bar.set_position(done as u64);
+        }
+    });
+    bar.finish_and_clear();
+    let (results, images) = result.with_context(|| {
+        format!(
+            "the cases finished so far are in {}",
+            out.join("results.json").display()
+        )
+    })?;
+    let figures = bench::report::write_all(&results, &images, &out)?;
+    if let Some(docs) = &args.write_docs {
+        let command = format!(
+            "burnish bench --suite {} --out {} --write-docs {}",
+            args.suite,
+            out.display(),
+            docs.display()
+        );
+        bench::report::write_docs(&results, &figures, &out, docs, &command)?;
+        if !args.quiet {
+            eprintln!("wrote {}", docs.join("results.md").display());
+        }
+    }
+    if !args.quiet {
+        eprintln!(
+            "{} cases in {:.1} s; open {}",
+            results.cases.len(),
+            results.elapsed_s,
+            out.join("index.html").display()
+        );
+    }
+    println!("{}", out.display());
+    Ok(())
+}
+
+fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Env(args) => {
             let maps = if args.maps.is_empty() {

@@ -25,9 +25,9 @@ enum Command {
     /// Tabulate a BRDF.
     #[command(subcommand)]
     Brdf(brdf::BrdfCommand),
-    /// Measure what accuracy costs in time.
-    #[command(subcommand)]
-    Bench(bench::BenchCommand),
+    /// Measure what accuracy costs in time: a suite of scene × BRDF × lighting ×
+    /// strategy × N cases (default `quick`), or `bench env`.
+    Bench(bench::BenchArgs),
     /// Print the Vulkan device burnish would use.
     Info,
     /// Developer commands (regenerate committed artifacts).
@@ -52,7 +52,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         None => render::run(&render::RenderArgs::default_scene()),
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Brdf(cmd)) => brdf::run(cmd),
-        Some(Command::Bench(cmd)) => bench::run(cmd),
+        Some(Command::Bench(args)) => bench::run(args),
         Some(Command::Info) => {
             let ctx = crate::vk::Context::new(&Default::default())?;
             println!("device: {}", ctx.device_name());

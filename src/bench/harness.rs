@@ -1,0 +1,701 @@
+//! Runs a [`Suite`]: every case timed and compared to its reference, `results.json`
+//! rewritten (atomically) after each case so that an interrupted run keeps what it
+//! finished.
+//!
+//! Timing: one warm-up frame, then `runs` timed frames; GPU time is the timestamp
+//! pair around the shading passes (G-buffer generation and read-back excluded), wall
+//! time is the whole `render_lit` call (allocation, submission, read-back included).
+//! The renderer of each strategy is built once per run, so its pipeline-creation time
+//! is reported with every case that uses it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::metrics::{self, Errors, Stats};
+use super::suite::{CaseSpec, LightingSource, Suite};
+use crate::env::{EnvMap, GpuEnvironment};
+use crate::gbuffer::BACKGROUND_ID;
+use crate::pass::environment::{EnvSettings, Strategy};
+use crate::render::{Environment, Frame, Renderer};
+use crate::scene::Scene;
+use crate::vk::Context;
+use crate::{Error, Result};
+
+/// Version of the `results.json` layout.
+pub const SCHEMA: u32 = 1;
+
+/// The machine a run was measured on.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Machine {
+    /// Vulkan device name.
+    pub device: String,
+    /// Driver name and version.
+    pub driver: String,
+    /// CPU model (`/proc/cpuinfo`).
+    pub cpu: String,
+    /// Hardware threads available to the process.
+    pub cores: usize,
+    /// `LP_NUM_THREADS` (lavapipe's thread count), `default` when unset.
+    pub lp_num_threads: String,
+    /// `git rev-parse HEAD` of the source tree, if known.
+    pub git_commit: Option<String>,
+    /// Whether that tree had uncommitted changes.
+    pub git_dirty: Option<bool>,
+    /// Start of the run, UTC, ISO 8601.
+    pub date: String,
+}
+
+impl Machine {
+    /// Describes this machine and `ctx`'s device.
+    pub fn detect(ctx: &Context) -> Machine {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|m| m.trim().to_string())
+            })
+            .unwrap_or_else(|| "unknown CPU".into());
+        let git = |args: &[&str]| {
+            std::process::Command::new("git")
+                .arg("-C")
+                .arg(env!("CARGO_MANIFEST_DIR"))
+                .args(args)
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        };
+        Machine {
+            device: ctx.device_name().to_string(),
+            driver: ctx.driver_info(),
+            cpu,
+            cores: std::thread::available_parallelism().map_or(0, |n| n.get()),
+            lp_num_threads: std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "default".into()),
+            git_commit: git(&["rev-parse", "HEAD"]),
+            git_dirty: git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty()),
+            date: utc_now(),
+        }
+    }
+
+    /// One line for report headers.
+    pub fn line(&self) -> String {
+        format!(
+            "device {} ({}), CPU {}, {} threads, LP_NUM_THREADS={}, commit {}{}, {}",
+            self.device,
+            self.driver,
+            self.cpu,
+            self.cores,
+            self.lp_num_threads,
+            self.git_commit
+                .as_deref()
+                .map_or("unknown", |c| &c[..c.len().min(12)]),
+            if self.git_dirty == Some(true) {
+                " (modified)"
+            } else {
+                ""
+            },
+            self.date
+        )
+    }
+}
+
+/// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// Days since 1970-01-01 → (year, month, day), proleptic Gregorian (H. Hinnant's
+/// `civil_from_days`).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    (yoe + era * 400 + i64::from(m <= 2), m, d)
+}
+
+/// One measured case, as stored in `results.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CaseResult {
+    /// Position in the suite, from 0.
+    pub index: usize,
+    /// Matrix name.
+    pub matrix: String,
+    /// Scene name.
+    pub scene: String,
+    /// Image size (square).
+    pub size: u32,
+    /// BRDF name.
+    pub brdf: String,
+    /// BRDF with its parameters as the suite gave them.
+    pub brdf_label: String,
+    /// Anisotropy of BRDFs with αx, αy: the larger over the smaller (≥ 1).
+    pub anisotropy: Option<f64>,
+    /// Lighting name.
+    pub lighting: String,
+    /// What the lighting is.
+    pub lighting_source: String,
+    /// Strategy (`lights` for point lights).
+    pub strategy: String,
+    /// Samples per pixel (0: none taken).
+    pub samples: u32,
+    /// FIS lod bias.
+    pub lod_bias: Option<f32>,
+    /// Samples per pixel of the reference (`None` for point lights, whose reference is
+    /// the f64 CPU evaluation of the same lights).
+    pub reference_samples: Option<u32>,
+    /// GPU time of the shading pass, ms.
+    pub gpu_ms: Stats,
+    /// Wall time of the whole frame (G-buffer, shading, read-back), ms.
+    pub wall_ms: Stats,
+    /// Driver pipeline-creation time of the environment pass, ms.
+    pub pipeline_ms: Option<f64>,
+    /// Wall time to build the renderer (shader compilation and pipelines), ms.
+    pub setup_ms: f64,
+    /// Wall time spent computing this case's reference, ms (`None`: reused or cached).
+    pub reference_ms: Option<f64>,
+    /// Whether the reference came from the disk cache.
+    pub reference_cached: bool,
+    /// Errors against the reference.
+    pub errors: Errors,
+    /// Attainable GFLOP/s of the device (roofline microbenchmark; not measured yet).
+    pub roofline_gflops: Option<f64>,
+    /// Achieved fraction of that peak (needs a per-case op count; not measured yet).
+    pub fraction_of_peak: Option<f64>,
+}
+
+/// Summary of the suite stored with the results.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SuiteInfo {
+    /// Its name.
+    pub name: String,
+    /// What it is for.
+    pub description: String,
+    /// `builtin:NAME` or the file.
+    pub source: String,
+    /// Timed runs per case.
+    pub runs: usize,
+    /// Threshold of `frac_above`.
+    pub threshold: f64,
+    /// Lightings left out (optional files missing).
+    pub skipped: Vec<String>,
+}
+
+/// Everything `results.json` holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Results {
+    /// [`SCHEMA`].
+    pub schema: u32,
+    /// The suite.
+    pub suite: SuiteInfo,
+    /// The machine.
+    pub machine: Machine,
+    /// Cases in the suite.
+    pub total_cases: usize,
+    /// Whether every case finished.
+    pub complete: bool,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    /// Wall time of the run so far, s.
+    pub elapsed_s: f64,
+    /// The roofline of the device (filled in by the roofline microbenchmark; `null` for now).
+    pub roofline: Option<serde_json::Value>,
+    /// The finished cases, in run order.
+    pub cases: Vec<CaseResult>,
+}
+
+/// Frames kept for the image grids: per group, the reference and the cases at the
+/// group's grid N (the N nearest 40) and `prefiltered`.
+#[derive(Default)]
+pub struct Images {
+    /// Group key ([`group_key`]) → (reference, [(strategy, N, frame)]).
+    pub groups: Vec<(String, ImageGroup)>,
+}
+
+/// The frames of one group.
+pub struct ImageGroup {
+    /// Size of the frames.
+    pub size: u32,
+    /// Covered pixels.
+    pub covered: Vec<bool>,
+    /// The reference, rgb.
+    pub reference: Vec<[f64; 3]>,
+    /// (strategy, N, rgb).
+    pub cases: Vec<(String, u32, Vec<[f64; 3]>)>,
+}
+
+/// The plots' and grids' grouping: matrix, scene, lighting, BRDF.
+pub fn group_key(matrix: &str, scene: &str, lighting: &str, brdf_label: &str) -> String {
+    format!("{matrix} / {scene} / {lighting} / {brdf_label}")
+}
+
+/// What [`run_suite`] reports as it goes.
+pub enum Event<'a> {
+    /// A case starts; `cost` is its estimated share of the run (arbitrary units).
+    Start {
+        /// Its index.
+        index: usize,
+        /// The case.
+        case: &'a CaseSpec,
+        /// A one-line description.
+        label: String,
+    },
+    /// A case finished.
+    Done {
+        /// Its result.
+        result: &'a CaseResult,
+        /// Its estimated cost (same units as [`estimated_cost`]).
+        cost: f64,
+    },
+}
+
+/// A rough relative cost of each case (pixels × samples × strategy weight, plus the
+/// first use of each reference), for the progress bar's ETA.
+pub fn estimated_cost(suite: &Suite) -> Vec<f64> {
+    let mut seen = std::collections::HashSet::new();
+    suite
+        .cases
+        .iter()
+        .map(|c| {
+            let px = f64::from(c.size * c.size);
+            let weight = match c.strategy {
+                Some(Strategy::Grid) => 0.3,
+                Some(Strategy::Mis) => 2.4,
+                _ => 1.0,
+            };
+            let frames = (suite.runs + 1) as f64;
+            let mut cost = px * frames * (f64::from(c.samples.max(1)) * weight + 20.0);
+            if c.strategy.is_some() && seen.insert(reference_id(c, suite)) {
+                cost += px * f64::from(c.reference_samples) * 5.5;
+            }
+            cost
+        })
+        .collect()
+}
+
+fn reference_id(c: &CaseSpec, suite: &Suite) -> String {
+    format!(
+        "{}|{}|{:?}|{}|{}",
+        c.scene, c.size, c.material, suite.lightings[c.lighting].name, c.reference_samples
+    )
+}
+
+fn describe(c: &CaseSpec, suite: &Suite) -> String {
+    let mut s = format!(
+        "{}: {} {} / {} / {}",
+        c.matrix,
+        c.scene,
+        c.brdf_label,
+        suite.lightings[c.lighting].name,
+        c.strategy_name()
+    );
+    if c.samples > 0 {
+        s.push_str(&format!(" N={}", c.samples));
+    }
+    if let Some(b) = c.lod_bias {
+        s.push_str(&format!(" bias={b}"));
+    }
+    s
+}
+
+/// Writes `value` as pretty JSON to `path` through a temporary file and a rename, so
+/// that a reader (or a crash) never sees half a file.
+pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| Error::Io { path: p, source }
+    };
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::InvalidArgument(format!("serializing {}: {e}", path.display())))?;
+    let tmp = path.with_extension(format!("json.tmp{}", std::process::id()));
+    std::fs::write(&tmp, text).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// GPU state shared by the cases: uploaded maps, one renderer per strategy, references.
+struct State {
+    envs: HashMap<usize, (EnvMap, GpuEnvironment)>,
+    renderers: HashMap<Option<Strategy>, (Renderer, f64)>,
+    references: HashMap<String, Vec<[f64; 3]>>,
+}
+
+impl State {
+    fn destroy(self, ctx: &Context) {
+        for (_, (r, _)) in self.renderers {
+            r.destroy(ctx);
+        }
+        for (_, (_, e)) in self.envs {
+            e.destroy(ctx);
+        }
+    }
+}
+
+/// Runs every case of `suite`, writing `out/results.json` after each; returns the
+/// results and the frames for the image grids. On an error the cases finished so far
+/// stay in `results.json` (with `complete: false` and the error) and the error is returned.
+pub fn run_suite(
+    ctx: &Context,
+    suite: &Suite,
+    out: &Path,
+    machine: Machine,
+    progress: &mut dyn FnMut(Event),
+) -> Result<(Results, Images)> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let json = out.join("results.json");
+    let start = Instant::now();
+    let mut results = Results {
+        schema: SCHEMA,
+        suite: SuiteInfo {
+            name: suite.name.clone(),
+            description: suite.description.clone(),
+            source: suite.source.clone(),
+            runs: suite.runs,
+            threshold: suite.threshold,
+            skipped: suite.skipped.clone(),
+        },
+        machine,
+        total_cases: suite.cases.len(),
+        complete: false,
+        error: None,
+        elapsed_s: 0.0,
+        roofline: None,
+        cases: Vec::new(),
+    };
+    write_json_atomic(&json, &results)?;
+    let grid_n = grid_samples(suite);
+    let costs = estimated_cost(suite);
+    let mut images = Images::default();
+    let mut state = State {
+        envs: HashMap::new(),
+        renderers: HashMap::new(),
+        references: HashMap::new(),
+    };
+    let mut outcome = Ok(());
+    for (index, case) in suite.cases.iter().enumerate() {
+        progress(Event::Start {
+            index,
+            case,
+            label: describe(case, suite),
+        });
+        match run_case(ctx, suite, case, index, &mut state, &grid_n, &mut images) {
+            Ok(r) => {
+                results.cases.push(r);
+                results.elapsed_s = start.elapsed().as_secs_f64();
+                if let Err(e) = write_json_atomic(&json, &results) {
+                    outcome = Err(e);
+                    break;
+                }
+                if let Some(r) = results.cases.last() {
+                    progress(Event::Done {
+                        result: r,
+                        cost: costs[index],
+                    });
+                }
+            }
+            Err(e) => {
+                outcome = Err(Error::InvalidArgument(format!(
+                    "case {} ({}): {e}",
+                    index + 1,
+                    describe(case, suite)
+                )));
+                break;
+            }
+        }
+    }
+    state.destroy(ctx);
+    results.elapsed_s = start.elapsed().as_secs_f64();
+    match outcome {
+        Ok(()) => {
+            results.complete = true;
+            write_json_atomic(&json, &results)?;
+            Ok((results, images))
+        }
+        Err(e) => {
+            results.error = Some(e.to_string());
+            // The error that stopped the run matters more than a failure to record it.
+            let _ = write_json_atomic(&json, &results);
+            Err(e)
+        }
+    }
+}
+
+/// Per group, the N whose frames the image grid shows: 40 if the group has it, else
+/// the nearest.
+fn grid_samples(suite: &Suite) -> HashMap<String, u32> {
+    let mut m: HashMap<String, u32> = HashMap::new();
+    for c in suite.cases.iter().filter(|c| c.samples > 0) {
+        let k = key_of(c, suite);
+        let better = |old: u32| c.samples.abs_diff(40) < old.abs_diff(40);
+        match m.get(&k) {
+            Some(&old) if !better(old) => {}
+            _ => {
+                m.insert(k, c.samples);
+            }
+        }
+    }
+    m
+}
+
+fn key_of(c: &CaseSpec, suite: &Suite) -> String {
+    group_key(
+        &c.matrix,
+        &c.scene,
+        &suite.lightings[c.lighting].name,
+        &c.brdf_label,
+    )
+}
+
+fn rgb(frame: &Frame) -> Vec<[f64; 3]> {
+    frame
+        .pixels
+        .iter()
+        .map(|p| [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])])
+        .collect()
+}
+
+fn anisotropy(c: &CaseSpec) -> Option<f64> {
+    use crate::brdf::{BrdfKind, ParamName};
+    let k = c.material.kind;
+    let (ax, ay) = (c.material.params.alpha_x, c.material.params.alpha_y);
+    (k.params().contains(&ParamName::AlphaX) && k != BrdfKind::Lambert)
+        .then(|| ax.max(ay) / ax.min(ay))
+}
+
+fn run_case(
+    ctx: &Context,
+    suite: &Suite,
+    case: &CaseSpec,
+    index: usize,
+    state: &mut State,
+    grid_n: &HashMap<String, u32>,
+    images: &mut Images,
+) -> Result<CaseResult> {
+    let lighting = &suite.lightings[case.lighting];
+    let mut scene = Scene::builtin(&case.scene, Some(case.material))?;
+    (scene.width, scene.height) = (case.size, case.size);
+    let point = lighting.source == LightingSource::PointLights;
+    if !point {
+        scene.lights.clear();
+        if !state.envs.contains_key(&case.lighting) {
+            let map = match &lighting.source {
+                LightingSource::File(path) => {
+                    let (map, report) = EnvMap::load(path)?;
+                    if let Some(w) = report.warning(&path.display().to_string()) {
+                        eprintln!("{w}");
+                    }
+                    map
+                }
+                LightingSource::Sun => EnvMap::sun(
+                    128,
+                    64,
+                    glam::DVec3::new(0.3, 0.8, 0.5),
+                    0.01,
+                    [6.8e4; 3],
+                    [0.02, 0.03, 0.05],
+                )?,
+                LightingSource::Constant => EnvMap::constant([1.0; 3], 64, 32)?,
+                LightingSource::PointLights => return Err(no_map()),
+            };
+            let gpu = GpuEnvironment::upload_with_prefiltered(ctx, &map)?;
+            state.envs.insert(case.lighting, (map, gpu));
+        }
+    }
+    if !state.renderers.contains_key(&case.strategy) {
+        let t = Instant::now();
+        let r = match case.strategy {
+            Some(s) => Renderer::with_environment(ctx, s)?,
+            None => Renderer::new(ctx)?,
+        };
+        state
+            .renderers
+            .insert(case.strategy, (r, t.elapsed().as_secs_f64() * 1e3));
+    }
+    let (renderer, setup_ms) = state
+        .renderers
+        .get(&case.strategy)
+        .ok_or_else(|| Error::InvalidArgument("renderer missing".into()))?;
+    let env = state.envs.get(&case.lighting).map(|(_, g)| g);
+    let lit = match (case.strategy, env) {
+        (Some(s), Some(map)) => {
+            let mut settings = EnvSettings::new(s, case.samples.max(1));
+            if let Some(b) = case.lod_bias {
+                settings.lod_bias = b;
+            }
+            Some(Environment { map, settings })
+        }
+        _ => None,
+    };
+    // Warm-up: the first dispatch pays for LLVM's lazy work on lavapipe.
+    let first = renderer.render_lit(ctx, &scene, lit)?;
+    let covered: Vec<bool> = first
+        .gbuffer
+        .material
+        .iter()
+        .map(|&m| m != BACKGROUND_ID)
+        .collect();
+    let (mut gpu, mut wall) = (Vec::new(), Vec::new());
+    for _ in 0..suite.runs {
+        let t = Instant::now();
+        let r = renderer.render_lit(ctx, &scene, lit)?;
+        wall.push(t.elapsed().as_secs_f64() * 1e3);
+        gpu.push(r.frame.shading_ns * 1e-6);
+    }
+    let (mut reference_ms, mut reference_cached) = (None, false);
+    let ref_id = reference_id(case, suite);
+    if !state.references.contains_key(&ref_id) {
+        let frame = match (point, state.envs.get(&case.lighting)) {
+            (true, _) => crate::pass::direct::reference(
+                &scene.materials,
+                &scene.lights,
+                &scene.view(),
+                &first.gbuffer,
+            )
+            .into_iter()
+            .map(|v| [v.x, v.y, v.z])
+            .collect(),
+            (false, Some((map, gpu_env))) => {
+                let t = Instant::now();
+                let (frame, cached) =
+                    reference_frame(ctx, &scene, map, gpu_env, case.reference_samples)?;
+                reference_cached = cached;
+                if !cached {
+                    reference_ms = Some(t.elapsed().as_secs_f64() * 1e3);
+                }
+                rgb(&frame)
+            }
+            (false, None) => return Err(no_map()),
+        };
+        state.references.insert(ref_id.clone(), frame);
+    }
+    let reference = state
+        .references
+        .get(&ref_id)
+        .ok_or_else(|| Error::InvalidArgument("reference missing".into()))?;
+    let x = rgb(&first.frame);
+    let errors = metrics::errors(&x, reference, &covered, suite.threshold);
+    // Keep the frames the image grid shows.
+    let key = key_of(case, suite);
+    let shown = case.strategy == Some(Strategy::Prefiltered)
+        || (grid_n.get(&key) == Some(&case.samples)
+            && case.lod_bias.is_none_or(|b| b == 1.0));
+    if shown && !point {
+        let pos = match images.groups.iter().position(|(k, _)| *k == key) {
+            Some(p) => p,
+            None => {
+                images.groups.push((
+                    key.clone(),
+                    ImageGroup {
+                        size: case.size,
+                        covered: covered.clone(),
+                        reference: reference.clone(),
+                        cases: Vec::new(),
+                    },
+                ));
+                images.groups.len() - 1
+            }
+        };
+        images.groups[pos]
+            .1
+            .cases
+            .push((case.strategy_name().to_string(), case.samples, x));
+    }
+    Ok(CaseResult {
+        index,
+        matrix: case.matrix.clone(),
+        scene: case.scene.clone(),
+        size: case.size,
+        brdf: case.material.kind.name().to_string(),
+        brdf_label: case.brdf_label.clone(),
+        anisotropy: anisotropy(case),
+        lighting: lighting.name.clone(),
+        lighting_source: lighting.describe(),
+        strategy: case.strategy_name().to_string(),
+        samples: case.samples,
+        lod_bias: case.lod_bias,
+        reference_samples: (!point).then_some(case.reference_samples),
+        gpu_ms: Stats::of(&gpu),
+        wall_ms: Stats::of(&wall),
+        pipeline_ms: renderer
+            .environment_creation_time()
+            .map(|d| d.as_secs_f64() * 1e3),
+        setup_ms: *setup_ms,
+        reference_ms,
+        reference_cached,
+        errors,
+        roofline_gflops: None,
+        fraction_of_peak: None,
+    })
+}
+
+/// An environment case found no map (an internal inconsistency, reported, not a panic).
+fn no_map() -> Error {
+    Error::InvalidArgument("internal: environment case without an uploaded map".into())
+}
+
+/// The converged reference of `scene` under `map`: from the disk cache if there
+/// (returns `true`), else rendered and stored.
+pub fn reference_frame(
+    ctx: &Context,
+    scene: &Scene,
+    map: &EnvMap,
+    env: &GpuEnvironment,
+    samples: u32,
+) -> Result<(Frame, bool)> {
+    let key = crate::cache::reference_key(
+        scene,
+        map.texels(),
+        (map.width(), map.height()),
+        samples,
+        ctx.device_name(),
+    );
+    if let Some(f) = crate::cache::load(key, scene.width, scene.height) {
+        return Ok((f, true));
+    }
+    let renderer = Renderer::with_environment(ctx, Strategy::Reference)?;
+    let r = renderer.render_reference(ctx, scene, env, samples, samples.min(4096));
+    renderer.destroy(ctx);
+    let frame = r?.frame;
+    if let Err(e) = crate::cache::store(key, &frame) {
+        eprintln!("warning: could not cache the reference: {e}");
+    }
+    Ok((frame, false))
+}
+
+/// Default output directory: `out/bench/<UTC date>`.
+pub fn default_out_dir() -> PathBuf {
+    PathBuf::from("out/bench").join(&utc_now()[..10])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+        assert_eq!(civil_from_days(20_802), (2026, 12, 15));
+    }
+}
