@@ -1,0 +1,236 @@
+//! `burnish bench --suite FILE`, run as a user would, on a tiny matrix (32×32, a
+//! 256-sample reference): every output file exists and parses, bad suite files get
+//! errors naming the line, and a run that fails part-way keeps its finished cases.
+
+use std::path::Path;
+#[path = "common/cli.rs"]
+mod cli_support;
+
+use cli_support::{assert_clean_failure, burnish, stderr};
+
+const TINY: &str = r#"name = "tiny"
+size = 32
+reference_samples = 256
+runs = 5
+threshold = 0.05
+
+[[matrix]]
+name = "strategies"
+brdfs = [{ brdf = "ggx_aniso", alpha_x = 0.05, alpha_y = 0.3 }]
+lighting = [{ name = "sun", synthetic = "sun" }, { name = "flat", synthetic = "constant" }]
+strategies = ["prefiltered", "grid", "mc", "fis", "mis"]
+samples = [4, 40]
+
+[[matrix]]
+name = "lights"
+brdfs = [{ brdf = "ward", alpha_x = 0.1, alpha_y = 0.3 }]
+lighting = [{ point_lights = true }]
+"#;
+
+/// Cases TINY describes: per map, prefiltered once and four strategies at two N; one
+/// point-light case.
+const TINY_CASES: usize = 2 * (1 + 4 * 2) + 1;
+
+fn assert_vulkan_clean(err: &str) {
+    assert!(!err.contains("burnish: vulkan ["), "validation messages: {err}");
+    assert!(!err.contains("live resource"), "leaked resources: {err}");
+    assert!(!err.contains("panicked"), "must not panic: {err}");
+}
+
+fn pngs(dir: &Path) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_tiny_suite_writes_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("tiny.toml");
+    std::fs::write(&suite, TINY).unwrap();
+    let out = dir.path().join("out");
+    let o = burnish(&[
+        "bench",
+        "--suite",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_vulkan_clean(&err);
+
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["complete"], true);
+    assert_eq!(json["total_cases"], TINY_CASES);
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), TINY_CASES);
+    for m in ["device", "driver", "cpu", "lp_num_threads", "date"] {
+        assert!(
+            json["machine"][m].as_str().is_some_and(|s| !s.is_empty()),
+            "machine.{m}"
+        );
+    }
+    for c in cases {
+        let t = &c["gpu_ms"];
+        let (lo, med, hi) = (
+            t["min"].as_f64().unwrap(),
+            t["median"].as_f64().unwrap(),
+            t["max"].as_f64().unwrap(),
+        );
+        assert!(0.0 < lo && lo <= med && med <= hi, "{c}");
+        assert_eq!(t["runs"].as_array().unwrap().len(), 5);
+        assert!(c["wall_ms"]["median"].as_f64().unwrap() >= med, "{c}");
+        let e = &c["errors"];
+        for k in ["rmse", "rel_mse", "rel_rmse", "max_abs", "frac_above"] {
+            assert!(e[k].as_f64().is_some_and(f64::is_finite), "{k} in {c}");
+        }
+        assert_eq!(e["pixels"].as_u64().unwrap() > 0, true);
+        // The roofline fields exist for the lead to fill in.
+        assert!(c.get("roofline_gflops").is_some() && c.get("fraction_of_peak").is_some());
+    }
+    // The direct pass against its f64 CPU evaluation: f32 rounding only.
+    let lights = cases.iter().find(|c| c["strategy"] == "lights").unwrap();
+    assert!(
+        lights["errors"]["rel_rmse"].as_f64().unwrap() < 1e-4,
+        "{lights}"
+    );
+
+    let mut rdr = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let header = rdr.headers().unwrap().clone();
+    for col in ["strategy", "samples", "gpu_ms_median", "rel_rmse", "psnr_db"] {
+        assert!(header.iter().any(|h| h == col), "csv column {col}");
+    }
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), TINY_CASES);
+
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Findings") && report.contains("| fis |"), "{report}");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+
+    let plots = pngs(&out.join("plots"));
+    let grids = pngs(&out.join("grids"));
+    // Per map: an error-vs-time and an error-vs-N plot, and an image grid.
+    assert_eq!(plots.len(), 4, "{plots:?}");
+    assert_eq!(grids.len(), 2, "{grids:?}");
+    for p in plots.iter().chain(&grids) {
+        let img = image::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(
+            img.width() >= 300 && img.height() >= 150,
+            "{}: {}x{}",
+            p.display(),
+            img.width(),
+            img.height()
+        );
+        let name = p.file_name().unwrap().to_str().unwrap();
+        assert!(html.contains(name), "index.html shows {name}");
+    }
+}
+
+fn write_suite(dir: &Path, text: &str) -> String {
+    let p = dir.join("bad.toml");
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn bad_suite_files_get_errors_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = |text: &str| {
+        let suite = write_suite(dir.path(), text);
+        let o = burnish(&["bench", "--suite", &suite, "--out", out.to_str().unwrap()]);
+        assert_vulkan_clean(&stderr(&o));
+        o
+    };
+    // TINY line 9 is the first matrix brdfs, 10 its lighting, 12 its samples.
+    let unknown_brdf = TINY.replacen("\"ggx_aniso\"", "\"ggx_anisotropic\"", 1);
+    assert_clean_failure(&run(&unknown_brdf), "bad.toml:9:");
+    assert_clean_failure(&run(&unknown_brdf), "unknown BRDF 'ggx_anisotropic'");
+
+    let negative = TINY.replace("samples = [4, 40]", "samples = [4, -40]");
+    assert_clean_failure(&run(&negative), "bad.toml:12:");
+    assert_clean_failure(&run(&negative), "sample count -40");
+
+    let missing = TINY.replace(
+        "{ name = \"flat\", synthetic = \"constant\" }",
+        "{ name = \"flat\", file = \"no/such/map.hdr\" }",
+    );
+    assert_clean_failure(&run(&missing), "bad.toml:10:");
+    assert_clean_failure(&run(&missing), "no/such/map.hdr");
+
+    let unknown_key = TINY.replace("runs = 5", "runs = 5\nsampels = 3");
+    assert_clean_failure(&run(&unknown_key), "bad.toml:5:");
+
+    let syntax = TINY.replace("size = 32", "size = = 32");
+    assert_clean_failure(&run(&syntax), "bad.toml:2:");
+    assert!(!out.join("results.json").exists(), "nothing runs");
+}
+
+#[test]
+fn a_run_that_fails_part_way_keeps_the_finished_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    // The file exists, so the suite is valid; it fails to decode when its case runs.
+    let corrupt = dir.path().join("corrupt.hdr");
+    std::fs::write(
+        &corrupt,
+        b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16 +X 32\n\x02\x02",
+    )
+    .unwrap();
+    let text = format!(
+        r#"size = 32
+reference_samples = 256
+[[matrix]]
+name = "first"
+brdfs = [{{ brdf = "ggx_aniso" }}]
+lighting = [{{ synthetic = "sun" }}]
+strategies = ["prefiltered", "mc"]
+samples = [4]
+[[matrix]]
+name = "second"
+brdfs = [{{ brdf = "ggx_aniso" }}]
+lighting = [{{ file = "{}" }}]
+strategies = ["mc"]
+samples = [4]
+"#,
+        corrupt.display()
+    );
+    let suite = dir.path().join("partial.toml");
+    std::fs::write(&suite, text).unwrap();
+    let out = dir.path().join("out");
+    let o = burnish(&[
+        "bench",
+        "--suite",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "corrupt.hdr");
+    assert_clean_failure(&o, "results.json");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["complete"], false);
+    assert_eq!(json["total_cases"], 3);
+    assert!(json["error"].as_str().unwrap().contains("corrupt.hdr"));
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2, "the two cases before the corrupt map");
+    assert_eq!(cases[0]["strategy"], "prefiltered");
+    assert_eq!(cases[1]["strategy"], "mc");
+}
+
+#[test]
+fn bench_env_still_parses_and_suites_reject_unknown_names() {
+    // `bench env` is a subcommand beside the suite options.
+    let o = burnish(&["bench", "env", "--help"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = burnish(&["bench", "--suite", "no_such_suite.toml"]);
+    assert_clean_failure(&o, "no_such_suite.toml");
+}
