@@ -32,7 +32,10 @@ lighting = [{ point_lights = true }]
 const TINY_CASES: usize = 2 * (1 + 4 * 2) + 1;
 
 fn assert_vulkan_clean(err: &str) {
-    assert!(!err.contains("burnish: vulkan ["), "validation messages: {err}");
+    assert!(
+        !err.contains("burnish: vulkan ["),
+        "validation messages: {err}"
+    );
     assert!(!err.contains("live resource"), "leaked resources: {err}");
     assert!(!err.contains("panicked"), "must not panic: {err}");
 }
@@ -66,8 +69,7 @@ fn a_tiny_suite_writes_every_output() {
     assert_vulkan_clean(&err);
 
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(json["complete"], true);
     assert_eq!(json["total_cases"], TINY_CASES);
     let cases = json["cases"].as_array().unwrap();
@@ -92,7 +94,7 @@ fn a_tiny_suite_writes_every_output() {
         for k in ["rmse", "rel_mse", "rel_rmse", "max_abs", "frac_above"] {
             assert!(e[k].as_f64().is_some_and(f64::is_finite), "{k} in {c}");
         }
-        assert_eq!(e["pixels"].as_u64().unwrap() > 0, true);
+        assert!(e["pixels"].as_u64().unwrap() > 0);
         // The roofline fields exist for the lead to fill in.
         assert!(c.get("roofline_gflops").is_some() && c.get("fraction_of_peak").is_some());
     }
@@ -105,14 +107,23 @@ fn a_tiny_suite_writes_every_output() {
 
     let mut rdr = csv::Reader::from_path(out.join("results.csv")).unwrap();
     let header = rdr.headers().unwrap().clone();
-    for col in ["strategy", "samples", "gpu_ms_median", "rel_rmse", "psnr_db"] {
+    for col in [
+        "strategy",
+        "samples",
+        "gpu_ms_median",
+        "rel_rmse",
+        "psnr_db",
+    ] {
         assert!(header.iter().any(|h| h == col), "csv column {col}");
     }
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
     assert_eq!(rows.len(), TINY_CASES);
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("## Findings") && report.contains("| fis |"), "{report}");
+    assert!(
+        report.contains("## Findings") && report.contains("| fis |"),
+        "{report}"
+    );
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
 
     let plots = pngs(&out.join("plots"));
@@ -215,8 +226,7 @@ samples = [4]
     assert_clean_failure(&o, "corrupt.hdr");
     assert_clean_failure(&o, "results.json");
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(json["complete"], false);
     assert_eq!(json["total_cases"], 3);
     assert!(json["error"].as_str().unwrap().contains("corrupt.hdr"));

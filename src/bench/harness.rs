@@ -77,7 +77,8 @@ impl Machine {
             cores: std::thread::available_parallelism().map_or(0, |n| n.get()),
             lp_num_threads: std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "default".into()),
             git_commit: git(&["rev-parse", "HEAD"]),
-            git_dirty: git(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty()),
+            git_dirty: git(&["status", "--porcelain", "--untracked-files=no"])
+                .map(|s| !s.is_empty()),
             date: utc_now(),
         }
     }
@@ -498,7 +499,7 @@ fn run_case(
     let point = lighting.source == LightingSource::PointLights;
     if !point {
         scene.lights.clear();
-        if !state.envs.contains_key(&case.lighting) {
+        if let std::collections::hash_map::Entry::Vacant(slot) = state.envs.entry(case.lighting) {
             let map = match &lighting.source {
                 LightingSource::File(path) => {
                     let (map, report) = EnvMap::load(path)?;
@@ -519,18 +520,16 @@ fn run_case(
                 LightingSource::PointLights => return Err(no_map()),
             };
             let gpu = GpuEnvironment::upload_with_prefiltered(ctx, &map)?;
-            state.envs.insert(case.lighting, (map, gpu));
+            slot.insert((map, gpu));
         }
     }
-    if !state.renderers.contains_key(&case.strategy) {
+    if let std::collections::hash_map::Entry::Vacant(slot) = state.renderers.entry(case.strategy) {
         let t = Instant::now();
         let r = match case.strategy {
             Some(s) => Renderer::with_environment(ctx, s)?,
             None => Renderer::new(ctx)?,
         };
-        state
-            .renderers
-            .insert(case.strategy, (r, t.elapsed().as_secs_f64() * 1e3));
+        slot.insert((r, t.elapsed().as_secs_f64() * 1e3));
     }
     let (renderer, setup_ms) = state
         .renderers
@@ -598,8 +597,7 @@ fn run_case(
     // Keep the frames the image grid shows.
     let key = key_of(case, suite);
     let shown = case.strategy == Some(Strategy::Prefiltered)
-        || (grid_n.get(&key) == Some(&case.samples)
-            && case.lod_bias.is_none_or(|b| b == 1.0));
+        || (grid_n.get(&key) == Some(&case.samples) && case.lod_bias.is_none_or(|b| b == 1.0));
     if shown && !point {
         let pos = match images.groups.iter().position(|(k, _)| *k == key) {
             Some(p) => p,

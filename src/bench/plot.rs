@@ -35,8 +35,7 @@ pub fn fonts_available() -> bool {
             if let Ok(bytes) = std::fs::read(&path) {
                 // plotters keeps the font for the life of the process.
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-                {
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
                     return true;
                 }
             }
@@ -73,6 +72,9 @@ pub fn palette(i: usize) -> RGBColor {
     P[i % P.len()]
 }
 
+/// A chart point: x, y and an optional label.
+type Point = (f64, f64, Option<String>);
+
 /// One line of a chart.
 #[derive(Clone, Debug)]
 pub struct Series {
@@ -81,7 +83,7 @@ pub struct Series {
     /// Colour.
     pub color: RGBColor,
     /// (x, y, point label) in data units, sorted by x.
-    pub points: Vec<(f64, f64, Option<String>)>,
+    pub points: Vec<Point>,
     /// Whether the points get markers (false: a wide light band, drawn first).
     pub markers: bool,
 }
@@ -109,13 +111,26 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Saves an RGB buffer as PNG.
 pub fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<()> {
-    let img = image::RgbImage::from_raw(w, h, buf)
-        .ok_or_else(|| plot_err(path, "buffer size does not match"))?;
-    img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|source| Error::Image {
-            path: path.to_path_buf(),
-            source,
-        })
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder as _;
+    if buf.len() != (w * h * 3) as usize {
+        return Err(plot_err(path, "buffer size does not match"));
+    }
+    let file = std::fs::File::create(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    // Best compression: the figures are committed under docs/.
+    PngEncoder::new_with_quality(
+        std::io::BufWriter::new(file),
+        CompressionType::Best,
+        FilterType::Adaptive,
+    )
+    .write_image(&buf, w, h, image::ExtendedColorType::Rgb8)
+    .map_err(|source| Error::Image {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 fn fmt_num(v: f64) -> String {
@@ -144,7 +159,7 @@ fn fmt_num(v: f64) -> String {
 pub fn line_chart(path: &Path, chart: &Chart, (w, h): (u32, u32)) -> Result<()> {
     let text = fonts_available();
     let tx = |v: f64, log: bool| if log { v.log10() } else { v };
-    let series: Vec<(Series, Vec<(f64, f64, Option<String>)>)> = chart
+    let series: Vec<(Series, Vec<Point>)> = chart
         .series
         .iter()
         .map(|s| {
@@ -218,7 +233,7 @@ pub fn line_chart(path: &Path, chart: &Chart, (w, h): (u32, u32)) -> Result<()> 
             }
         };
         let mut mesh = c.configure_mesh();
-        mesh.light_line_style(RGBColor(235, 235, 235));
+        mesh.light_line_style(WHITE);
         if text {
             mesh.x_desc(chart.x_desc.as_str())
                 .y_desc(chart.y_desc.as_str())
@@ -347,7 +362,7 @@ pub fn image_grid(path: &Path, title: &str, g: &ImageGroup) -> Result<()> {
     };
     let tm = |v: f64| (crate::output::tone_map(v as f32, 1.0) * 255.0 + 0.5) as u8;
     let checker = |x: u32, y: u32| {
-        if (x / 8 + y / 8) % 2 == 0 {
+        if (x / 8 + y / 8).is_multiple_of(2) {
             [200, 200, 200]
         } else {
             [230, 230, 230]
@@ -394,8 +409,12 @@ pub fn image_grid(path: &Path, title: &str, g: &ImageGroup) -> Result<()> {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         let font = ("sans-serif", 14).into_font().color(&BLACK);
         let draw = |s: &str, x: u32, y: u32| {
-            root.draw(&Text::new(s.to_string(), (x as i32, y as i32), font.clone()))
-                .map_err(|e| plot_err(path, e))
+            root.draw(&Text::new(
+                s.to_string(),
+                (x as i32, y as i32),
+                font.clone(),
+            ))
+            .map_err(|e| plot_err(path, e))
         };
         draw(title, pad, 4)?;
         draw("reference", pad, 24)?;
@@ -412,7 +431,11 @@ pub fn image_grid(path: &Path, title: &str, g: &ImageGroup) -> Result<()> {
         draw("per pixel, log scale", pad, y + 18)?;
         let (lo, hi) = ERROR_MAP_RANGE;
         draw(&fmt_num(lo), pad, by + bar / 2 + 2)?;
-        draw(&format!("≥ {}", fmt_num(hi)), w - pad - 40, by + bar / 2 + 2)?;
+        draw(
+            &format!("≥ {}", fmt_num(hi)),
+            w - pad - 40,
+            by + bar / 2 + 2,
+        )?;
         root.present().map_err(|e| plot_err(path, e))?;
     }
     save_rgb(path, w, h, buf)

@@ -19,6 +19,9 @@ pub struct Figure {
     pub caption: String,
     /// Which kind: `pareto`, `error_vs_n`, `anisotropy`, `lod_bias`, `grid`.
     pub kind: &'static str,
+    /// A detail that `docs/results.md` leaves to the run's output (error-vs-N plots,
+    /// grids of fewer than three strategies).
+    pub detail: bool,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
@@ -170,6 +173,7 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
             path: f,
             caption: format!("Error against GPU time, {key}; points labelled with N"),
             kind: "pareto",
+            detail: false,
         });
         let f = format!("plots/error_vs_n_{name}.png");
         plot::line_chart(
@@ -188,6 +192,7 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
             path: f,
             caption: format!("Error against N, {key}"),
             kind: "error_vs_n",
+            detail: true,
         });
     }
     figures.extend(anisotropy_figures(results, out)?);
@@ -202,15 +207,16 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
             path: f,
             caption: format!("Reference and each strategy, with per-pixel error maps: {key}"),
             kind: "grid",
+            detail: g.cases.len() < 3,
         });
     }
     Ok(figures)
 }
 
 fn anisotropy_figures(results: &Results, out: &Path) -> Result<Vec<Figure>> {
-    // (matrix, lighting) → brdf → strategy → [(ratio, error)]
-    let mut m: BTreeMap<(String, String), BTreeMap<(String, String), Vec<(f64, f64)>>> =
-        BTreeMap::new();
+    // (matrix, lighting) → (brdf, strategy) → [(αx/αy, error)]
+    type Lines = BTreeMap<(String, String), Vec<(f64, f64)>>;
+    let mut m: BTreeMap<(String, String), Lines> = BTreeMap::new();
     for c in results.cases.iter().filter(|c| default_bias(c)) {
         let Some(r) = c.anisotropy else { continue };
         if c.strategy == "lights" {
@@ -245,7 +251,10 @@ fn anisotropy_figures(results: &Results, out: &Path) -> Result<Vec<Figure>> {
                 }
             })
             .collect();
-        let f = format!("plots/anisotropy_{}.png", slug(&format!("{matrix}_{lighting}")));
+        let f = format!(
+            "plots/anisotropy_{}.png",
+            slug(&format!("{matrix}_{lighting}"))
+        );
         plot::line_chart(
             &out.join(&f),
             &Chart {
@@ -262,6 +271,7 @@ fn anisotropy_figures(results: &Results, out: &Path) -> Result<Vec<Figure>> {
             path: f,
             caption: format!("Error against anisotropy αx/αy, {matrix} / {lighting}"),
             kind: "anisotropy",
+            detail: false,
         });
     }
     Ok(figures)
@@ -311,6 +321,7 @@ fn lod_bias_figures(results: &Results, out: &Path) -> Result<Vec<Figure>> {
             path: f,
             caption: format!("FIS error against lod bias, {key}"),
             kind: "lod_bias",
+            detail: false,
         });
     }
     Ok(figures)
@@ -458,10 +469,7 @@ pub fn method(results: &Results) -> String {
     )
 }
 
-fn find<'a>(
-    cases: &[&'a CaseResult],
-    strategy: &str,
-) -> Vec<&'a CaseResult> {
+fn find<'a>(cases: &[&'a CaseResult], strategy: &str) -> Vec<&'a CaseResult> {
     let mut v: Vec<&CaseResult> = cases
         .iter()
         .copied()
@@ -490,10 +498,175 @@ fn crossing(pts: &[(f64, f64, f64)], target: f64) -> Option<(f64, f64)> {
     None
 }
 
+fn short_group(cases: &[&CaseResult]) -> String {
+    cases.first().map_or_else(String::new, |c| {
+        format!("{} / {}", c.lighting, c.brdf_label)
+    })
+}
+
+/// One sentence per group and finding, computed from the same cases as the tables.
+pub fn summary(results: &Results) -> String {
+    let mut s = String::new();
+    let gs = groups(results);
+    for (_, cases) in &gs {
+        let (fis, mc) = (find(cases, "fis"), find(cases, "mc"));
+        let Some(f) = fis.iter().min_by_key(|c| c.samples.abs_diff(40)) else {
+            continue;
+        };
+        if mc.len() < 2 {
+            continue;
+        }
+        let pts: Vec<(f64, f64, f64)> = mc
+            .iter()
+            .map(|c| (f64::from(c.samples), c.errors.rel_rmse, c.gpu_ms.median))
+            .collect();
+        let g = short_group(cases);
+        match (crossing(&pts, f.errors.rel_rmse), mc.last()) {
+            (Some((n, t)), _) => {
+                let _ = writeln!(
+                    s,
+                    "- {g}: `mc` needs N ≈ {n:.0} to match `fis` at N = {} (rel. RMSE {}), {:.1}× its GPU time.",
+                    f.samples,
+                    sig(f.errors.rel_rmse),
+                    t / f.gpu_ms.median
+                );
+            }
+            (None, Some(last)) => {
+                let _ = writeln!(
+                    s,
+                    "- {g}: `mc` does not reach the error of `fis` at N = {} ({}) by N = {}: its error there is {} ({:.0}× larger), at {:.1}× the GPU time.",
+                    f.samples,
+                    sig(f.errors.rel_rmse),
+                    last.samples,
+                    sig(last.errors.rel_rmse),
+                    last.errors.rel_rmse / f.errors.rel_rmse,
+                    last.gpu_ms.median / f.gpu_ms.median
+                );
+            }
+            _ => {}
+        }
+    }
+    // Prefiltering against anisotropy, per (matrix, lighting, BRDF).
+    let mut sweeps: BTreeMap<(String, String, String), Vec<&CaseResult>> = BTreeMap::new();
+    for c in results
+        .cases
+        .iter()
+        .filter(|c| c.strategy == "prefiltered" && c.anisotropy.is_some())
+    {
+        sweeps
+            .entry((c.matrix.clone(), c.lighting.clone(), c.brdf.clone()))
+            .or_default()
+            .push(c);
+    }
+    for ((matrix, lighting, brdf), mut v) in sweeps {
+        v.sort_by(|a, b| {
+            a.anisotropy
+                .unwrap_or(0.0)
+                .total_cmp(&b.anisotropy.unwrap_or(0.0))
+        });
+        let (Some(lo), Some(hi)) = (v.first(), v.last()) else {
+            continue;
+        };
+        if v.len() < 2 || hi.anisotropy <= lo.anisotropy {
+            continue;
+        }
+        let fis_of = |c: &CaseResult| {
+            results
+                .cases
+                .iter()
+                .find(|d| {
+                    d.strategy == "fis"
+                        && d.samples == 40
+                        && default_bias(d)
+                        && d.matrix == c.matrix
+                        && d.lighting == c.lighting
+                        && d.brdf_label == c.brdf_label
+                })
+                .map(|d| d.errors.rel_rmse)
+        };
+        let fis = match (fis_of(lo), fis_of(hi)) {
+            (Some(a), Some(b)) => format!(" (`fis` at N = 40: {} → {})", sig(a), sig(b)),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "- {matrix} / {lighting} / {brdf}: `prefiltered`'s error grows from {} at αx/αy = {:.0} to {} at {:.0}{fis}.",
+            sig(lo.errors.rel_rmse),
+            lo.anisotropy.unwrap_or(f64::NAN),
+            sig(hi.errors.rel_rmse),
+            hi.anisotropy.unwrap_or(f64::NAN),
+        );
+    }
+    for (_, cases) in &gs {
+        let (grid, mc) = (find(cases, "grid"), find(cases, "mc"));
+        if grid.len() < 3 {
+            continue;
+        }
+        let rises = grid
+            .windows(2)
+            .filter(|w| w[1].errors.rel_rmse > w[0].errors.rel_rmse)
+            .count();
+        let Some(last) = grid.last() else { continue };
+        let m = mc.iter().find(|c| c.samples == last.samples);
+        let _ = writeln!(
+            s,
+            "- {}: `grid`'s error rises at {rises} of {} steps of N; at N = {} it is {}{}.",
+            short_group(cases),
+            grid.len() - 1,
+            last.samples,
+            sig(last.errors.rel_rmse),
+            m.map_or(String::new(), |m| format!(
+                " (`mc`: {})",
+                sig(m.errors.rel_rmse)
+            ))
+        );
+    }
+    for (_, cases) in &gs {
+        if !cases.iter().any(|c| c.lighting.contains("sun")) {
+            continue;
+        }
+        let (mis, fis) = (find(cases, "mis"), find(cases, "fis"));
+        if mis.len() < 2 || fis.len() < 2 {
+            continue;
+        }
+        let fpts: Vec<(f64, f64)> = fis
+            .iter()
+            .map(|c| (c.gpu_ms.median, c.errors.rel_rmse))
+            .collect();
+        let same_n = mis
+            .iter()
+            .filter(|m| {
+                fis.iter()
+                    .any(|f| f.samples == m.samples && m.errors.rel_rmse < f.errors.rel_rmse)
+            })
+            .map(|m| m.samples.to_string())
+            .collect::<Vec<_>>();
+        let (mut wins, mut compared) = (0, 0);
+        for m in &mis {
+            if let Some(f) = interp_loglog(&fpts, m.gpu_ms.median) {
+                compared += 1;
+                wins += usize::from(m.errors.rel_rmse < f);
+            }
+        }
+        let _ = writeln!(
+            s,
+            "- {}: at equal N, `mis` is more accurate than `fis` at N = {}; at equal GPU time it is more accurate at {wins} of the {compared} `mis` points that fall inside FIS's measured time range.",
+            short_group(cases),
+            if same_n.is_empty() {
+                "none".to_string()
+            } else {
+                same_n.join(", ")
+            }
+        );
+    }
+    s
+}
+
 /// The findings the issue asks the report to make visible, measured from `results`.
 pub fn findings(results: &Results) -> String {
     let mut s = String::new();
     let gs = groups(results);
+    let _ = writeln!(s, "{}", summary(results));
     // 1. fis at ~40 against mc.
     let _ = writeln!(s, "### FIS at N ≈ 40 against unfiltered MC\n");
     let _ = writeln!(
@@ -586,7 +759,11 @@ pub fn findings(results: &Results) -> String {
     aniso.sort_by(|a, b| {
         (&a.matrix, &a.lighting, &a.brdf)
             .cmp(&(&b.matrix, &b.lighting, &b.brdf))
-            .then(a.anisotropy.unwrap_or(0.0).total_cmp(&b.anisotropy.unwrap_or(0.0)))
+            .then(
+                a.anisotropy
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.anisotropy.unwrap_or(0.0)),
+            )
     });
     for c in &aniso {
         let fis = results.cases.iter().find(|d| {
@@ -706,7 +883,10 @@ pub fn findings(results: &Results) -> String {
         let _ = writeln!(s);
     }
     if !sun_any {
-        let _ = writeln!(s, "(no lighting named `sun` with both mis and fis in this suite)\n");
+        let _ = writeln!(
+            s,
+            "(no lighting named `sun` with both mis and fis in this suite)\n"
+        );
     }
     s
 }
@@ -765,7 +945,11 @@ pub fn markdown(results: &Results, figures: &[Figure], figure_prefix: &str) -> S
         results.suite.source,
         results.cases.len(),
         results.total_cases,
-        if results.complete { "" } else { " (incomplete)" },
+        if results.complete {
+            ""
+        } else {
+            " (incomplete)"
+        },
         results.elapsed_s,
         results.machine.line()
     );
@@ -779,7 +963,11 @@ pub fn markdown(results: &Results, figures: &[Figure], figure_prefix: &str) -> S
     let _ = writeln!(s, "## Findings\n\n{}", findings(results));
     let _ = writeln!(s, "## Figures\n");
     for f in figures {
-        let _ = writeln!(s, "{}\n\n![{}]({figure_prefix}{})\n", f.caption, f.caption, f.path);
+        let _ = writeln!(
+            s,
+            "{}\n\n![{}]({figure_prefix}{})\n",
+            f.caption, f.caption, f.path
+        );
     }
     let _ = writeln!(s, "## Setup times\n\n{}", setup_table(results));
     let _ = writeln!(s, "## Every case\n");
@@ -890,8 +1078,11 @@ pub fn write_all(results: &Results, images: &Images, out: &Path) -> Result<Vec<F
     let p = out.join("report.md");
     std::fs::write(&p, &md).map_err(io(&p))?;
     let p = out.join("index.html");
-    std::fs::write(&p, html(&md, &format!("burnish bench: {}", results.suite.name)))
-        .map_err(io(&p))?;
+    std::fs::write(
+        &p,
+        html(&md, &format!("burnish bench: {}", results.suite.name)),
+    )
+    .map_err(io(&p))?;
     Ok(figures)
 }
 
@@ -911,7 +1102,7 @@ pub fn write_docs(
     let _ = writeln!(
         s,
         "# What accuracy costs: results\n\n\
-         Generated by `{command}` from the `{}` suite ({} of {} cases{}, {:.0} s); do not edit by hand — \
+         Generated by `{command}` (what `scripts/bench.sh` runs) from the `{}` suite ({} of {} cases{}, {:.0} s); do not edit by hand — \
          rerun the command. Measured on {}. Other builds were running on the same 2 cores, so \
          timings are noisy: compare times within one run, not across runs.\n",
         results.suite.name,
@@ -930,9 +1121,7 @@ pub fn write_docs(
     );
     let _ = writeln!(s, "## Findings\n\n{}", findings(results));
     let _ = writeln!(s, "## Figures\n");
-    // The docs carry the strategy plots, the anisotropy and lod-bias plots and the
-    // grids of the main matrix; error-vs-N plots stay in the run's output.
-    for f in figures.iter().filter(|f| f.kind != "error_vs_n") {
+    for f in figures.iter().filter(|f| !f.detail) {
         let name = Path::new(&f.path)
             .file_name()
             .map_or_else(|| f.path.clone(), |n| n.to_string_lossy().into_owned());
@@ -969,7 +1158,10 @@ mod tests {
 
     #[test]
     fn html_renders_tables_and_images() {
-        let h = html("# T\n\n| a | b |\n|---|---:|\n| 1 | `x` |\n\n![cap](p.png)\n", "t");
+        let h = html(
+            "# T\n\n| a | b |\n|---|---:|\n| 1 | `x` |\n\n![cap](p.png)\n",
+            "t",
+        );
         assert!(h.contains("<h1>T</h1>"));
         assert!(h.contains("<th>a</th>") && h.contains("<td><code>x</code></td>"));
         assert!(h.contains("<img src=\"p.png\""));

@@ -205,7 +205,10 @@ impl Suite {
         let runs = p.positive(raw.runs.as_ref(), 5, "runs", 1000)? as usize;
         if runs < 5 {
             let line = raw.runs.as_ref().map_or(1, |r| p.line(r.span().start));
-            return Err(p.err(line, format!("runs = {runs}: at least 5 timed runs per case")));
+            return Err(p.err(
+                line,
+                format!("runs = {runs}: at least 5 timed runs per case"),
+            ));
         }
         let threshold = match &raw.threshold {
             Some(t) if !(t.get_ref().is_finite() && *t.get_ref() > 0.0) => {
@@ -277,7 +280,13 @@ impl Parser<'_> {
         }
     }
 
-    fn positive(&self, v: Option<&Spanned<i64>>, default: u32, what: &str, max: u32) -> Result<u32> {
+    fn positive(
+        &self,
+        v: Option<&Spanned<i64>>,
+        default: u32,
+        what: &str,
+        max: u32,
+    ) -> Result<u32> {
         match v {
             None => Ok(default),
             Some(v) => {
@@ -399,8 +408,7 @@ impl Parser<'_> {
                 })
                 .collect::<Result<_>>()?,
         };
-        if brdfs.is_empty() || m.lighting.is_empty() || samples.is_empty() || biases.is_empty()
-        {
+        if brdfs.is_empty() || m.lighting.is_empty() || samples.is_empty() || biases.is_empty() {
             return Err(self.err(
                 mline,
                 format!("matrix '{name}': brdfs, lighting, samples and lod_bias must not be empty"),
@@ -490,10 +498,7 @@ impl Parser<'_> {
                 toml::Value::Float(f) => *f,
                 toml::Value::Integer(i) => *i as f64,
                 other => {
-                    return Err(self.err(
-                        line,
-                        format!("{name}: {key} = {other} must be a number"),
-                    ))
+                    return Err(self.err(line, format!("{name}: {key} = {other} must be a number")))
                 }
             };
             material
