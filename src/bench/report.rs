@@ -197,12 +197,26 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
     }
     figures.extend(anisotropy_figures(results, out)?);
     figures.extend(lod_bias_figures(results, out)?);
+    // Grids of an anisotropy sweep, per (matrix, lighting, BRDF): (αx/αy, grid file).
+    let mut sweeps: BTreeMap<(String, String, String), Vec<(f64, String)>> = BTreeMap::new();
     for (key, g) in &images.groups {
         if g.cases.len() < 2 {
             continue;
         }
         let f = format!("grids/grid_{}.png", slug(key));
         plot::image_grid(&out.join(&f), key, g)?;
+        let sweep = results.cases.iter().find(|c| {
+            c.strategy == "prefiltered"
+                && c.anisotropy.is_some()
+                && super::harness::group_key(&c.matrix, &c.scene, &c.lighting, &c.brdf_label)
+                    == *key
+        });
+        if let Some(c) = sweep {
+            sweeps
+                .entry((c.matrix.clone(), c.lighting.clone(), c.brdf.clone()))
+                .or_default()
+                .push((c.anisotropy.unwrap_or(0.0), f.clone()));
+        }
         figures.push(Figure {
             path: f,
             caption: format!("Reference and each strategy, with per-pixel error maps: {key}"),
@@ -210,7 +224,63 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
             detail: g.cases.len() < 3,
         });
     }
+    for ((matrix, lighting, brdf), mut grids) in sweeps {
+        if grids.len() < 2 {
+            continue;
+        }
+        grids.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let f = format!(
+            "grids/anisotropy_{}.png",
+            slug(&format!("{matrix}_{lighting}_{brdf}"))
+        );
+        stack_vertically(
+            &grids
+                .iter()
+                .map(|(_, g)| out.join(g))
+                .collect::<Vec<_>>(),
+            &out.join(&f),
+        )?;
+        figures.push(Figure {
+            path: f,
+            caption: format!(
+                "{brdf} under {lighting} as αx/αy grows (top to bottom: {}): reference, each strategy, error maps",
+                grids
+                    .iter()
+                    .map(|(r, _)| format!("{r:.0}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            kind: "grid",
+            detail: false,
+        });
+    }
     Ok(figures)
+}
+
+/// Stacks PNGs of the same width into one, top to bottom.
+fn stack_vertically(parts: &[PathBuf], dst: &Path) -> Result<()> {
+    let mut imgs = Vec::new();
+    for p in parts {
+        let img = image::open(p)
+            .map_err(|source| Error::Image {
+                path: p.clone(),
+                source,
+            })?
+            .into_rgb8();
+        imgs.push(img);
+    }
+    let w = imgs.iter().map(|i| i.width()).max().unwrap_or(1);
+    let h: u32 = imgs.iter().map(|i| i.height()).sum();
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let mut y0 = 0;
+    for img in &imgs {
+        for (x, y, px) in img.enumerate_pixels() {
+            let i = (((y0 + y) * w + x) * 3) as usize;
+            buf[i..i + 3].copy_from_slice(&px.0);
+        }
+        y0 += img.height();
+    }
+    plot::save_rgb(dst, w, h, buf)
 }
 
 fn anisotropy_figures(results: &Results, out: &Path) -> Result<Vec<Figure>> {
@@ -534,7 +604,7 @@ pub fn summary(results: &Results) -> String {
             (None, Some(last)) => {
                 let _ = writeln!(
                     s,
-                    "- {g}: `mc` does not reach the error of `fis` at N = {} ({}) by N = {}: its error there is {} ({:.0}× larger), at {:.1}× the GPU time.",
+                    "- {g}: `mc` does not reach the error of `fis` at N = {} ({}) by N = {}: its error there is {} ({:.1}× larger), at {:.1}× the GPU time.",
                     f.samples,
                     sig(f.errors.rel_rmse),
                     last.samples,
@@ -590,7 +660,7 @@ pub fn summary(results: &Results) -> String {
         };
         let _ = writeln!(
             s,
-            "- {matrix} / {lighting} / {brdf}: `prefiltered`'s error grows from {} at αx/αy = {:.0} to {} at {:.0}{fis}.",
+            "- {matrix} / {lighting} / {brdf}: `prefiltered`'s error goes from {} at αx/αy = {:.0} to {} at {:.0}{fis}.",
             sig(lo.errors.rel_rmse),
             lo.anisotropy.unwrap_or(f64::NAN),
             sig(hi.errors.rel_rmse),
@@ -912,6 +982,21 @@ fn param(label: &str, key: &str) -> String {
         .to_string()
 }
 
+/// How many references the run computed and how long they took.
+fn reference_note(results: &Results) -> String {
+    let computed: Vec<f64> = results
+        .cases
+        .iter()
+        .filter_map(|c| c.reference_ms)
+        .collect();
+    let cached = results.cases.iter().filter(|c| c.reference_cached).count();
+    format!(
+        "References: {} computed in this run ({:.0} s of the total), {cached} read from the disk cache.",
+        computed.len(),
+        computed.iter().sum::<f64>() * 1e-3
+    )
+}
+
 /// Pipeline-creation and setup times, one row per strategy.
 fn setup_table(results: &Results) -> String {
     let mut s = String::from(
@@ -953,6 +1038,7 @@ pub fn markdown(results: &Results, figures: &[Figure], figure_prefix: &str) -> S
         results.elapsed_s,
         results.machine.line()
     );
+    let _ = writeln!(s, "{}\n", reference_note(results));
     for sk in &results.suite.skipped {
         let _ = writeln!(s, "Skipped: {sk}\n");
     }
@@ -1014,8 +1100,21 @@ pub fn html(md: &str, title: &str) -> String {
         esc(title)
     );
     let mut in_table = false;
+    let mut in_list = false;
     for line in md.lines() {
         let l = line.trim();
+        if let Some(item) = l.strip_prefix("- ") {
+            if !in_list {
+                s.push_str("<ul>\n");
+                in_list = true;
+            }
+            let _ = writeln!(s, "<li>{}</li>", inline(item));
+            continue;
+        }
+        if in_list {
+            s.push_str("</ul>\n");
+            in_list = false;
+        }
         if l.starts_with('|') {
             let cells: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
             if cells.iter().all(|c| c.chars().all(|ch| "-:".contains(ch))) {
@@ -1066,6 +1165,9 @@ pub fn html(md: &str, title: &str) -> String {
     if in_table {
         s.push_str("</table>\n");
     }
+    if in_list {
+        s.push_str("</ul>\n");
+    }
     s.push_str("</body></html>\n");
     s
 }
@@ -1112,6 +1214,7 @@ pub fn write_docs(
         results.elapsed_s,
         results.machine.line()
     );
+    let _ = writeln!(s, "{}\n", reference_note(results));
     let _ = writeln!(s, "{}\n", method(results));
     let _ = writeln!(
         s,
