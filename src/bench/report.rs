@@ -234,10 +234,7 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
             slug(&format!("{matrix}_{lighting}_{brdf}"))
         );
         stack_vertically(
-            &grids
-                .iter()
-                .map(|(_, g)| out.join(g))
-                .collect::<Vec<_>>(),
+            &grids.iter().map(|(_, g)| out.join(g)).collect::<Vec<_>>(),
             &out.join(&f),
         )?;
         figures.push(Figure {
