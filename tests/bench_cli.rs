@@ -63,6 +63,8 @@ fn a_tiny_suite_writes_every_output() {
         "--out",
         out.to_str().unwrap(),
         "--quiet",
+        "--note",
+        "a tiny test run",
     ]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
@@ -74,6 +76,7 @@ fn a_tiny_suite_writes_every_output() {
     assert_eq!(json["total_cases"], TINY_CASES);
     let cases = json["cases"].as_array().unwrap();
     assert_eq!(cases.len(), TINY_CASES);
+    assert_eq!(json["machine"]["note"], "a tiny test run");
     for m in ["device", "driver", "cpu", "lp_num_threads", "date"] {
         assert!(
             json["machine"][m].as_str().is_some_and(|s| !s.is_empty()),

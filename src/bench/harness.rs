@@ -46,6 +46,8 @@ pub struct Machine {
     pub git_dirty: Option<bool>,
     /// Start of the run, UTC, ISO 8601.
     pub date: String,
+    /// What the person running it said about the conditions (`--note`).
+    pub note: Option<String>,
 }
 
 impl Machine {
@@ -80,6 +82,7 @@ impl Machine {
             git_dirty: git(&["status", "--porcelain", "--untracked-files=no"])
                 .map(|s| !s.is_empty()),
             date: utc_now(),
+            note: None,
         }
     }
 

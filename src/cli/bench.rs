@@ -40,6 +40,10 @@ pub struct SuiteArgs {
     /// Also write DIR/results.md and its figures under DIR/results/ (e.g. `--write-docs docs`).
     #[arg(long, value_name = "DIR")]
     write_docs: Option<PathBuf>,
+    /// A remark on the conditions of the run (e.g. other load on the machine), kept in
+    /// results.json and shown in the reports.
+    #[arg(long, value_name = "TEXT")]
+    note: Option<String>,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -117,7 +121,8 @@ fn run_suite(args: SuiteArgs) -> anyhow::Result<()> {
         opts.device_filter = Some(d);
     }
     let ctx = Context::new(&opts)?;
-    let machine = Machine::detect(&ctx);
+    let mut machine = Machine::detect(&ctx);
+    machine.note = args.note.clone();
     let show = !args.quiet && std::io::stderr().is_terminal();
     if !args.quiet {
         eprintln!(
@@ -163,12 +168,15 @@ fn run_suite(args: SuiteArgs) -> anyhow::Result<()> {
     })?;
     let figures = bench::report::write_all(&results, &images, &out)?;
     if let Some(docs) = &args.write_docs {
-        let command = format!(
+        let mut command = format!(
             "burnish bench --suite {} --out {} --write-docs {}",
             args.suite,
             out.display(),
             docs.display()
         );
+        if let Some(n) = &args.note {
+            command.push_str(&format!(" --note {n:?}"));
+        }
         bench::report::write_docs(&results, &figures, &out, docs, &command)?;
         if !args.quiet {
             eprintln!("wrote {}", docs.join("results.md").display());
