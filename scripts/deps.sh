@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs what burnish needs on Debian/Ubuntu when it is missing: the Vulkan loader,
-# Mesa's lavapipe (a CPU Vulkan driver), the validation layers, glslang and SPIRV-Tools.
+# Mesa's lavapipe (a CPU Vulkan driver), the validation layers, glslang and SPIRV-Tools,
+# and DejaVu fonts for the text of the benchmark's plots.
 # Safe to run repeatedly; it does nothing when everything is present.
 set -euo pipefail
 
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools spirv-tools)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools spirv-tools fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
