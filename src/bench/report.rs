@@ -84,7 +84,9 @@ pub fn write_figures(results: &Results, images: &Images, out: &Path) -> Result<V
                     >= 2
             })
             .collect();
-        if sampled.is_empty() {
+        // Strategy plots compare strategies: a group with one sampled strategy (a
+        // lod-bias sweep, say) has its own figures.
+        if sampled.len() < 2 {
             continue;
         }
         let mut pareto = Vec::new();
