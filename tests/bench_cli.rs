@@ -98,9 +98,21 @@ fn a_tiny_suite_writes_every_output() {
             assert!(e[k].as_f64().is_some_and(f64::is_finite), "{k} in {c}");
         }
         assert!(e["pixels"].as_u64().unwrap() > 0);
-        // The roofline fields exist for the lead to fill in.
-        assert!(c.get("roofline_gflops").is_some() && c.get("fraction_of_peak").is_some());
+        // The same-run roofline, and each environment pass as a fraction of it.
+        let peak = c["roofline_gflops"].as_f64().unwrap();
+        assert!(peak.is_finite() && peak > 0.0, "{c}");
+        if c["strategy"] != "lights" {
+            let fpp = c["flops_per_pixel"].as_f64().unwrap();
+            let frac = c["fraction_of_peak"].as_f64().unwrap();
+            assert!(fpp > 0.0 && frac.is_finite() && frac > 0.0, "{c}");
+            // Recomputed from the case's own figures: the fraction is what it says.
+            let pixels = e["pixels"].as_u64().unwrap() as f64;
+            let again = pixels * fpp / (med * 1e-3) / (peak * 1e9);
+            assert!((again - frac).abs() <= 1e-9 * frac.max(1.0), "{c}");
+        }
     }
+    let roofline = &json["roofline"];
+    assert!(roofline["gflops"].as_f64().unwrap() > 0.0, "{roofline}");
     // The direct pass against its f64 CPU evaluation: f32 rounding only.
     let lights = cases.iter().find(|c| c["strategy"] == "lights").unwrap();
     assert!(

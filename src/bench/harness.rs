@@ -181,9 +181,14 @@ pub struct CaseResult {
     pub reference_cached: bool,
     /// Errors against the reference.
     pub errors: Errors,
-    /// Attainable GFLOP/s of the device (roofline microbenchmark; not measured yet).
+    /// Attainable GFLOP/s of the device: the roofline microbenchmark of the same run
+    /// ([`super::roofline`]).
     pub roofline_gflops: Option<f64>,
-    /// Achieved fraction of that peak (needs a per-case op count; not measured yet).
+    /// Modelled FLOPs per covered pixel of the pass ([`super::roofline::flops_per_pixel`];
+    /// `None` for point lights, which have no op model yet).
+    pub flops_per_pixel: Option<f64>,
+    /// Attained fraction of that peak: covered pixels × FLOPs per pixel / median GPU
+    /// time / roofline.
     pub fraction_of_peak: Option<f64>,
 }
 
@@ -221,7 +226,8 @@ pub struct Results {
     pub error: Option<String>,
     /// Wall time of the run so far, s.
     pub elapsed_s: f64,
-    /// The roofline of the device (filled in by the roofline microbenchmark; `null` for now).
+    /// The roofline of the device, measured at the start of the run: `gflops` (median),
+    /// `runs_gflops`, `flops_per_dispatch` and the shader.
     pub roofline: Option<serde_json::Value>,
     /// The finished cases, in run order.
     pub cases: Vec<CaseResult>,
@@ -340,6 +346,10 @@ struct State {
     envs: HashMap<usize, (EnvMap, GpuEnvironment)>,
     renderers: HashMap<Option<Strategy>, (Renderer, f64)>,
     references: HashMap<String, Vec<[f64; 3]>>,
+    /// The device's attainable FLOP/s, measured once at the start of the run.
+    roofline: super::roofline::Roofline,
+    /// Op counts of each (strategy, BRDF) pass variant, counted once.
+    ops: HashMap<(Strategy, crate::brdf::BrdfKind), super::roofline::PassOps>,
 }
 
 impl State {
@@ -387,6 +397,14 @@ pub fn run_suite(
         roofline: None,
         cases: Vec::new(),
     };
+    // The same-run roofline: attainable FLOP/s of this device, now, under the same load.
+    let roofline = super::roofline::measure(ctx)?;
+    results.roofline = Some(serde_json::json!({
+        "gflops": roofline.gflops,
+        "runs_gflops": roofline.runs,
+        "flops_per_dispatch": roofline.flops_per_dispatch,
+        "shader": super::roofline::SHADER,
+    }));
     write_json_atomic(&json, &results)?;
     let grid_n = grid_samples(suite);
     let costs = estimated_cost(suite);
@@ -395,6 +413,8 @@ pub fn run_suite(
         envs: HashMap::new(),
         renderers: HashMap::new(),
         references: HashMap::new(),
+        roofline,
+        ops: HashMap::new(),
     };
     let mut outcome = Ok(());
     for (index, case) in suite.cases.iter().enumerate() {
@@ -597,6 +617,30 @@ fn run_case(
         .ok_or_else(|| Error::InvalidArgument("reference missing".into()))?;
     let x = rgb(&first.frame);
     let errors = metrics::errors(&x, reference, &covered, suite.threshold);
+    let gpu_stats = Stats::of(&gpu);
+    let (flops_per_pixel, fraction_of_peak) = match case.strategy {
+        Some(strategy) if !point => {
+            let key = (strategy, case.material.kind);
+            if !state.ops.contains_key(&key) {
+                let variant = crate::plan::shading_variant(Some(case.material.kind), false);
+                let ops = super::roofline::pass_ops(strategy.shader(), &variant)?;
+                state.ops.insert(key, ops);
+            }
+            let ops = &state.ops[&key];
+            let samples = if strategy == Strategy::Prefiltered {
+                0
+            } else {
+                case.samples
+            };
+            let fpp = ops.fixed.flops() + f64::from(samples) * ops.in_loops.flops();
+            let pixels = covered.iter().filter(|&&c| c).count() as u64;
+            let fraction = (gpu_stats.median > 0.0).then(|| {
+                super::roofline::fraction_of_peak(gpu_stats.median, pixels, fpp, &state.roofline)
+            });
+            (Some(fpp), fraction)
+        }
+        _ => (None, None),
+    };
     // Keep the frames the image grid shows.
     let key = key_of(case, suite);
     let shown = case.strategy == Some(Strategy::Prefiltered)
@@ -636,7 +680,7 @@ fn run_case(
         samples: case.samples,
         lod_bias: case.lod_bias,
         reference_samples: (!point).then_some(case.reference_samples),
-        gpu_ms: Stats::of(&gpu),
+        gpu_ms: gpu_stats,
         wall_ms: Stats::of(&wall),
         pipeline_ms: renderer
             .environment_creation_time()
@@ -645,8 +689,9 @@ fn run_case(
         reference_ms,
         reference_cached,
         errors,
-        roofline_gflops: None,
-        fraction_of_peak: None,
+        roofline_gflops: Some(state.roofline.gflops),
+        flops_per_pixel,
+        fraction_of_peak,
     })
 }
 

@@ -429,6 +429,7 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
         "threshold",
         "pixels",
         "roofline_gflops",
+        "flops_per_pixel",
         "fraction_of_peak",
     ])
     .map_err(csv_err)?;
@@ -464,6 +465,7 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
             format!("{}", e.threshold),
             e.pixels.to_string(),
             opt(c.roofline_gflops),
+            opt(c.flops_per_pixel),
             opt(c.fraction_of_peak),
         ])
         .map_err(csv_err)?;
@@ -494,14 +496,14 @@ fn sig(v: f64) -> String {
 /// The table of every case.
 pub fn cases_table(cases: &[&CaseResult]) -> String {
     let mut s = String::from(
-        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | RMSE | rel. MSE | rel. RMSE | PSNR dB | max abs | frac > thr |\n\
-         |---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | % of peak | RMSE | rel. MSE | rel. RMSE | PSNR dB | max abs | frac > thr |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for c in cases {
         let e = &c.errors;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {:.3} |",
             c.matrix,
             c.lighting,
             c.brdf_label,
@@ -512,6 +514,8 @@ pub fn cases_table(cases: &[&CaseResult]) -> String {
             c.gpu_ms.min,
             c.gpu_ms.max,
             c.wall_ms.median,
+            c.fraction_of_peak
+                .map_or("–".into(), |f| format!("{:.1}", 100.0 * f)),
             sig(e.rmse),
             sig(e.rel_mse),
             sig(e.rel_rmse),
@@ -532,9 +536,18 @@ pub fn method(results: &Results) -> String {
          point lights: the f64 CPU evaluation of the same lights): RMSE of linear radiance, relative MSE \
          Σ(x−ref)²/Σref² and its square root (relative RMSE, the plots' y axis), PSNR of the tone-mapped images \
          (the PNG tone map, Reinhard + sRGB), maximum absolute error, and the fraction of pixels whose relative \
-         error ‖x−ref‖/max(‖ref‖, 10⁻³) exceeds {thr}.",
+         error ‖x−ref‖/max(‖ref‖, 10⁻³) exceeds {thr}. % of peak: the object's pixels × the pass's FLOPs per \
+         pixel (counted from the naga IR of the specialized variant, src/bench/roofline.rs) / the median GPU time, \
+         against the attainable FLOP/s of dependent FMA chains measured on the same device at the start of the \
+         run ({peak}).",
         runs = results.suite.runs,
-        thr = results.suite.threshold
+        thr = results.suite.threshold,
+        peak = results
+            .roofline
+            .as_ref()
+            .and_then(|r| r.get("gflops"))
+            .and_then(|g| g.as_f64())
+            .map_or("not measured".into(), |g| format!("{g:.1} GFLOP/s"))
     )
 }
 
