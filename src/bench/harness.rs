@@ -621,12 +621,13 @@ fn run_case(
     let (flops_per_pixel, fraction_of_peak) = match case.strategy {
         Some(strategy) if !point => {
             let key = (strategy, case.material.kind);
-            if !state.ops.contains_key(&key) {
-                let variant = crate::plan::shading_variant(Some(case.material.kind), false);
-                let ops = super::roofline::pass_ops(strategy.shader(), &variant)?;
-                state.ops.insert(key, ops);
-            }
-            let ops = &state.ops[&key];
+            let ops = match state.ops.entry(key) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    let variant = crate::plan::shading_variant(Some(case.material.kind), false);
+                    e.insert(super::roofline::pass_ops(strategy.shader(), &variant)?)
+                }
+            };
             let samples = if strategy == Strategy::Prefiltered {
                 0
             } else {
