@@ -1,6 +1,7 @@
 //! `burnish bench --suite FILE`, run as a user would, on a tiny matrix (32×32, a
 //! 256-sample reference): every output file exists and parses, bad suite files get
-//! errors naming the line, and a run that fails part-way keeps its finished cases.
+//! errors naming the line, and a run that fails part-way or is killed keeps its
+//! finished cases.
 
 use std::path::Path;
 #[path = "common/cli.rs"]
@@ -258,4 +259,64 @@ fn bench_env_still_parses_and_suites_reject_unknown_names() {
     assert!(o.status.success(), "{}", stderr(&o));
     let o = burnish(&["bench", "--suite", "no_such_suite.toml"]);
     assert_clean_failure(&o, "no_such_suite.toml");
+}
+
+#[test]
+fn a_killed_run_leaves_the_finished_cases_in_results_json() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough (about 70 cases) that it is still running when the first lands.
+    let suite = dir.path().join("long.toml");
+    std::fs::write(
+        &suite,
+        r#"size = 32
+reference_samples = 256
+[[matrix]]
+name = "long"
+brdfs = [{ brdf = "ggx_aniso", alpha_x = 0.05, alpha_y = 0.3 }, { brdf = "ward" }]
+lighting = [{ synthetic = "sun" }]
+strategies = ["mc", "fis", "mis"]
+samples = [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048]
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+        .args(["bench", "--quiet", "--suite"])
+        .arg(&suite)
+        .arg("--out")
+        .arg(&out)
+        .env("BURNISH_CACHE_DIR", dir.path().join("cache"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let json = out.join("results.json");
+    let finished = |v: &serde_json::Value| v["cases"].as_array().map_or(0, |c| c.len());
+    let started = std::time::Instant::now();
+    loop {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no case finished in 2 minutes"
+        );
+        let done = std::fs::read_to_string(&json)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .map_or(0, |v| finished(&v));
+        if done >= 2 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SIGKILL: no chance to clean up, as when a machine goes down or a user kills it.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["complete"], false, "the run was killed before its end");
+    let n = finished(&v);
+    assert!(n >= 2 && n < 72, "{n} cases");
+    for c in v["cases"].as_array().unwrap() {
+        assert!(c["gpu_ms"]["median"].as_f64().unwrap() > 0.0, "{c}");
+        assert!(c["errors"]["rel_rmse"].as_f64().unwrap().is_finite(), "{c}");
+    }
 }
