@@ -314,7 +314,7 @@ samples = [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048]
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["complete"], false, "the run was killed before its end");
     let n = finished(&v);
-    assert!(n >= 2 && n < 72, "{n} cases");
+    assert!((2..72).contains(&n), "{n} cases");
     for c in v["cases"].as_array().unwrap() {
         assert!(c["gpu_ms"]["median"].as_f64().unwrap() > 0.0, "{c}");
         assert!(c["errors"]["rel_rmse"].as_f64().unwrap().is_finite(), "{c}");
