@@ -120,3 +120,57 @@ mod tests {
         );
     }
 }
+
+/// Where [`reference`] found its frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// Read from the disk cache (the file is given).
+    Cached,
+    /// Rendered now, and stored for next time (a failure to store is reported on
+    /// stderr, not returned: the frame is still good).
+    Rendered,
+}
+
+/// The converged reference of `scene` under `map` (uploaded as `env`) with `samples`
+/// MIS sample pairs per pixel, in batches of at most 4,096: from the disk cache when
+/// the same inputs were rendered before, else rendered and stored. It renders with
+/// `renderer` if given (built with
+/// [`Strategy::Reference`](crate::pass::environment::Strategy::Reference)), else with
+/// one of its own, built only when the cache misses.
+pub fn reference(
+    ctx: &crate::vk::Context,
+    renderer: Option<&crate::render::Renderer>,
+    scene: &Scene,
+    map: &crate::env::EnvMap,
+    env: &crate::env::GpuEnvironment,
+    samples: u32,
+) -> Result<(Frame, Origin)> {
+    let key = reference_key(
+        scene,
+        map.texels(),
+        (map.width(), map.height()),
+        samples,
+        ctx.device_name(),
+    );
+    if let Some(frame) = load(key, scene.width, scene.height) {
+        return Ok((frame, Origin::Cached));
+    }
+    let batch = samples.min(4096);
+    let rendered = match renderer {
+        Some(r) => r.render_reference(ctx, scene, env, samples, batch),
+        None => {
+            let r = crate::render::Renderer::with_environment(
+                ctx,
+                crate::pass::environment::Strategy::Reference,
+            )?;
+            let rendered = r.render_reference(ctx, scene, env, samples, batch);
+            r.destroy(ctx);
+            rendered
+        }
+    };
+    let frame = rendered?.frame;
+    if let Err(e) = store(key, &frame) {
+        eprintln!("warning: could not cache the reference: {e}");
+    }
+    Ok((frame, Origin::Rendered))
+}

@@ -702,7 +702,7 @@ fn no_map() -> Error {
 }
 
 /// The converged reference of `scene` under `map`: from the disk cache if there
-/// (returns `true`), else rendered and stored.
+/// (returns `true`), else rendered and stored ([`crate::cache::reference`]).
 pub fn reference_frame(
     ctx: &Context,
     scene: &Scene,
@@ -710,24 +710,8 @@ pub fn reference_frame(
     env: &GpuEnvironment,
     samples: u32,
 ) -> Result<(Frame, bool)> {
-    let key = crate::cache::reference_key(
-        scene,
-        map.texels(),
-        (map.width(), map.height()),
-        samples,
-        ctx.device_name(),
-    );
-    if let Some(f) = crate::cache::load(key, scene.width, scene.height) {
-        return Ok((f, true));
-    }
-    let renderer = Renderer::with_environment(ctx, Strategy::Reference)?;
-    let r = renderer.render_reference(ctx, scene, env, samples, samples.min(4096));
-    renderer.destroy(ctx);
-    let frame = r?.frame;
-    if let Err(e) = crate::cache::store(key, &frame) {
-        eprintln!("warning: could not cache the reference: {e}");
-    }
-    Ok((frame, false))
+    crate::cache::reference(ctx, None, scene, map, env, samples)
+        .map(|(f, origin)| (f, origin == crate::cache::Origin::Cached))
 }
 
 /// Default output directory: `out/bench/<UTC date>`.

@@ -98,16 +98,6 @@ pub fn errors(x: &Frame, reference: &Frame, covered: &[bool]) -> (f64, f64) {
     )
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// Runs the environment benchmark; `progress` is told about each case as it finishes.
 pub fn run_env(
     ctx: &Context,
@@ -174,7 +164,7 @@ fn bench_map(
                 brdf: material.kind.name(),
                 strategy: strategy.name(),
                 samples: n,
-                gpu_ms: median(times),
+                gpu_ms: metrics::Stats::of(&times).median,
                 gpu_ms_range: (lo, hi),
                 pipeline_ms,
                 rmse,
@@ -222,24 +212,7 @@ fn reference_frame(
     env: &GpuEnvironment,
     samples: u32,
 ) -> Result<Frame> {
-    let key = crate::cache::reference_key(
-        scene,
-        map.texels(),
-        (map.width(), map.height()),
-        samples,
-        ctx.device_name(),
-    );
-    if let Some(f) = crate::cache::load(key, scene.width, scene.height) {
-        return Ok(f);
-    }
-    let renderer = Renderer::with_environment(ctx, Strategy::Reference)?;
-    let r = renderer.render_reference(ctx, scene, env, samples, samples.min(4096));
-    renderer.destroy(ctx);
-    let frame = r?.frame;
-    if let Err(e) = crate::cache::store(key, &frame) {
-        eprintln!("warning: could not cache the reference: {e}");
-    }
-    Ok(frame)
+    crate::cache::reference(ctx, None, scene, map, env, samples).map(|(f, _)| f)
 }
 
 /// The cases as a Markdown table.

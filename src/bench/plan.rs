@@ -52,18 +52,12 @@ pub struct Timing {
 }
 
 impl Timing {
-    fn of(mut ms: Vec<f64>) -> Timing {
-        ms.sort_by(f64::total_cmp);
-        let n = ms.len();
-        let median = if n % 2 == 1 {
-            ms[n / 2]
-        } else {
-            0.5 * (ms[n / 2 - 1] + ms[n / 2])
-        };
+    fn of(ms: Vec<f64>) -> Timing {
+        let s = super::metrics::Stats::of(&ms);
         Timing {
-            median,
-            min: ms[0],
-            max: ms[n - 1],
+            median: s.median,
+            min: s.min,
+            max: s.max,
         }
     }
 }

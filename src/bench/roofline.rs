@@ -160,7 +160,7 @@ fn timed_runs(
         .map(|&ms| flops_per_dispatch as f64 / (ms * 1e-3) * 1e-9)
         .collect();
     Ok(Roofline {
-        gflops: median(runs.clone()),
+        gflops: super::metrics::Stats::of(&runs).median,
         runs,
         run_ms,
         flops_per_dispatch,
@@ -189,19 +189,6 @@ fn check_output(output: &[[f32; 4]]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// Fraction of the measured peak a pass attained: (pixels × FLOPs per pixel) /

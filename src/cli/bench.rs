@@ -113,24 +113,9 @@ fn default_maps() -> Vec<PathBuf> {
         .collect()
 }
 
-/// The machine, for the report's header.
+/// The machine, for the report's header (the suite runs' record, as one line).
 fn machine(ctx: &Context) -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|m| m.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "default".into());
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!(
-        "device {} ({}), CPU {cpu}, {cores} cores, LP_NUM_THREADS={threads}",
-        ctx.device_name(),
-        ctx.driver_info()
-    )
+    Machine::detect(ctx).line()
 }
 
 fn run_plan(args: PlanArgs) -> anyhow::Result<()> {

@@ -222,26 +222,12 @@ fn render_reference_cached(
     env: &GpuEnvironment,
     samples: u32,
 ) -> crate::Result<crate::render::Frame> {
-    let key = crate::cache::reference_key(
-        scene,
-        map.texels(),
-        (map.width(), map.height()),
-        samples,
-        ctx.device_name(),
-    );
-    if let Some(frame) = crate::cache::load(key, scene.width, scene.height) {
+    let (frame, origin) = crate::cache::reference(ctx, Some(renderer), scene, map, env, samples)?;
+    if origin == crate::cache::Origin::Cached {
         eprintln!(
-            "reference: cached {}",
-            crate::cache::reference_path(key).display()
+            "reference: read from the disk cache ({})",
+            crate::cache::cache_dir().display()
         );
-        return Ok(frame);
-    }
-    let batch = samples.min(4096);
-    let frame = renderer
-        .render_reference(ctx, scene, env, samples, batch)?
-        .frame;
-    if let Err(e) = crate::cache::store(key, &frame) {
-        eprintln!("warning: could not cache the reference: {e}");
     }
     Ok(frame)
 }
