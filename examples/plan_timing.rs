@@ -38,14 +38,7 @@ fn main() -> anyhow::Result<()> {
             .map(|a| format!(" + {a}"))
             .unwrap_or_default()
     );
-    let map = EnvMap::sun(
-        256,
-        128,
-        glam::DVec3::new(0.3, 0.8, 0.5),
-        0.02,
-        [2.0e4; 3],
-        [0.2, 0.3, 0.5],
-    )?;
+    let map = EnvMap::synthetic_sun()?;
     let gpu_map = match settings {
         Some(s) if s.strategy == Strategy::Prefiltered => {
             Some(GpuEnvironment::upload_with_prefiltered(&ctx, &map)?)

@@ -531,14 +531,7 @@ fn run_case(
                     }
                     map
                 }
-                LightingSource::Sun => EnvMap::sun(
-                    128,
-                    64,
-                    glam::DVec3::new(0.3, 0.8, 0.5),
-                    0.01,
-                    [6.8e4; 3],
-                    [0.02, 0.03, 0.05],
-                )?,
+                LightingSource::Sun => EnvMap::synthetic_sun()?,
                 LightingSource::Constant => EnvMap::constant([1.0; 3], 64, 32)?,
                 LightingSource::PointLights => return Err(no_map()),
             };

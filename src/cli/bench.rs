@@ -136,14 +136,7 @@ fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
             (map, name)
         }
         None => (
-            crate::env::EnvMap::sun(
-                512,
-                256,
-                glam::DVec3::new(0.3, 0.8, 0.5),
-                0.02,
-                [2.0e4; 3],
-                [0.2, 0.3, 0.5],
-            )?,
+            crate::env::EnvMap::synthetic_sun()?,
             "synthetic sun".to_string(),
         ),
     };

@@ -215,6 +215,21 @@ impl EnvMap {
         Self::from_texels(width, height, vec![radiance; n as usize]).map(|(m, _)| m)
     }
 
+    /// The synthetic sun map the tests and built-in benchmark suites use: 128×64, a
+    /// sun of radiance 6.8e4 (about chinese_garden's) and angular radius 0.01 in
+    /// direction (0.3, 0.8, 0.5), over a dim blue sky (0.02, 0.03, 0.05). Its energy
+    /// is concentrated in one texel, the hard case for every strategy.
+    pub fn synthetic_sun() -> Result<EnvMap> {
+        Self::sun(
+            128,
+            64,
+            glam::DVec3::new(0.3, 0.8, 0.5),
+            0.01,
+            [6.8e4; 3],
+            [0.02, 0.03, 0.05],
+        )
+    }
+
     /// A synthetic sun for tests: radiance `sky` everywhere except a disc of angular
     /// radius `radius` (radians) around `direction`, which has radiance `sun`. A texel is
     /// in the disc when its centre is; the texel containing `direction` always is, so a

@@ -103,13 +103,5 @@ pub fn write_artifact(
 /// (0.02, 0.03, 0.05) with a 0.01 rad sun of 6.8e4 (the peak of chinese_garden_1k.hdr)
 /// towards (0.3, 0.8, 0.5) — a single texel.
 pub fn sun_map() -> burnish::env::EnvMap {
-    burnish::env::EnvMap::sun(
-        128,
-        64,
-        glam::DVec3::new(0.3, 0.8, 0.5),
-        0.01,
-        [6.8e4; 3],
-        [0.02, 0.03, 0.05],
-    )
-    .unwrap()
+    burnish::env::EnvMap::synthetic_sun().unwrap()
 }
