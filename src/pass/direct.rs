@@ -13,16 +13,9 @@ use crate::Result;
 pub const SHADER: &str = "pass/direct.comp";
 
 /// The shading slots 0–6, then the lights.
-pub(crate) const BINDINGS: [BindingKind; 8] = [
-    BindingKind::StorageImage,  // G-buffer position
-    BindingKind::StorageImage,  // normal
-    BindingKind::StorageImage,  // tangent
-    BindingKind::StorageImage,  // material id
-    BindingKind::StorageImage,  // output radiance, RGBA32F
-    BindingKind::StorageBuffer, // materials
-    BindingKind::StorageBuffer, // tile buffer
-    BindingKind::StorageBuffer, // lights
-];
+pub(crate) const BINDINGS: [BindingKind; 8] = super::shading_layout(&[
+    BindingKind::StorageBuffer, // 7: lights
+]);
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuView>() as u32;

@@ -160,18 +160,11 @@ impl EnvSettings {
 }
 
 /// The shading slots 0–6, then the map and its sampling table.
-const BINDINGS: [BindingKind; 10] = [
-    BindingKind::StorageImage,  // G-buffer position
-    BindingKind::StorageImage,  // normal
-    BindingKind::StorageImage,  // tangent
-    BindingKind::StorageImage,  // material id
-    BindingKind::StorageImage,  // output radiance
-    BindingKind::StorageBuffer, // materials
-    BindingKind::StorageBuffer, // tile buffer
-    BindingKind::SampledImage,  // environment map, all levels
-    BindingKind::Sampler,       // its sampler
-    BindingKind::StorageBuffer, // its importance-sampling table (mis, reference)
-];
+const BINDINGS: [BindingKind; 10] = super::shading_layout(&[
+    BindingKind::SampledImage,  // 7: environment map, all levels
+    BindingKind::Sampler,       // 8: its sampler
+    BindingKind::StorageBuffer, // 9: its importance-sampling table (mis, reference)
+]);
 
 /// One strategy's pass: its uber pipeline, and the variants specialized to one BRDF
 /// that planned frames ask for (compiled on first use, kept in a [`VariantCache`]).

@@ -218,6 +218,27 @@ pub(crate) const SHADING_BINDINGS: [BindingKind; 7] = [
     BindingKind::StorageBuffer, // tile buffer (src/pass/tiles.rs)
 ];
 
+/// A shading pass's layout: [`SHADING_BINDINGS`], then `extra` from slot 7 on
+/// (`M` = 7 + `extra.len()`, checked at compile time).
+pub(crate) const fn shading_layout<const M: usize>(extra: &[BindingKind]) -> [BindingKind; M] {
+    let n = SHADING_BINDINGS.len();
+    assert!(
+        M == n + extra.len(),
+        "layout size must be 7 + the extra slots"
+    );
+    let mut out = [BindingKind::StorageImage; M];
+    let mut i = 0;
+    while i < n {
+        out[i] = SHADING_BINDINGS[i];
+        i += 1;
+    }
+    while i < M {
+        out[i] = extra[i - n];
+        i += 1;
+    }
+    out
+}
+
 /// The resources of slots 0–6 ([`SHADING_BINDINGS`]).
 pub(crate) fn shading_bindings<'a>(
     gbuffer: &'a crate::gbuffer::GBuffer,

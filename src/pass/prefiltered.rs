@@ -55,20 +55,13 @@ use crate::Result;
 pub const SHADER: &str = "pass/env_prefiltered.comp";
 
 /// The shading slots 0–6, then the split-sum tables.
-pub(crate) const BINDINGS: [BindingKind; 12] = [
-    BindingKind::StorageImage,  // G-buffer position
-    BindingKind::StorageImage,  // normal
-    BindingKind::StorageImage,  // tangent
-    BindingKind::StorageImage,  // material id
-    BindingKind::StorageImage,  // output radiance
-    BindingKind::StorageBuffer, // materials
-    BindingKind::StorageBuffer, // tile buffer
-    BindingKind::SampledImage,  // prefiltered radiance chain
-    BindingKind::Sampler,       // its sampler
-    BindingKind::SampledImage,  // DFG table
-    BindingKind::Sampler,       // its sampler
-    BindingKind::StorageBuffer, // SH9 irradiance
-];
+pub(crate) const BINDINGS: [BindingKind; 12] = super::shading_layout(&[
+    BindingKind::SampledImage,  // 7: prefiltered radiance chain
+    BindingKind::Sampler,       // 8: its sampler
+    BindingKind::SampledImage,  // 9: DFG table
+    BindingKind::Sampler,       // 10: its sampler
+    BindingKind::StorageBuffer, // 11: SH9 irradiance
+]);
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuPrefilteredParams>() as u32;
