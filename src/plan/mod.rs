@@ -220,8 +220,8 @@ impl FramePlan {
                 brdfs: Vec::new(),
                 reason: format!(
                     "lists the 8×8 tiles of each of the {} BRDF kind(s), so each specialized \
-                     pipeline runs on its own tiles and background tiles on none; writes \
-                     background and unknown-material pixels",
+                     pipeline runs on its own tiles and background tiles on none; clears the \
+                     output (the background) and writes the error colour for unknown material ids",
                     brdfs.len()
                 ),
             });
