@@ -121,7 +121,7 @@ mod tests {
     }
 }
 
-/// Where [`reference`] found its frame.
+/// Where [`reference()`] found its frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Origin {
     /// Read from the disk cache (the file is given).
