@@ -440,6 +440,8 @@ impl Renderer {
                 // With an environment and no lights, the plan has no direct pass.
                 self.record_direct(ctx, cmd, &plan, gbuffer, &tables, &tiles, &view, &output)?;
                 self.timer.write(ctx, cmd, 3)?;
+                // The tile counts are read back on the host after the frame.
+                ctx.transfer_to_host_barrier(cmd);
                 Ok(())
             })?;
             let stage_ns = StageTimes {
@@ -597,7 +599,9 @@ impl Renderer {
             ctx.one_shot("reference.gbuffer", |cmd| {
                 self.record_generator(ctx, cmd, &geometry, &gbuffer)?;
                 ctx.compute_barrier(cmd);
-                self.record_binning(ctx, cmd, &plan, &gbuffer, &tables, &tiles, &view, &output)
+                self.record_binning(ctx, cmd, &plan, &gbuffer, &tables, &tiles, &view, &output)?;
+                ctx.transfer_to_host_barrier(cmd);
+                Ok(())
             })?;
             let env_pass = plan.environment().ok_or_else(|| {
                 crate::Error::InvalidArgument("the reference plan has no environment pass".into())

@@ -432,8 +432,12 @@ fn tile_lists_are_exact_at_the_largest_frame() {
         .collect();
     bins.write_masks(&masks).unwrap();
     let compact = tiles::compact_pipeline(&gpu).unwrap();
-    gpu.one_shot("lists", |cmd| bins.record_lists(&gpu, cmd, &compact))
-        .unwrap();
+    gpu.one_shot("lists", |cmd| {
+        bins.record_lists(&gpu, cmd, &compact)?;
+        gpu.transfer_to_host_barrier(cmd);
+        Ok(())
+    })
+    .unwrap();
     let lists = bins.lists().unwrap();
     for (k, list) in BrdfKind::ALL.into_iter().zip(&lists) {
         let want: Vec<u32> = (0..tx * ty)

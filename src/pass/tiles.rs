@@ -221,7 +221,8 @@ impl TileBins {
     }
 
     /// Reads back each kind's tile list (entries `x | y << 16`), in [`BrdfKind::ALL`]
-    /// order, after a submission that built them finished.
+    /// order, after a submission that built them finished (host visibility as for
+    /// [`TileBins::counts`]).
     pub fn lists(&self) -> Result<Vec<Vec<u32>>> {
         let words: Vec<u32> = self.buffer.read()?;
         let tiles = (self.tiles_x * self.tiles_y) as usize;
@@ -235,10 +236,14 @@ impl TileBins {
             .collect())
     }
 
-    /// Reads back what the last recorded binning found (after its submission finished).
+    /// Reads back what the last recorded binning found (after its submission finished,
+    /// with its writes made visible to the host: [`Context::transfer_to_host_barrier`]).
+    /// Reads the headers and masks only, not the lists.
     pub fn counts(&self) -> Result<TileCounts> {
-        let words: Vec<u32> = self.buffer.read()?;
         let tiles = self.tiles_x * self.tiles_y;
+        let words: Vec<u32> = self
+            .buffer
+            .read_prefix((TILE_HEADER_WORDS + tiles) as usize)?;
         let header = TILE_HEADER_WORDS as usize;
         let per_kind = BrdfKind::ALL
             .into_iter()

@@ -181,6 +181,21 @@ impl Buffer {
         Ok(bytemuck::pod_collect_to_vec(&bytes[..len]))
     }
 
+    /// Like [`Buffer::read`], only the first `count` elements (fewer if the buffer
+    /// is smaller).
+    pub fn read_prefix<T: bytemuck::Pod>(&self, count: usize) -> Result<Vec<T>> {
+        let elem = std::mem::size_of::<T>();
+        if elem == 0 {
+            return Err(Error::InvalidArgument(format!(
+                "reading buffer '{}' as a zero-sized type",
+                self.name
+            )));
+        }
+        let bytes = self.host_bytes()?;
+        let len = (bytes.len() / elem).min(count) * elem;
+        Ok(bytemuck::pod_collect_to_vec(&bytes[..len]))
+    }
+
     /// The Vulkan buffer handle.
     pub fn raw(&self) -> vk::Buffer {
         self.raw
