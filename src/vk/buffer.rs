@@ -167,18 +167,7 @@ impl Buffer {
     /// partial element is ignored). The buffer must be host-visible; GPU writes must have
     /// been made visible to the host first (see [`Context::transfer_to_host_barrier`]).
     pub fn read<T: bytemuck::Pod>(&self) -> Result<Vec<T>> {
-        let elem = std::mem::size_of::<T>();
-        if elem == 0 {
-            return Err(Error::InvalidArgument(format!(
-                "reading buffer '{}' as a zero-sized type",
-                self.name
-            )));
-        }
-        let bytes = self.host_bytes()?;
-        let len = bytes.len() / elem * elem;
-        // Copies into a fresh, properly aligned Vec: the mapping's alignment is only
-        // guaranteed to suit `T` if the allocator happened to align it so.
-        Ok(bytemuck::pod_collect_to_vec(&bytes[..len]))
+        self.read_prefix(usize::MAX)
     }
 
     /// Like [`Buffer::read`], only the first `count` elements (fewer if the buffer
@@ -193,6 +182,8 @@ impl Buffer {
         }
         let bytes = self.host_bytes()?;
         let len = (bytes.len() / elem).min(count) * elem;
+        // Copies into a fresh, properly aligned Vec: the mapping's alignment is only
+        // guaranteed to suit `T` if the allocator happened to align it so.
         Ok(bytemuck::pod_collect_to_vec(&bytes[..len]))
     }
 
