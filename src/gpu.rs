@@ -319,8 +319,14 @@ pub const TILE_SIZE: u32 = 8;
 /// Tile lists of the binning: one per BRDF kind.
 pub const TILE_BINS: u32 = crate::brdf::BrdfKind::ALL.len() as u32;
 /// 32-bit words before the tile masks in the tile buffer: per bin, a
-/// `VkDispatchIndirectCommand` (x = tiles in the list, y = z = 1) and a padding word.
+/// `VkDispatchIndirectCommand` (x, y, z = 1: see [`TILE_GROUPS_X`]) and the number of
+/// tiles in the list.
 pub const TILE_HEADER_WORDS: u32 = 4 * TILE_BINS;
+/// Most workgroups per row of a tiled pass's indirect dispatch: a list of n tiles runs
+/// as min(n, this) × ⌈n / this⌉ workgroups, workgroup (x, y) taking entry
+/// y · this + x, so no group count passes the 65,535 every Vulkan device supports
+/// (`maxComputeWorkGroupCount` is at least that in x and y).
+pub const TILE_GROUPS_X: u32 = 4096;
 
 gpu_struct! {
     /// Push constants of `shaders/pass/tile_compact.comp`.
@@ -357,6 +363,7 @@ pub fn glsl_layout() -> String {
     s.push_str(&format!(
         "const uint TILE_HEADER_WORDS = {TILE_HEADER_WORDS}u;\n"
     ));
+    s.push_str(&format!("const uint TILE_GROUPS_X = {TILE_GROUPS_X}u;\n"));
     s.push('\n');
     for decl in [
         GpuMaterial::GLSL,

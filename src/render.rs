@@ -237,8 +237,7 @@ impl Renderer {
         if let Some(e) = &env {
             self.check_environment(e)?;
         }
-        let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
-        check_device_limits(ctx, scene.width, scene.height, &plan)?;
+        check_device_limits(ctx, scene.width, scene.height)?;
         let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
         let result = self.render_into(ctx, scene, &gbuffer, true, env);
         gbuffer.destroy(ctx);
@@ -270,7 +269,7 @@ impl Renderer {
         view.height = h;
         view.accumulate = env.is_some() as u32;
         let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
-        check_device_limits(ctx, w, h, &plan)?;
+        check_device_limits(ctx, w, h)?;
         self.prepare(ctx, &plan)?;
         let tiles = TileBins::new(ctx, w, h)?;
         let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
@@ -410,7 +409,7 @@ impl Renderer {
         settings.validate()?;
         let (w, h) = (scene.width, scene.height);
         let plan = self.plan(scene, Some(&settings));
-        check_device_limits(ctx, w, h, &plan)?;
+        check_device_limits(ctx, w, h)?;
         self.prepare(ctx, &plan)?;
         let tiles = TileBins::new(ctx, w, h)?;
         let gbuffer = match GBuffer::new(ctx, w, h) {
@@ -610,14 +609,13 @@ impl Renderer {
     }
 }
 
-/// Where dispatch `d` of a shading pass runs: over its BRDF's tiles, or the image.
 /// Refuses a `width`×`height` frame that `plan` cannot run on this device, naming the
 /// limit, before anything is allocated or recorded: the image size
-/// (`maxImageDimension2D`), the whole-image dispatches of one workgroup per tile
-/// (`maxComputeWorkGroupCount`), and the tiled dispatches, whose x group count is the
-/// length of a BRDF's tile list, as long as every tile of the frame when one BRDF
-/// covers it (65,535 tiles on lavapipe, where the uber plan still runs).
-fn check_device_limits(ctx: &Context, width: u32, height: u32, plan: &FramePlan) -> Result<()> {
+/// (`maxImageDimension2D`) and the whole-image dispatches of one workgroup per tile
+/// (`maxComputeWorkGroupCount`). The tiled dispatches need no check: a tile list runs
+/// in rows of [`crate::gpu::TILE_GROUPS_X`] workgroups, and the binning's own limit
+/// ([`crate::pass::tiles::MAX_TILES`]) keeps the rows within 65,535.
+fn check_device_limits(ctx: &Context, width: u32, height: u32) -> Result<()> {
     let limits = ctx.limits();
     let invalid = |what: String| {
         Err(crate::Error::InvalidArgument(format!(
@@ -634,20 +632,6 @@ fn check_device_limits(ctx: &Context, width: u32, height: u32, plan: &FramePlan)
     if gx > max[0] || gy > max[1] {
         return invalid(format!(
             "needs {gx}x{gy} workgroups, beyond maxComputeWorkGroupCount = {max:?}"
-        ));
-    }
-    let tiled = plan
-        .passes
-        .iter()
-        .flat_map(|p| &p.dispatches)
-        .any(|d| d.tiled);
-    let tiles = u64::from(gx) * u64::from(gy);
-    if tiled && tiles > u64::from(max[0]) {
-        return invalid(format!(
-            "has {tiles} tiles, and a tiled pass dispatches up to one workgroup per tile, \
-             beyond maxComputeWorkGroupCount.x = {}; use the uber plan (PlanMode::Uber) \
-             or a smaller frame",
-            max[0]
         ));
     }
     Ok(())

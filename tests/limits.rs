@@ -46,39 +46,68 @@ fn image_sizes_beyond_the_supported_range_are_refused() {
     renderer.destroy(&gpu);
 }
 
+/// Worst |a − b| / max(|a|, |b|, 1e-6) over the colour channels.
+fn worst_relative(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| {
+            (0..3).map(move |c| (x[c] - y[c]).abs() / x[c].abs().max(y[c].abs()).max(1e-6))
+        })
+        .fold(0.0, f32::max)
+}
+
 #[test]
-fn tiled_frames_beyond_the_workgroup_count_limit_are_refused() {
+fn a_tile_list_longer_than_one_dispatch_row_runs_in_rows() {
+    // A Lambert square filling the view and a small Ward sphere in front of it: the
+    // plan bins tiles, and the Lambert list holds every tile of the frame but the few
+    // the sphere covers. At 2056² that is nearly 257² = 66,049 tiles, more than
+    // lavapipe's maxComputeWorkGroupCount.x and the 65,535 every device has, so a one-row indirect dispatch would be out of range; the list runs
+    // as rows of TILE_GROUPS_X workgroups and must shade exactly what the uber plan does.
     let gpu = Gpu::new();
-    let max_x = gpu.limits().max_compute_work_group_count[0];
-    // The smallest square frame with more tiles than one dispatch may have groups.
-    let side = (u64::from(max_x) + 1).isqrt() + 1;
-    let pixels = side * u64::from(burnish::gpu::TILE_SIZE);
-    if pixels > 16384 {
-        // No frame burnish renders reaches this device's limit (e.g. 2^31 - 1).
-        println!("maxComputeWorkGroupCount.x = {max_x}: out of reach of 16384x16384 frames");
-        return;
-    }
-    let pixels = pixels as u32;
-    // The default scene has one sphere per BRDF, so its plan bins tiles (a scene of one
-    // BRDF shades the whole image instead).
-    let mut scene = Scene::builtin("default", None).unwrap();
-    (scene.width, scene.height) = (pixels, pixels);
-    let renderer = Renderer::with_mode(&gpu, PlanMode::Planned).unwrap();
-    assert!(renderer
+    let side_tiles = 257u32;
+    let pixels = side_tiles * burnish::gpu::TILE_SIZE;
+    let mut scene = sphere(pixels, pixels);
+    scene.materials.push(Material::new(BrdfKind::Ward));
+    scene.primitives = vec![
+        burnish::scene::Primitive::Square {
+            center: glam::Vec3::new(0.0, 0.0, -1.0),
+            normal: glam::Vec3::Z,
+            tangent: glam::Vec3::X,
+            half_size: 2.0,
+            material: 0,
+        },
+        burnish::scene::Primitive::Sphere {
+            center: glam::Vec3::new(0.5, 0.5, 0.0),
+            radius: 0.05,
+            material: 1,
+        },
+    ];
+    let planned = Renderer::with_mode(&gpu, PlanMode::Planned).unwrap();
+    assert!(planned
         .plan(&scene, None)
         .passes
         .iter()
         .flat_map(|p| &p.dispatches)
         .any(|d| d.tiled));
-    let msg = error_text(renderer.render(&gpu, &scene));
-    println!("{pixels}x{pixels} planned: {msg}");
+    let a = planned.render(&gpu, &scene).unwrap();
+    let tiles = a.tiles.as_ref().unwrap();
+    let lambert = tiles
+        .per_kind
+        .iter()
+        .find(|(k, _)| *k == BrdfKind::Lambert)
+        .unwrap()
+        .1;
     assert!(
-        msg.contains(&format!("{} tiles", side * side))
-            && msg.contains(&format!("maxComputeWorkGroupCount.x = {max_x}"))
-            && msg.contains("uber plan"),
-        "{msg}"
+        lambert > 65_535 && lambert < side_tiles * side_tiles,
+        "{lambert} Lambert tiles: not beyond one dispatch row of 65,535 groups"
     );
-    renderer.destroy(&gpu);
+    planned.destroy(&gpu);
+    let uber = Renderer::with_mode(&gpu, PlanMode::Uber).unwrap();
+    let b = uber.render(&gpu, &scene).unwrap();
+    uber.destroy(&gpu);
+    let worst = worst_relative(&a.frame.pixels, &b.frame.pixels);
+    println!("{pixels}x{pixels}: {lambert} Lambert tiles, planned vs uber worst {worst:.2e}");
+    assert!(worst <= 1e-5, "planned vs uber differ by {worst:e}");
 }
 
 #[test]

@@ -16,6 +16,7 @@ const uint BRDF_GGX_ANISO = 7u;
 const uint TILE_SIZE = 8u;
 const uint TILE_BINS = 8u;
 const uint TILE_HEADER_WORDS = 32u;
+const uint TILE_GROUPS_X = 4096u;
 
 struct GpuMaterial {
     vec4 diffuse;

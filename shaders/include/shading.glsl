@@ -74,17 +74,23 @@ layout(constant_id = 1) const uint TILED = 0u;
 // shades or writes every pixel but those of a BRDF kind other than BRDF_ONLY (the
 // uber variant has none; a variant specialized to one BRDF runs untiled only for a
 // material table of that one kind). Tiled, a variant specialized to one BRDF runs one
-// 8x8 workgroup per tile of its kind's list (indirect dispatch, src/pass/tiles.rs) and
-// shades only the pixels whose material has that kind: the classification pass has
-// already written background and unknown-material pixels, and a mixed tile is in the
-// list of every kind it holds, so each pixel is written by exactly one dispatch. The
-// material id is looked at alone first, so a pixel of another kind costs one load.
+// 8x8 workgroup per tile of its kind's list (indirect dispatch, src/pass/tiles.rs,
+// TILE_GROUPS_X workgroups per row) and shades only the pixels whose material has
+// that kind: the classification pass has already written background and
+// unknown-material pixels, and a mixed tile is in the list of every kind it holds, so
+// each pixel is written by exactly one dispatch. The material id is looked at alone first, so a pixel of another kind costs one load.
 ivec2 shading_pixel(uint width, uint height, uint material_count) {
     ivec2 px;
     if (TILED == 0u) {
         px = ivec2(gl_GlobalInvocationID.xy);
     } else {
-        uint entry = tile_words[tile_list_start(BRDF_ONLY, tile_count(width, height)) + gl_WorkGroupID.x];
+        // Row-major over the dispatch's TILE_GROUPS_X-wide rows; the last row's
+        // workgroups past the list's end have no tile.
+        uint index = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+        if (index >= tile_words[4u * BRDF_ONLY + 3u]) {
+            return ivec2(-1);
+        }
+        uint entry = tile_words[tile_list_start(BRDF_ONLY, tile_count(width, height)) + index];
         px = ivec2(int(entry & 0xFFFFu), int(entry >> 16u)) * int(TILE_SIZE) + ivec2(gl_LocalInvocationID.xy);
     }
     if (px.x >= int(width) || px.y >= int(height)) {

@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Per-tile binning, step 2 of 2 (src/pass/tiles.rs): turns the per-tile kind masks
 // into one list of tiles per BRDF kind, in tile order, and writes each list's length
-// as the x group count of its indirect dispatch. One workgroup of LANES invocations;
+// and the group counts of its indirect dispatch (TILE_GROUPS_X per row, so a long
+// list stays within maxComputeWorkGroupCount). One workgroup of LANES invocations;
 // each takes a contiguous chunk of tiles, and a shared-memory prefix sum gives it
 // the place of its chunk's entries (naga's GLSL front end has no atomics, and a
 // scan keeps the lists deterministic anyway). LANES is small because lavapipe runs
@@ -55,10 +56,11 @@ void main() {
             }
         }
         if (lane == LANES - 1u) {
-            tile_words[4u * bin] = scan[lane];
-            tile_words[4u * bin + 1u] = 1u;
+            uint n = scan[lane];
+            tile_words[4u * bin] = min(n, TILE_GROUPS_X);
+            tile_words[4u * bin + 1u] = (n + TILE_GROUPS_X - 1u) / TILE_GROUPS_X;
             tile_words[4u * bin + 2u] = 1u;
-            tile_words[4u * bin + 3u] = 0u;
+            tile_words[4u * bin + 3u] = n;
         }
         // scan[] is reused by the next bin.
         barrier();

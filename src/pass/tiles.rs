@@ -229,7 +229,7 @@ impl TileBins {
         Ok(BrdfKind::ALL
             .into_iter()
             .map(|k| {
-                let n = words[4 * k as usize] as usize;
+                let n = words[4 * k as usize + 3] as usize;
                 let start = TILE_HEADER_WORDS as usize + tiles + k as usize * tiles;
                 words[start..start + n.min(tiles)].to_vec()
             })
@@ -247,7 +247,7 @@ impl TileBins {
         let header = TILE_HEADER_WORDS as usize;
         let per_kind = BrdfKind::ALL
             .into_iter()
-            .map(|k| (k, words[4 * k as usize]))
+            .map(|k| (k, words[4 * k as usize + 3]))
             .collect();
         let masks = words[header..header + tiles as usize].to_vec();
         Ok(TileCounts {
