@@ -26,7 +26,20 @@ pub enum Error {
         /// The error code it returned.
         result: ash::vk::Result,
     },
-    /// Device memory allocation failed.
+    /// Device or host memory ran out: `VK_ERROR_OUT_OF_DEVICE_MEMORY` or
+    /// `VK_ERROR_OUT_OF_HOST_MEMORY` from a Vulkan call or the allocator, an allocation
+    /// beyond the context's memory budget ([`crate::vk::Context::set_memory_budget`]),
+    /// or a request larger than any memory heap the resource may live in (refused
+    /// before Vulkan sees it). Whatever the failed operation had created is destroyed,
+    /// and the context stays usable: free something, or try a smaller frame.
+    #[error("out of {memory} memory: {what}")]
+    OutOfMemory {
+        /// Which memory ran out.
+        memory: MemoryKind,
+        /// What was being created and, where known, how much it needed and what was left.
+        what: String,
+    },
+    /// Device memory allocation failed for another reason than running out of memory.
     #[error("GPU memory allocation for '{name}' failed: {source}")]
     Alloc {
         /// Debug name of the resource being allocated.
@@ -94,7 +107,27 @@ pub enum Error {
     },
 }
 
-/// Converts an `ash` error code into [`Error::Vk`] naming the call.
+/// The memory an [`Error::OutOfMemory`] ran out of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MemoryKind {
+    /// Device memory (`VK_ERROR_OUT_OF_DEVICE_MEMORY`, the allocator, the budget).
+    Device,
+    /// Host memory (`VK_ERROR_OUT_OF_HOST_MEMORY`).
+    Host,
+}
+
+impl std::fmt::Display for MemoryKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MemoryKind::Device => "device",
+            MemoryKind::Host => "host",
+        })
+    }
+}
+
+/// Converts an `ash` error code into [`Error::Vk`] naming the call, or into
+/// [`Error::OutOfMemory`] for the two out-of-memory codes, so a caller can tell running
+/// out of memory from a bug by the error's type.
 pub(crate) trait VkResultExt<T> {
     /// Attach the name of the Vulkan call that produced this result.
     fn vk(self, call: &'static str) -> Result<T>;
@@ -102,6 +135,50 @@ pub(crate) trait VkResultExt<T> {
 
 impl<T> VkResultExt<T> for std::result::Result<T, ash::vk::Result> {
     fn vk(self, call: &'static str) -> Result<T> {
-        self.map_err(|result| Error::Vk { call, result })
+        self.map_err(|result| vk_error(call, result))
+    }
+}
+
+/// [`Error::OutOfMemory`] for the out-of-memory codes, else [`Error::Vk`].
+pub(crate) fn vk_error(call: &'static str, result: ash::vk::Result) -> Error {
+    let memory = match result {
+        ash::vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => MemoryKind::Device,
+        ash::vk::Result::ERROR_OUT_OF_HOST_MEMORY => MemoryKind::Host,
+        _ => return Error::Vk { call, result },
+    };
+    Error::OutOfMemory {
+        memory,
+        what: format!("{call} returned {result}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn out_of_memory_codes_become_typed_errors() {
+        let host: Result<()> = Err(ash::vk::Result::ERROR_OUT_OF_HOST_MEMORY).vk("vkCreateImage");
+        assert!(matches!(
+            host,
+            Err(Error::OutOfMemory { memory: MemoryKind::Host, ref what }) if what.contains("vkCreateImage")
+        ));
+        let device: Result<()> =
+            Err(ash::vk::Result::ERROR_OUT_OF_DEVICE_MEMORY).vk("vkAllocateMemory");
+        assert!(matches!(
+            device,
+            Err(Error::OutOfMemory {
+                memory: MemoryKind::Device,
+                ..
+            })
+        ));
+        let other: Result<()> = Err(ash::vk::Result::ERROR_DEVICE_LOST).vk("vkQueueSubmit");
+        assert!(matches!(
+            other,
+            Err(Error::Vk {
+                call: "vkQueueSubmit",
+                ..
+            })
+        ));
     }
 }

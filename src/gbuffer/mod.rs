@@ -102,17 +102,32 @@ impl GBuffer {
     /// Allocates a G-buffer of `width` × `height`.
     pub fn new(ctx: &Context, width: u32, height: u32) -> Result<GBuffer> {
         let rgba = raw::Format::R32G32B32A32_SFLOAT;
-        // Created in binding order; destroyed in reverse by `destroy`.
-        let position = Image::new_2d(ctx, width, height, rgba, "gbuffer.position")?;
-        let normal = Image::new_2d(ctx, width, height, rgba, "gbuffer.normal")?;
-        let tangent = Image::new_2d(ctx, width, height, rgba, "gbuffer.tangent")?;
-        let material = Image::new_2d(
-            ctx,
-            width,
-            height,
-            raw::Format::R32_UINT,
-            "gbuffer.material",
-        )?;
+        // Created in binding order; destroyed in reverse by `destroy`, or here when a
+        // later one fails (running out of memory must leak nothing).
+        let specs = [
+            (rgba, "gbuffer.position"),
+            (rgba, "gbuffer.normal"),
+            (rgba, "gbuffer.tangent"),
+            (raw::Format::R32_UINT, "gbuffer.material"),
+        ];
+        let mut images = Vec::with_capacity(specs.len());
+        for (format, name) in specs {
+            match Image::new_2d(ctx, width, height, format, name) {
+                Ok(image) => images.push(image),
+                Err(e) => {
+                    for image in images.into_iter().rev() {
+                        image.destroy(ctx);
+                    }
+                    return Err(e);
+                }
+            }
+        }
+        let Ok([position, normal, tangent, material]) = <[Image; 4]>::try_from(images) else {
+            // The loop above pushed one image per spec or returned.
+            return Err(Error::InvalidArgument(
+                "G-buffer: an image is missing".into(),
+            ));
+        };
         Ok(GBuffer {
             position,
             normal,

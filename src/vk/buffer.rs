@@ -41,6 +41,19 @@ impl Buffer {
         name: &str,
     ) -> Result<Buffer> {
         let size = size.max(MIN_SIZE);
+        // A buffer no heap can hold is refused here, before vkCreateBuffer sees a size
+        // it may reject with a validation error instead of an error code.
+        let heap = ctx.largest_heap(u32::MAX);
+        if size > heap {
+            return Err(Error::OutOfMemory {
+                memory: crate::error::MemoryKind::Device,
+                what: format!(
+                    "buffer '{name}' of {size} bytes is larger than every memory heap of {} \
+                     (the largest holds {heap} bytes)",
+                    ctx.device_name()
+                ),
+            });
+        }
         let device = ctx.device();
         let info = vk::BufferCreateInfo::default()
             .size(size)
@@ -51,7 +64,7 @@ impl Buffer {
         // SAFETY: `raw` is a buffer of this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
 
-        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
+        let allocation = ctx.allocate(&AllocationCreateDesc {
             name,
             requirements,
             location,
@@ -60,13 +73,10 @@ impl Buffer {
         });
         let allocation = match allocation {
             Ok(a) => a,
-            Err(source) => {
+            Err(e) => {
                 // SAFETY: `raw` is unused and unbound.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source,
-                });
+                return Err(e);
             }
         };
         // SAFETY: the allocation satisfies `requirements` and is bound once, at its offset.
@@ -75,13 +85,10 @@ impl Buffer {
         if let Err(result) = bound {
             // Freeing can only fail for an allocation the allocator does not know, which
             // cannot be the case here; the bind error is the one worth reporting.
-            let _ = ctx.allocator().free(allocation);
+            let _ = ctx.free(allocation);
             // SAFETY: `raw` is unused.
             unsafe { device.destroy_buffer(raw, None) };
-            return Err(Error::Vk {
-                call: "vkBindBufferMemory",
-                result,
-            });
+            return Err(crate::error::vk_error("vkBindBufferMemory", result));
         }
 
         ctx.set_name(raw, name);
@@ -213,7 +220,7 @@ impl Buffer {
         // SAFETY: the caller guarantees the GPU no longer uses the buffer; the buffer is
         // destroyed before its memory is returned to the allocator.
         unsafe { ctx.device().destroy_buffer(self.raw, None) };
-        if let Err(e) = ctx.allocator().free(self.allocation) {
+        if let Err(e) = ctx.free(self.allocation) {
             eprintln!(
                 "burnish: warning: freeing memory of buffer '{}' failed: {e}",
                 self.name

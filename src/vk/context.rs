@@ -3,13 +3,14 @@
 
 use std::ffi::{c_void, CStr, CString};
 use std::mem::ManuallyDrop;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use ash::vk;
-use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, Allocator, AllocatorCreateDesc};
+use gpu_allocator::AllocationError;
 
-use crate::error::VkResultExt;
+use crate::error::{MemoryKind, VkResultExt};
 use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -214,6 +215,10 @@ pub struct Context {
     validation_enabled: bool,
     messages: Box<MessageLog>,
     live_resources: AtomicUsize,
+    /// Bytes of device memory allocated through [`Context::allocate`] and not freed.
+    memory_in_use: AtomicU64,
+    /// [`Context::set_memory_budget`]; `u64::MAX` for none.
+    memory_budget: AtomicU64,
     pipeline_cache: super::pipeline_cache::PipelineCache,
 }
 
@@ -341,12 +346,7 @@ impl Context {
             Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
                 return Err(Error::NoDevice("no Vulkan device found".into()))
             }
-            Err(e) => {
-                return Err(Error::Vk {
-                    call: "vkCreateInstance",
-                    result: e,
-                })
-            }
+            Err(e) => return Err(crate::error::vk_error("vkCreateInstance", e)),
         };
 
         // From here on a partially built context must be torn down on error; `Partial`
@@ -416,10 +416,7 @@ impl Context {
             Err(result) => {
                 // The allocator must go before `partial` destroys the device.
                 drop(allocator);
-                return Err(Error::Vk {
-                    call: "vkCreateCommandPool",
-                    result,
-                });
+                return Err(crate::error::vk_error("vkCreateCommandPool", result));
             }
         };
 
@@ -451,6 +448,8 @@ impl Context {
             validation_enabled,
             messages,
             live_resources: AtomicUsize::new(0),
+            memory_in_use: AtomicU64::new(0),
+            memory_budget: AtomicU64::new(u64::MAX),
             pipeline_cache,
         };
         ctx.set_name(ctx.device.handle(), "burnish device");
@@ -575,10 +574,7 @@ impl Context {
             Err(result) => {
                 drop(allocator);
                 destroy_messenger(&debug_utils_instance);
-                return Err(Error::Vk {
-                    call: "vkCreateCommandPool",
-                    result,
-                });
+                return Err(crate::error::vk_error("vkCreateCommandPool", result));
             }
         };
         let cache_file = pipeline_cache_dir
@@ -611,6 +607,8 @@ impl Context {
             validation_enabled: capture_validation,
             messages,
             live_resources: AtomicUsize::new(0),
+            memory_in_use: AtomicU64::new(0),
+            memory_budget: AtomicU64::new(u64::MAX),
             pipeline_cache,
         };
         ctx.set_name(command_pool, "burnish command pool");
@@ -744,6 +742,109 @@ impl Context {
     /// destroyed.
     pub fn live_resources(&self) -> usize {
         self.live_resources.load(Ordering::SeqCst)
+    }
+
+    /// Caps the device memory this context's resources may hold at `bytes` (`None`:
+    /// no cap beyond the device's own). An allocation that would pass it fails with
+    /// [`Error::OutOfMemory`] before the allocator is asked, so a host sharing its
+    /// device with burnish can bound burnish's share, and the out-of-memory path can be
+    /// exercised on any device. Counted are the sizes of burnish's allocations, not
+    /// the allocator's memory blocks they are carved from.
+    pub fn set_memory_budget(&self, bytes: Option<u64>) {
+        self.memory_budget
+            .store(bytes.unwrap_or(u64::MAX), Ordering::SeqCst);
+    }
+
+    /// The cap set by [`Context::set_memory_budget`].
+    pub fn memory_budget(&self) -> Option<u64> {
+        Some(self.memory_budget.load(Ordering::SeqCst)).filter(|&b| b != u64::MAX)
+    }
+
+    /// Bytes of device memory held by this context's live buffers and images.
+    pub fn memory_in_use(&self) -> u64 {
+        self.memory_in_use.load(Ordering::SeqCst)
+    }
+
+    /// The size of the largest memory heap that one of `memory_type_bits`' types lives
+    /// in: no single allocation of those types can be larger.
+    pub(crate) fn largest_heap(&self, memory_type_bits: u32) -> u64 {
+        // SAFETY: the physical device belongs to this instance.
+        let props = unsafe {
+            self.instance
+                .get_physical_device_memory_properties(self.physical_device)
+        };
+        props.memory_types[..props.memory_type_count as usize]
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| memory_type_bits & (1 << i) != 0)
+            .map(|(_, t)| props.memory_heaps[t.heap_index as usize].size)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Allocates memory for `desc` through the allocator, within the memory budget and
+    /// the heaps' sizes; running out of memory is an [`Error::OutOfMemory`].
+    pub(crate) fn allocate(&self, desc: &AllocationCreateDesc<'_>) -> Result<Allocation> {
+        let (name, size) = (desc.name, desc.requirements.size);
+        let heap = self.largest_heap(desc.requirements.memory_type_bits);
+        if size > heap {
+            return Err(Error::OutOfMemory {
+                memory: MemoryKind::Device,
+                what: format!(
+                    "'{name}' needs {size} bytes, more than the largest memory heap it may \
+                     use on {} ({heap} bytes)",
+                    self.device_name
+                ),
+            });
+        }
+        let budget = self.memory_budget.load(Ordering::SeqCst);
+        // Reserve first, so that two threads cannot both pass the check.
+        let before = self.memory_in_use.fetch_add(size, Ordering::SeqCst);
+        if before.saturating_add(size) > budget {
+            self.memory_in_use.fetch_sub(size, Ordering::SeqCst);
+            return Err(Error::OutOfMemory {
+                memory: MemoryKind::Device,
+                what: format!(
+                    "'{name}' needs {size} bytes; {before} of the context's {budget}-byte \
+                     memory budget are in use"
+                ),
+            });
+        }
+        let result = self.allocator().allocate(desc);
+        match result {
+            Ok(allocation) => {
+                // Keep the count in the allocation's own size, which `free` subtracts.
+                self.memory_in_use
+                    .fetch_add(allocation.size(), Ordering::SeqCst);
+                self.memory_in_use.fetch_sub(size, Ordering::SeqCst);
+                Ok(allocation)
+            }
+            Err(e) => {
+                self.memory_in_use.fetch_sub(size, Ordering::SeqCst);
+                Err(match e {
+                    AllocationError::OutOfMemory => Error::OutOfMemory {
+                        memory: MemoryKind::Device,
+                        what: format!("the allocator found no memory for '{name}' ({size} bytes)"),
+                    },
+                    source => Error::Alloc {
+                        name: name.into(),
+                        source,
+                    },
+                })
+            }
+        }
+    }
+
+    /// Returns an allocation made by [`Context::allocate`].
+    pub(crate) fn free(&self, allocation: Allocation) -> Result<()> {
+        self.memory_in_use
+            .fetch_sub(allocation.size(), Ordering::SeqCst);
+        self.allocator()
+            .free(allocation)
+            .map_err(|source| Error::Alloc {
+                name: "free".into(),
+                source,
+            })
     }
 
     pub(crate) fn resource_created(&self) {

@@ -157,7 +157,7 @@ impl Image {
         let raw = unsafe { device.create_image(&info, None) }.vk("vkCreateImage")?;
         // SAFETY: `raw` is an image of this device.
         let requirements = unsafe { device.get_image_memory_requirements(raw) };
-        let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
+        let allocation = match ctx.allocate(&AllocationCreateDesc {
             name,
             requirements,
             location: MemoryLocation::GpuOnly,
@@ -165,13 +165,10 @@ impl Image {
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         }) {
             Ok(a) => a,
-            Err(source) => {
+            Err(e) => {
                 // SAFETY: `raw` is unused and unbound.
                 unsafe { device.destroy_image(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source,
-                });
+                return Err(e);
             }
         };
         // SAFETY: the allocation satisfies `requirements` and is bound once.
@@ -213,7 +210,7 @@ impl Image {
                 }
                 device.destroy_image(raw, None);
             }
-            let _ = ctx.allocator().free(allocation);
+            let _ = ctx.free(allocation);
             return Err(e);
         }
         let view = views[0];
@@ -629,7 +626,7 @@ impl Image {
             ctx.device().destroy_image_view(self.view, None);
             ctx.device().destroy_image(self.raw, None);
         }
-        if let Err(e) = ctx.allocator().free(allocation) {
+        if let Err(e) = ctx.free(allocation) {
             eprintln!(
                 "burnish: warning: freeing memory of image '{}' failed: {e}",
                 self.name
@@ -679,6 +676,6 @@ fn check_format(
             "image '{name}': format {format:?} does not support storage+sampled+transfer usage on {}",
             ctx.device_name()
         ))),
-        Err(result) => Err(Error::Vk { call: "vkGetPhysicalDeviceImageFormatProperties", result }),
+        Err(result) => Err(crate::error::vk_error("vkGetPhysicalDeviceImageFormatProperties", result)),
     }
 }

@@ -98,11 +98,8 @@ impl PipelineCache {
         // SAFETY: valid device and cache, not in use by another thread's creation
         // (the context creates pipelines through `&self` but the driver synchronizes
         // access to a pipeline cache internally, as the spec requires).
-        let data =
-            unsafe { device.get_pipeline_cache_data(self.raw) }.map_err(|result| Error::Vk {
-                call: "vkGetPipelineCacheData",
-                result,
-            })?;
+        let data = unsafe { device.get_pipeline_cache_data(self.raw) }
+            .map_err(|result| crate::error::vk_error("vkGetPipelineCacheData", result))?;
         let io = |e: std::io::Error| Error::Io {
             path: path.clone(),
             source: e,

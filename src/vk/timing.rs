@@ -124,12 +124,7 @@ impl GpuTimer {
         match result {
             // NOT_READY just means some are unavailable, reported per slot below.
             Ok(()) | Err(vk::Result::NOT_READY) => {}
-            Err(e) => {
-                return Err(Error::Vk {
-                    call: "vkGetQueryPoolResults",
-                    result: e,
-                })
-            }
+            Err(e) => return Err(crate::error::vk_error("vkGetQueryPoolResults", e)),
         }
         let mask = valid_mask(ctx.timestamp_valid_bits());
         (first..)
