@@ -1,4 +1,10 @@
-//! The on-disk cache of converged reference frames.
+//! The on-disk caches: converged reference frames, factorizations
+//! ([`crate::factor`]) and pipelines ([`crate::vk::ContextOptions::pipeline_cache_dir`]).
+//!
+//! Where they live is the application's choice, not the library's: the library reads
+//! no environment variable, and keeps nothing on disk until [`set_cache_dir`] names a
+//! directory (the command line names `$BURNISH_CACHE_DIR`, else
+//! `$XDG_CACHE_HOME/burnish`, else `$HOME/.cache/burnish`).
 //!
 //! A reference costs minutes on lavapipe, so it is computed once per set of inputs and
 //! kept as an EXR under [`cache_dir`]`/reference/<key>.exr`. The key is a 64-bit
@@ -15,19 +21,24 @@ use crate::render::Frame;
 use crate::scene::Scene;
 use crate::{Error, Result};
 
-/// `$BURNISH_CACHE_DIR`, else `$XDG_CACHE_HOME/burnish`, else `$HOME/.cache/burnish`,
-/// else `./.burnish-cache`.
-pub fn cache_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("BURNISH_CACHE_DIR") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        return Path::new(&d).join("burnish");
-    }
-    if let Some(h) = std::env::var_os("HOME") {
-        return Path::new(&h).join(".cache/burnish");
-    }
-    PathBuf::from(".burnish-cache")
+static CACHE_DIR: std::sync::RwLock<Option<PathBuf>> = std::sync::RwLock::new(None);
+
+/// Sets the directory of the on-disk caches for this process (`None`: keep nothing on
+/// disk, the default). One setting for the process, like a logger's: caches are
+/// shared by everything that renders, and passing a path through every call that may
+/// reach one would put it on the whole API.
+pub fn set_cache_dir(dir: Option<PathBuf>) {
+    *CACHE_DIR
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner) = dir;
+}
+
+/// The directory set by [`set_cache_dir`], if any.
+pub fn cache_dir() -> Option<PathBuf> {
+    CACHE_DIR
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .clone()
 }
 
 /// FNV-1a, 64 bit: stable across platforms and Rust versions, unlike `DefaultHasher`.
@@ -78,18 +89,22 @@ pub fn reference_key(
     h.finish()
 }
 
-/// Path of the cached frame for `key`.
-pub fn reference_path(key: u64) -> PathBuf {
-    cache_dir()
-        .join("reference")
-        .join(format!("{key:016x}.exr"))
+/// Path of the cached frame for `key` (`None` without a [`cache_dir`]).
+pub fn reference_path(key: u64) -> Option<PathBuf> {
+    Some(
+        cache_dir()?
+            .join("reference")
+            .join(format!("{key:016x}.exr")),
+    )
 }
 
-/// Path of the cached error estimate for `key`.
-pub fn stderr_path(key: u64) -> PathBuf {
-    cache_dir()
-        .join("reference")
-        .join(format!("{key:016x}.stderr.exr"))
+/// Path of the cached error estimate for `key` (`None` without a [`cache_dir`]).
+pub fn stderr_path(key: u64) -> Option<PathBuf> {
+    Some(
+        cache_dir()?
+            .join("reference")
+            .join(format!("{key:016x}.stderr.exr")),
+    )
 }
 
 fn load_exr(path: &Path, width: u32, height: u32) -> Option<Frame> {
@@ -107,23 +122,26 @@ fn load_exr(path: &Path, width: u32, height: u32) -> Option<Frame> {
 
 /// Loads a cached frame, if there is a readable one of the expected size.
 pub fn load(key: u64, width: u32, height: u32) -> Option<Frame> {
-    load_exr(&reference_path(key), width, height)
+    load_exr(&reference_path(key)?, width, height)
 }
 
 /// Loads a cached error estimate, if there is a readable one of the expected size.
 pub fn load_stderr(key: u64, width: u32, height: u32) -> Option<Vec<[f32; 3]>> {
-    load_exr(&stderr_path(key), width, height)
+    load_exr(&stderr_path(key)?, width, height)
         .map(|f| f.pixels.iter().map(|p| [p[0], p[1], p[2]]).collect())
 }
 
-fn store_exr(path: PathBuf, frame: &Frame) -> Result<()> {
+fn store_exr(path: Option<PathBuf>, frame: &Frame) -> Result<()> {
+    let Some(path) = path else {
+        return Ok(());
+    };
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
     crate::output::write_exr(&tmp, frame)?;
     std::fs::rename(&tmp, &path).map_err(|source| Error::Io { path, source })
 }
 
 /// Stores a frame under `key` (written to a temporary file, then renamed, so a
-/// reader never sees half a file).
+/// reader never sees half a file); nothing without a [`cache_dir`].
 pub fn store(key: u64, frame: &Frame) -> Result<()> {
     store_exr(reference_path(key), frame)
 }

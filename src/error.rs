@@ -15,7 +15,7 @@ pub enum Error {
          (mesa-vulkan-drivers provides lavapipe, a CPU Vulkan driver)"
     )]
     NoVulkanLoader(String),
-    /// The loader works but no usable device (or none matching `BURNISH_DEVICE`) exists.
+    /// The loader works but no usable device (or none matching the device filter) exists.
     #[error("{0}; install a Vulkan driver, e.g. `sudo apt-get install mesa-vulkan-drivers` for lavapipe")]
     NoDevice(String),
     /// A Vulkan call returned an error code.

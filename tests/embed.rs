@@ -59,6 +59,16 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// [`ContextOptions::for_tests`] on the device `BURNISH_DEVICE` names, if set.
+fn test_options() -> ContextOptions {
+    ContextOptions {
+        device_filter: std::env::var("BURNISH_DEVICE")
+            .ok()
+            .filter(|s| !s.trim().is_empty()),
+        ..ContextOptions::for_tests()
+    }
+}
+
 fn on_ci() -> bool {
     std::env::var("CI")
         .map(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
@@ -104,7 +114,7 @@ fn example_frame_equals_the_standalone_renderer() {
     );
     assert!(run.validation || !on_ci());
 
-    let ctx = Context::new(&ContextOptions::for_tests()).expect("context");
+    let ctx = Context::new(&test_options()).expect("context");
     let renderer = Renderer::new(&ctx).expect("renderer");
     let scene = example::scene(frames - 1, w, h);
     let frame = renderer.shade(&ctx, &scene, &run.gbuffer).expect("shade");
@@ -513,7 +523,7 @@ fn environment_frames_equal_the_renderer_and_strategies_switch_between_frames() 
     use burnish::pass::environment::{EnvSettings, Strategy};
     use burnish::render::Environment;
 
-    let opts = ContextOptions::for_tests();
+    let opts = test_options();
     let ctx = match Context::new(&opts) {
         Ok(c) => c,
         Err(e @ (Error::NoVulkanLoader(_) | Error::NoDevice(_))) if !on_ci() => {

@@ -144,8 +144,8 @@ fn reciprocal_exactly_and_nothing_negative_or_nan_where_f_is_zero() {
 #[test]
 fn cache_round_trips_and_bad_options_are_named() {
     let dir = tempfile::tempdir().unwrap();
-    // Only this test in this process touches the cache directory.
-    std::env::set_var("BURNISH_CACHE_DIR", dir.path());
+    // Only this test in this process uses the cache directory.
+    burnish::cache::set_cache_dir(Some(dir.path().to_path_buf()));
     let m = Material::new(BrdfKind::Ward);
     let opt = Options::new(8);
     let (a, cached_a) = factor::factor_cached(&m, &opt).unwrap();
@@ -155,7 +155,11 @@ fn cache_round_trips_and_bad_options_are_named() {
         (a.ln_alpha, &a.ln_p, &a.ln_q),
         (b.ln_alpha, &b.ln_p, &b.ln_q)
     );
-    assert!(factor::cache_path(&m, &opt).starts_with(dir.path()));
+    assert!(factor::cache_path(&m, &opt)
+        .unwrap()
+        .starts_with(dir.path()));
+    burnish::cache::set_cache_dir(None);
+    assert_eq!(factor::cache_path(&m, &opt), None, "no directory, no cache");
     let e = factor::factor(&m, &Options::new(1))
         .unwrap_err()
         .to_string();

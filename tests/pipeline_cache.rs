@@ -10,7 +10,7 @@ use burnish::vk::{Context, ContextOptions};
 fn options(dir: &std::path::Path) -> ContextOptions {
     ContextOptions {
         pipeline_cache_dir: Some(dir.to_path_buf()),
-        ..ContextOptions::for_tests()
+        ..common::test_options()
     }
 }
 

@@ -371,7 +371,7 @@ fn creation(
 ) -> Result<CreationCase> {
     let opts = ContextOptions {
         pipeline_cache_dir: Some(dir.to_path_buf()),
-        ..ContextOptions::default()
+        ..crate::cli::context_options()
     };
     let ctx = Context::new(&opts)?;
     let env = GpuEnvironment::upload(&ctx, &cfg.map)?;

@@ -9,7 +9,7 @@ use crate::bench;
 use crate::bench::harness::{self, Event, Machine, Results};
 use crate::bench::report::{self, compare};
 use crate::bench::suite::{self, Suite};
-use crate::vk::{Context, ContextOptions};
+use crate::vk::Context;
 
 /// `burnish bench`: with no subcommand, runs a suite.
 #[derive(clap::Args, Debug)]
@@ -165,7 +165,7 @@ fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
         map_name,
         runs: args.runs,
     };
-    let ctx = Context::new(&Default::default())?;
+    let ctx = Context::new(&crate::cli::context_options())?;
     let header = machine(&ctx);
     eprintln!("{header}");
     let report = bench::plan::run_plan(&ctx, &cfg, |what| eprintln!("bench plan: {what}"))?;
@@ -235,7 +235,7 @@ fn run_loaded(
     out: &std::path::Path,
     args: &SuiteArgs,
 ) -> anyhow::Result<(Results, Vec<report::Figure>)> {
-    let mut opts = ContextOptions::default();
+    let mut opts = crate::cli::context_options();
     if let Some(d) = &args.device {
         opts.device_filter = Some(d.clone());
     }
@@ -414,7 +414,7 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Plan(args) => run_plan(args),
         BenchCommand::Roofline => {
-            let ctx = Context::new(&Default::default())?;
+            let ctx = Context::new(&crate::cli::context_options())?;
             let r = bench::roofline::measure(&ctx)?;
             println!(
                 "{}: {:.1} GFLOP/s (median of {} dispatches of {:.2} GFLOP; runs {:.1?})",

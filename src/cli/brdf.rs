@@ -156,7 +156,7 @@ pub fn run(cmd: BrdfCommand) -> anyhow::Result<()> {
                         .collect::<Vec<(f64, f64)>>()
                 }
                 Device::Gpu => {
-                    let ctx = Context::new(&Default::default())?;
+                    let ctx = Context::new(&crate::cli::context_options())?;
                     let pass = BrdfEvalPass::new(&ctx)?;
                     let out = pass.eval_with_pdf(&ctx, &pairs, &[material]);
                     pass.destroy(&ctx);
@@ -282,7 +282,7 @@ fn sample(args: &SampleArgs) -> anyhow::Result<()> {
             }
         }
         Device::Gpu => {
-            let ctx = Context::new(&Default::default())?;
+            let ctx = Context::new(&crate::cli::context_options())?;
             let pass = BrdfSamplePass::new(&ctx)?;
             let mut status = Ok(());
             let mut start = 0u64;

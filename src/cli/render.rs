@@ -166,7 +166,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         let env = env_map.as_ref().map(|_| &settings);
         print!("{}", FramePlan::with_mode(&scene, env, mode));
     }
-    let ctx = Context::new(&Default::default())?;
+    let ctx = Context::new(&crate::cli::context_options())?;
     let frame = match &env_map {
         None => {
             let renderer = Renderer::with_mode(&ctx, mode)?;
@@ -226,7 +226,7 @@ fn render_reference_cached(
     if origin == crate::cache::Origin::Cached {
         eprintln!(
             "reference: read from the disk cache ({})",
-            crate::cache::cache_dir().display()
+            crate::cli::cache_dir().display()
         );
     }
     Ok(frame)

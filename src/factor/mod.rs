@@ -465,15 +465,18 @@ pub const ERROR_PAIRS: usize = 1 << 18;
 
 const MAGIC: &[u8; 8] = b"BRNFAC01";
 
-/// The cache file of `source` under `opt`.
-pub fn cache_path(source: &dyn Source, opt: &Options) -> PathBuf {
+/// The cache file of `source` under `opt` (`None` without a
+/// [`cache_dir`](crate::cache::cache_dir)).
+pub fn cache_path(source: &dyn Source, opt: &Options) -> Option<PathBuf> {
     let mut h = Fnv64::default();
     h.write(MAGIC)
         .write(source.key().as_bytes())
         .write(format!("{opt:?}").as_bytes());
-    cache_dir()
-        .join("factor")
-        .join(format!("{:016x}.bin", h.finish()))
+    Some(
+        cache_dir()?
+            .join("factor")
+            .join(format!("{:016x}.bin", h.finish())),
+    )
 }
 
 fn load(path: &Path, size: usize) -> Option<Factorization> {
@@ -521,11 +524,14 @@ fn store(path: &Path, fact: &Factorization) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// [`factor`] through the disk cache: `(factorization, true)` when it was read from it.
+/// [`factor`] through the disk cache (when a [`cache_dir`](crate::cache::cache_dir) is
+/// set): `(factorization, true)` when it was read from it.
 /// A failure to store is reported on stderr, not returned.
 pub fn factor_cached(source: &dyn Source, opt: &Options) -> Result<(Factorization, bool)> {
     opt.check()?;
-    let path = cache_path(source, opt);
+    let Some(path) = cache_path(source, opt) else {
+        return Ok((factor(source, opt)?, false));
+    };
     if let Some(f) = load(&path, opt.size) {
         return Ok((f, true));
     }

@@ -41,35 +41,27 @@ pub struct ContextOptions {
 
 impl Default for ContextOptions {
     /// Validation is [`Validation::IfAvailable`] in debug builds and [`Validation::Off`]
-    /// in release builds; `BURNISH_VALIDATION=1` forces it on ([`Validation::Required`],
-    /// since asking for it explicitly and silently not getting it would be misleading)
-    /// and `BURNISH_VALIDATION=0` forces it off. The device filter comes from
-    /// `BURNISH_DEVICE`. The pipeline cache lives in
-    /// [`cache_dir`](crate::cache::cache_dir)`/pipelines`, unless
-    /// `BURNISH_PIPELINE_CACHE=0`.
+    /// in release builds, the first usable device, and no on-disk pipeline cache. The
+    /// library reads no environment variable: the command line maps `BURNISH_DEVICE`,
+    /// `BURNISH_VALIDATION` and `BURNISH_PIPELINE_CACHE` onto these fields.
     fn default() -> Self {
-        let validation = match std::env::var("BURNISH_VALIDATION").as_deref() {
-            Ok("1") => Validation::Required,
-            Ok("0") => Validation::Off,
-            _ if cfg!(debug_assertions) => Validation::IfAvailable,
-            _ => Validation::Off,
-        };
         Self {
-            validation,
-            device_filter: device_filter_from_env(),
-            pipeline_cache_dir: match std::env::var("BURNISH_PIPELINE_CACHE").as_deref() {
-                Ok("0") => None,
-                _ => Some(crate::cache::cache_dir().join("pipelines")),
+            validation: if cfg!(debug_assertions) {
+                Validation::IfAvailable
+            } else {
+                Validation::Off
             },
+            device_filter: None,
+            pipeline_cache_dir: None,
         }
     }
 }
 
 impl ContextOptions {
     /// Options for tests: validation whenever the layer is installed, and mandatory on CI
-    /// ([`on_ci`]) so that a CI image missing the
-    /// layer fails loudly instead of silently testing less. The device filter still
-    /// comes from `BURNISH_DEVICE`. No on-disk pipeline cache: tests stay hermetic.
+    /// ([`on_ci`]) so that a CI image missing the layer fails loudly instead of silently
+    /// testing less. No device filter (the tests set one from `BURNISH_DEVICE`) and no
+    /// on-disk pipeline cache: tests stay hermetic.
     pub fn for_tests() -> Self {
         Self {
             validation: if on_ci() {
@@ -77,7 +69,7 @@ impl ContextOptions {
             } else {
                 Validation::IfAvailable
             },
-            device_filter: device_filter_from_env(),
+            device_filter: None,
             pipeline_cache_dir: None,
         }
     }
@@ -91,12 +83,6 @@ pub fn on_ci() -> bool {
     std::env::var("CI")
         .map(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
         .unwrap_or(false)
-}
-
-fn device_filter_from_env() -> Option<String> {
-    std::env::var("BURNISH_DEVICE")
-        .ok()
-        .filter(|s| !s.trim().is_empty())
 }
 
 /// The device extensions burnish needs; enable every one of them at `vkCreateDevice`
@@ -1199,7 +1185,7 @@ fn pick_device(instance: &ash::Instance, filter: Option<&str>) -> Result<ChosenD
         )
     } else if let Some(f) = filter {
         format!(
-            "no Vulkan device with a compute queue matches BURNISH_DEVICE={f:?} (found: {found})"
+            "no Vulkan device with a compute queue matches the device filter {f:?} (found: {found})"
         )
     } else {
         format!("no Vulkan device with a compute queue found (found: {found})")

@@ -6,6 +6,16 @@ use std::ops::Deref;
 
 use burnish::vk::{Context, ContextOptions};
 
+/// [`ContextOptions::for_tests`] on the device `BURNISH_DEVICE` names, if set.
+pub fn test_options() -> ContextOptions {
+    ContextOptions {
+        device_filter: std::env::var("BURNISH_DEVICE")
+            .ok()
+            .filter(|s| !s.trim().is_empty()),
+        ..ContextOptions::for_tests()
+    }
+}
+
 /// A context for one test. On drop (unless the test is already failing) it asserts
 /// that the validation layer reported nothing and that every resource was destroyed.
 pub struct Gpu {
@@ -15,7 +25,7 @@ pub struct Gpu {
 impl Gpu {
     /// Creates the context with validation on (required when `CI` is set).
     pub fn new() -> Gpu {
-        let ctx = Context::new(&ContextOptions::for_tests()).unwrap_or_else(|e| panic!("{e}"));
+        let ctx = Context::new(&test_options()).unwrap_or_else(|e| panic!("{e}"));
         if !ctx.validation_enabled() {
             eprintln!(
                 "warning: VK_LAYER_KHRONOS_validation not installed; validation canary inactive"
