@@ -23,7 +23,7 @@
 
 use super::EnvMap;
 use crate::gpu::GpuEnvDownsample;
-use crate::pass::{groups_2d, load_pipeline};
+use crate::shader::kernel::{groups_2d, load_pipeline};
 use crate::shader::Variant;
 use crate::vk::{raw, Binding, BindingKind, Context, Image, Sampler};
 use crate::{Error, Result};

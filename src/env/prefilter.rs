@@ -29,7 +29,7 @@ use glam::{DVec2, DVec3};
 
 use super::{gpu::FORMAT, EnvMap, GpuEnvMap};
 use crate::gpu::GpuPrefilterParams;
-use crate::pass::{groups_2d, load_pipeline};
+use crate::shader::kernel::{groups_2d, load_pipeline};
 use crate::shader::Variant;
 use crate::vk::{raw, Binding, BindingKind, Buffer, Context, Image, Sampler};
 use crate::Result;

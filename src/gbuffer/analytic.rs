@@ -3,8 +3,8 @@
 
 use super::GBuffer;
 use crate::gpu::{GpuCamera, GpuPrimitive};
-use crate::pass::{groups_2d, load_pipeline};
 use crate::scene::Scene;
+use crate::shader::kernel::{groups_2d, load_pipeline};
 use crate::shader::Variant;
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context};
 use crate::Result;

@@ -24,8 +24,8 @@ use crate::gpu::GpuEnvParams;
 use crate::names::Named;
 use crate::pass::tiles::TileBins;
 use crate::pass::{Coverage, SceneTables, ShaderSource};
-use crate::plan::VariantCache;
 use crate::shader::Variant;
+use crate::shader::VariantCache;
 use crate::vk::{raw, Binding, BindingKind, Context, Image};
 use crate::{Error, Result};
 
@@ -308,7 +308,7 @@ impl EnvironmentPass {
         let variant = match kind {
             Some(k) => self
                 .strategy
-                .specialize(crate::plan::shading_variant(Some(k), tiled)),
+                .specialize(super::shading_variant(Some(k), tiled)),
             None => self.uber.clone(),
         };
         if self.pipelines.contains(self.strategy.shader(), &variant) {

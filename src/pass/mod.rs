@@ -9,72 +9,31 @@ pub mod environment;
 pub mod prefiltered;
 pub mod tiles;
 
-use crate::brdf::Material;
+use crate::brdf::{BrdfKind, Material};
 use crate::gpu::{GpuLight, GpuMaterial};
 use crate::scene::Light;
-use crate::shader::{self, Variant};
+use crate::shader::{Variant, BRDF_CONSTANT_ID, TILED_CONSTANT_ID};
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
 use crate::Result;
 
-/// Workgroup edge of the 2-D passes (`local_size_x = local_size_y = 8`).
-pub const TILE: u32 = 8;
+// The generic kernel helpers live in the shader layer, below `env` and `gbuffer` which
+// use them too; re-exported here where the passes have always found them.
+pub(crate) use crate::shader::kernel::load_pipeline;
+pub use crate::shader::kernel::{groups_2d, ShaderSource, TILE};
 
-/// Workgroup counts covering a `width` × `height` image with 8×8 groups.
-pub fn groups_2d(width: u32, height: u32) -> [u32; 3] {
-    [width.div_ceil(TILE), height.div_ceil(TILE), 1]
-}
-
-/// Where a pass's SPIR-V comes from.
-#[derive(Clone, Debug)]
-pub enum ShaderSource<'a> {
-    /// Compile `shaders/<pass>` with naga, resolving this variant's constants.
-    Naga(Variant),
-    /// Use these SPIR-V words as they are (e.g. a glslang build, for cross-checks).
-    Spirv(&'a [u32]),
-}
-
-/// Compiles a pass with naga and creates its pipeline.
-pub(crate) fn load_pipeline(
-    ctx: &Context,
-    pass: &str,
-    variant: &Variant,
-    bindings: &[BindingKind],
-    push_constant_size: u32,
-) -> Result<ComputePipeline> {
-    load_pipeline_from(
-        ctx,
-        pass,
-        &ShaderSource::Naga(variant.clone()),
-        bindings,
-        push_constant_size,
-    )
-}
-
-/// Creates a pass's pipeline from the given source.
-pub(crate) fn load_pipeline_from(
-    ctx: &Context,
-    pass: &str,
-    source: &ShaderSource,
-    bindings: &[BindingKind],
-    push_constant_size: u32,
-) -> Result<ComputePipeline> {
-    let compiled;
-    let words = match source {
-        ShaderSource::Naga(variant) => {
-            compiled = shader::compile(pass, variant)?;
-            &compiled[..]
-        }
-        ShaderSource::Spirv(words) => words,
-    };
-    ComputePipeline::new(
-        ctx,
-        pass,
-        words,
-        shader::compile::ENTRY,
-        bindings,
-        push_constant_size,
-        &[],
-    )
+/// The variant of a shading pass for `brdf` (`None`: the uber variant): `BRDF_ONLY`
+/// set to the kind, and `TILED = 1` if it runs over the kind's tile list
+/// (`shading_pixel` in `shaders/include/shading.glsl`).
+/// The one function that decides a shading pass's variant: the frame plan, the
+/// executor and the environment passes all call it.
+pub fn shading_variant(brdf: Option<BrdfKind>, tiled: bool) -> Variant {
+    match brdf {
+        None => Variant::default(),
+        Some(k) if tiled => Variant::default()
+            .with(BRDF_CONSTANT_ID, k as u32)
+            .with(TILED_CONSTANT_ID, 1),
+        Some(k) => Variant::default().with(BRDF_CONSTANT_ID, k as u32),
+    }
 }
 
 /// The per-frame tables the shading passes read: materials and lights.
@@ -269,7 +228,7 @@ pub(crate) fn shading_bindings<'a>(
 }
 
 /// Where a shading pass's dispatch runs, which also says its variant
-/// ([`crate::plan::shading_variant`]).
+/// ([`shading_variant`]).
 #[derive(Clone, Copy)]
 pub enum Coverage<'a> {
     /// The whole image, one invocation per pixel: the uber variant (`None`), or the
@@ -284,8 +243,8 @@ impl Coverage<'_> {
     /// The variant a dispatch over this coverage runs.
     pub fn variant(&self) -> Variant {
         match *self {
-            Coverage::Image(brdf) => crate::plan::shading_variant(brdf, false),
-            Coverage::Tiles(_, k) => crate::plan::shading_variant(Some(k), true),
+            Coverage::Image(brdf) => shading_variant(brdf, false),
+            Coverage::Tiles(_, k) => shading_variant(Some(k), true),
         }
     }
 }

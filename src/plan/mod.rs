@@ -15,7 +15,7 @@
 //!   [`Renderer::shade`](crate::render::Renderer::shade) may use any of them).
 //!
 //! In [`PlanMode::Planned`] the shading passes run one pipeline per BRDF kind, with
-//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`]) set to that kind. With two kinds or more, each
+//! `BRDF_ONLY` ([`BRDF_CONSTANT_ID`](crate::shader::BRDF_CONSTANT_ID)) set to that kind. With two kinds or more, each
 //! runs over the tiles of its kind only (`TILED = 1`, [`crate::pass::tiles`]): a
 //! tile-binning pass first sorts the screen's 8×8 tiles by the kinds they hold and
 //! writes the pixels no kind shades (background, unknown material ids); tiles of
@@ -24,17 +24,17 @@
 //! with an empty material table falls back to the uber variants. In [`PlanMode::Uber`] every shading pass is its single uber
 //! shader (`BRDF_ONLY = BRDF_ALL`) over the whole image, the baseline.
 
-pub mod cache;
-
 use std::fmt;
 
 use crate::brdf::BrdfKind;
 use crate::names::Named;
 use crate::pass::environment::EnvSettings;
 use crate::scene::Scene;
-use crate::shader::{Variant, BRDF_CONSTANT_ID, TANGENT_CONSTANT_ID, TILED_CONSTANT_ID};
+use crate::shader::{Variant, TANGENT_CONSTANT_ID};
 
-pub use cache::VariantCache;
+/// The pipeline cache the plan's executor looks variants up in (in the shader layer,
+/// which the passes use too).
+pub use crate::shader::VariantCache;
 
 /// How the direct pass is built.
 #[derive(
@@ -122,18 +122,7 @@ pub struct FramePlan {
     pub passes: Vec<PlannedPass>,
 }
 
-/// The variant of a shading pass for `brdf` (`None`: the uber variant): `BRDF_ONLY`
-/// set to the kind, and `TILED = 1` if it runs over the kind's tile list
-/// (`shading_pixel` in `shaders/include/shading.glsl`).
-pub fn shading_variant(brdf: Option<BrdfKind>, tiled: bool) -> Variant {
-    match brdf {
-        None => Variant::default(),
-        Some(k) if tiled => Variant::default()
-            .with(BRDF_CONSTANT_ID, k as u32)
-            .with(TILED_CONSTANT_ID, 1),
-        Some(k) => Variant::default().with(BRDF_CONSTANT_ID, k as u32),
-    }
-}
+pub use crate::pass::shading_variant;
 
 /// The BRDF kinds of a scene's material table, in [`BrdfKind::ALL`] order.
 pub fn brdfs_used(scene: &Scene) -> Vec<BrdfKind> {

@@ -6,11 +6,14 @@
 //! pipeline variant so dead code is gone before the driver sees it. [`tools`] wraps
 //! glslangValidator and spirv-val, used to cross-check naga's output.
 
+pub mod cache;
 pub mod compile;
+pub mod kernel;
 pub mod preprocess;
 pub mod sources;
 pub mod tools;
 
+pub use cache::VariantCache;
 pub use compile::{compile, Variant};
 
 /// The compute passes, by file (relative to `shaders/`): every `.comp` entry file, the
