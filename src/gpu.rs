@@ -249,6 +249,15 @@ gpu_struct! {
         env_levels: u32 => "uint",
         /// MIS heuristic: 0 = balance, 1 = power (β = 2).
         heuristic: u32 => "uint",
+        /// `split`: light samples of the `samples` (the rest are BRDF samples).
+        light_samples: u32 => "uint",
+        /// `split`: 1 when the map was split into lights and a residual, else 0 (the
+        /// pass is then plain `fis`).
+        split_lights: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+        /// Padding.
+        pad1: u32 => "uint",
     }
 }
 

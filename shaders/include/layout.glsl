@@ -118,6 +118,10 @@ struct GpuEnvParams {
     uint env_height;
     uint env_levels;
     uint heuristic;
+    uint light_samples;
+    uint split_lights;
+    uint pad0;
+    uint pad1;
 };
 
 struct GpuPrefilterParams {

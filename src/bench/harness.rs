@@ -579,6 +579,7 @@ fn run_case(
                     map
                 }
                 LightingSource::Sun => EnvMap::synthetic_sun()?,
+                LightingSource::SunSky => EnvMap::synthetic_sun_sky()?,
                 LightingSource::Constant => EnvMap::constant([1.0; 3], 64, 32)?,
                 LightingSource::PointLights => return Err(no_map()),
             };

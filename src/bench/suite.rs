@@ -28,7 +28,7 @@ pub const ENV: &str = include_str!("suites/env.toml");
 pub const SUITE_SCENES: [&str; 3] = ["sphere", "plane", "disc"];
 
 /// The environment strategies a suite may time (the reference is what they are compared to).
-pub const SUITE_STRATEGIES: [Strategy; 7] = [
+pub const SUITE_STRATEGIES: [Strategy; 8] = [
     Strategy::Prefiltered,
     Strategy::Grid,
     Strategy::Mc,
@@ -36,6 +36,7 @@ pub const SUITE_STRATEGIES: [Strategy; 7] = [
     Strategy::FisAniso,
     Strategy::FisShared,
     Strategy::Mis,
+    Strategy::Split,
 ];
 
 #[derive(Deserialize)]
@@ -85,6 +86,9 @@ pub enum LightingSource {
     /// [`crate::env::EnvMap::sun`]: a 128×64 sky of (0.02, 0.03, 0.05) with a one-texel
     /// sun of 6.8e4 (the peak of chinese_garden_1k.hdr) towards (0.3, 0.8, 0.5).
     Sun,
+    /// [`crate::env::EnvMap::synthetic_sun_sky`]: 256×128, a 2° sun of 1e4 over a sky
+    /// with coloured patches (the `split` strategy's map, issue 15).
+    SunSky,
     /// A constant map of radiance 1 (64×32).
     Constant,
     /// The scene's three point lights, no environment.
@@ -109,6 +113,9 @@ impl Lighting {
                 |f| f.to_string_lossy().into_owned(),
             ),
             LightingSource::Sun => "synthetic sun (EnvMap::sun)".into(),
+            LightingSource::SunSky => {
+                "synthetic 2° sun over patches (EnvMap::synthetic_sun_sky)".into()
+            }
             LightingSource::Constant => "constant radiance 1".into(),
             LightingSource::PointLights => "three point lights".into(),
         }
@@ -615,7 +622,7 @@ impl Parser<'_> {
         if given != 1 {
             return Err(self.err(
                 line,
-                "a lighting needs exactly one of file = \"MAP.hdr\", synthetic = \"sun\"|\"constant\", point_lights = true".into(),
+                "a lighting needs exactly one of file = \"MAP.hdr\", synthetic = \"sun\"|\"sun_sky\"|\"constant\", point_lights = true".into(),
             ));
         }
         let (source, default_name) = if let Some(f) = &raw.file {
@@ -649,11 +656,12 @@ impl Parser<'_> {
         } else if let Some(s) = &raw.synthetic {
             let source = match s.get_ref().as_str() {
                 "sun" => LightingSource::Sun,
+                "sun_sky" => LightingSource::SunSky,
                 "constant" => LightingSource::Constant,
                 other => {
                     return Err(self.err(
                         self.line_of(s.span()),
-                        format!("unknown synthetic map '{other}'; known: sun, constant"),
+                        format!("unknown synthetic map '{other}'; known: sun, sun_sky, constant"),
                     ))
                 }
             };

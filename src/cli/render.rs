@@ -36,7 +36,7 @@ pub struct RenderArgs {
     /// Equirectangular environment map (.hdr or .exr) lighting the scene.
     #[arg(long)]
     env: Option<PathBuf>,
-    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, reference.
+    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, split, reference.
     #[arg(long, default_value = "fis")]
     strategy: String,
     /// Samples (grid directions) per pixel for the environment [default: 40, or
@@ -152,6 +152,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
+    // The plan runs `split` only on a map with bright regions, `fis` otherwise.
+    let (settings, split_note) = match &env_map {
+        Some(map) => crate::plan::resolve_split(settings, map)?,
+        None => (settings, None),
+    };
     if !(args.exposure.is_finite() && args.exposure > 0.0) {
         anyhow::bail!("--exposure {} must be a positive number", args.exposure);
     }
@@ -164,7 +169,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mode = PlanMode::from_name(&args.plan)?;
     if args.explain {
         let env = env_map.as_ref().map(|_| &settings);
-        print!("{}", FramePlan::with_mode(&scene, env, mode));
+        let mut plan = FramePlan::with_mode(&scene, env, mode);
+        if let Some(note) = &split_note {
+            plan.note_environment(note);
+        }
+        print!("{plan}");
     }
     let ctx = Context::new(&Default::default())?;
     let frame = match &env_map {

@@ -163,23 +163,88 @@ pub struct GpuEnvironment {
     /// Split-sum data for the `prefiltered` strategy, when built
     /// ([`GpuEnvironment::upload_with_prefiltered`]).
     pub prefiltered: Option<super::prefilter::Prefiltered>,
+    /// The `split` strategy's lights and residual, when the map has bright regions
+    /// ([`super::EnvSplit::build`]).
+    pub split: Option<GpuSplit>,
 }
 
-impl GpuEnvironment {
-    /// Uploads `map` and builds its mip chain and sampling table.
-    pub fn upload(ctx: &Context, map: &EnvMap) -> Result<GpuEnvironment> {
-        let gpu_map = GpuEnvMap::upload(ctx, map)?;
-        match super::EnvSampling::build_bilinear(map).upload(ctx) {
-            Ok(sampling) => Ok(GpuEnvironment {
-                map: gpu_map,
-                sampling,
-                prefiltered: None,
+/// The `split` strategy's data on the GPU ([`super::split`]).
+#[derive(Debug)]
+pub struct GpuSplit {
+    /// The residual map with its own mip chain (read by FIS).
+    pub residual: GpuEnvMap,
+    /// The light map (read at level 0).
+    pub lights: GpuEnvMap,
+    /// The light map's bilinear-footprint sampling table.
+    pub light_sampling: crate::vk::Buffer,
+    /// Fraction of the map's power in the lights (splits N, [`super::split::sample_counts`]).
+    pub light_fraction: f64,
+    /// Number of lights.
+    pub light_count: usize,
+}
+
+impl GpuSplit {
+    /// Uploads both parts of `split` and the lights' table.
+    pub fn upload(ctx: &Context, split: &super::EnvSplit) -> Result<GpuSplit> {
+        let residual = GpuEnvMap::upload(ctx, &split.residual)?;
+        let lights = match GpuEnvMap::upload(ctx, &split.light_map) {
+            Ok(l) => l,
+            Err(e) => {
+                residual.destroy(ctx);
+                return Err(e);
+            }
+        };
+        match super::EnvSampling::build_bilinear(&split.light_map).upload(ctx) {
+            Ok(light_sampling) => Ok(GpuSplit {
+                residual,
+                lights,
+                light_sampling,
+                light_fraction: split.light_fraction,
+                light_count: split.lights.len(),
             }),
             Err(e) => {
-                gpu_map.destroy(ctx);
+                lights.destroy(ctx);
+                residual.destroy(ctx);
                 Err(e)
             }
         }
+    }
+
+    /// Destroys the table and both maps (reverse creation order).
+    pub fn destroy(self, ctx: &Context) {
+        self.light_sampling.destroy(ctx);
+        self.lights.destroy(ctx);
+        self.residual.destroy(ctx);
+    }
+}
+
+impl GpuEnvironment {
+    /// Uploads `map` and builds its mip chain and sampling table, and the `split`
+    /// strategy's parts where the map has bright regions.
+    pub fn upload(ctx: &Context, map: &EnvMap) -> Result<GpuEnvironment> {
+        let gpu_map = GpuEnvMap::upload(ctx, map)?;
+        let mut env = match super::EnvSampling::build_bilinear(map).upload(ctx) {
+            Ok(sampling) => GpuEnvironment {
+                map: gpu_map,
+                sampling,
+                prefiltered: None,
+                split: None,
+            },
+            Err(e) => {
+                gpu_map.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let split = super::EnvSplit::build(map)
+            .and_then(|s| s.map(|s| GpuSplit::upload(ctx, &s)).transpose());
+        match split {
+            Ok(s) => env.split = s,
+            Err(e) => {
+                env.destroy(ctx);
+                return Err(e);
+            }
+        }
+        Ok(env)
     }
 
     /// Like [`GpuEnvironment::upload`], also building the prefiltered radiance chain,
@@ -197,10 +262,13 @@ impl GpuEnvironment {
         Ok(env)
     }
 
-    /// Destroys the prefiltered data, the table and the map (reverse creation order).
+    /// Destroys the prefiltered data, the split, the table and the map (reverse creation order).
     pub fn destroy(self, ctx: &Context) {
         if let Some(p) = self.prefiltered {
             p.destroy(ctx);
+        }
+        if let Some(s) = self.split {
+            s.destroy(ctx);
         }
         self.sampling.destroy(ctx);
         self.map.destroy(ctx);

@@ -25,6 +25,7 @@
 pub mod gpu;
 pub mod prefilter;
 pub mod sampling;
+pub mod split;
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -33,8 +34,9 @@ use glam::{DVec2, DVec3};
 
 use crate::{Error, Result};
 
-pub use gpu::{GpuEnvMap, GpuEnvironment};
+pub use gpu::{GpuEnvMap, GpuEnvironment, GpuSplit};
 pub use sampling::{EnvSample, EnvSampling};
+pub use split::EnvSplit;
 
 /// Maps a direction (need not be normalized, must be non-zero) to equirectangular
 /// (u, v) per the module convention: u ∈ [0, 1), v ∈ [0, 1].
@@ -253,6 +255,41 @@ impl EnvMap {
             [6.8e4; 3],
             [0.02, 0.03, 0.05],
         )
+    }
+
+    /// The `split` strategy's sun map (issue 15): 256×128, a sun of radiance 1e4 and
+    /// angular radius 2° towards (0.3, 0.8, 0.5) over a dim sky gradient with five soft
+    /// coloured patches (radiance up to ~6), so the residual has structure to filter.
+    pub fn synthetic_sun_sky() -> Result<EnvMap> {
+        let (w, h) = (256u32, 128u32);
+        let patches = [
+            (DVec3::new(0.0, 0.2, 1.0), DVec3::new(6.0, 1.0, 0.3), 0.05),
+            (DVec3::new(0.7, 0.4, 0.5), DVec3::new(0.4, 4.0, 0.8), 0.03),
+            (DVec3::new(-0.6, 0.5, 0.4), DVec3::new(0.5, 0.8, 5.0), 0.04),
+            (DVec3::new(0.3, -0.6, 0.7), DVec3::new(3.0, 3.0, 0.5), 0.03),
+            (DVec3::new(-0.2, 0.9, -0.3), DVec3::new(2.0, 2.0, 2.0), 0.06),
+        ];
+        let sun = DVec3::new(0.3, 0.8, 0.5).normalize();
+        let cos_r = 2.0f64.to_radians().cos();
+        let mut texels = Vec::with_capacity((w * h) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let d = uv_to_direction(DVec2::new(
+                    (f64::from(x) + 0.5) / f64::from(w),
+                    (f64::from(y) + 0.5) / f64::from(h),
+                ));
+                let mut l = if d.dot(sun) >= cos_r {
+                    DVec3::splat(1e4)
+                } else {
+                    DVec3::new(0.1, 0.15, 0.25) * (0.5 + 0.5 * d.y.max(0.0))
+                };
+                for (c, rgb, width) in patches {
+                    l += rgb * (-(1.0 - d.dot(c.normalize())) / width).exp();
+                }
+                texels.push([l.x as f32, l.y as f32, l.z as f32]);
+            }
+        }
+        Self::from_texels(w, h, texels).map(|(m, _)| m)
     }
 
     /// A synthetic sun for tests: radiance `sky` everywhere except a disc of angular

@@ -10,6 +10,7 @@
 //! | `fis_aniso` | `fis` with an anisotropic footprint: an ellipse of area Ωs following the lobe, read by up to 4 probes (docs/environment.md) | less blur across the lobe |
 //! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation) | noise-free, structured bias |
 //! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
+//! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
 //!
 //! The FIS bias defaults to 0.5 ([`DEFAULT_LOD_BIAS`]), measured: over both maps, GGX
@@ -47,6 +48,8 @@ pub enum Strategy {
     FisShared,
     /// BRDF and environment sampling combined by MIS.
     Mis,
+    /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
+    Split,
     /// The converged reference: progressive MIS, batch sums added in f64 on the host.
     Reference,
 }
@@ -55,7 +58,7 @@ crate::named!(Strategy, "strategy");
 
 impl Strategy {
     /// Every strategy.
-    pub const ALL: [Strategy; 8] = [
+    pub const ALL: [Strategy; 9] = [
         Strategy::Prefiltered,
         Strategy::Grid,
         Strategy::Mc,
@@ -63,6 +66,7 @@ impl Strategy {
         Strategy::FisAniso,
         Strategy::FisShared,
         Strategy::Mis,
+        Strategy::Split,
         Strategy::Reference,
     ];
 
@@ -84,6 +88,7 @@ impl Strategy {
             Strategy::Mc => "pass/env_mc.comp",
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => "pass/env_fis.comp",
             Strategy::Mis => "pass/env_mis.comp",
+            Strategy::Split => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
     }
@@ -132,6 +137,11 @@ impl Strategy {
             Strategy::FisShared => Some(
                 "FIS_VARIANT = 3: anisotropic footprint, one sample set shared by every \
                  pixel (noise-free, structured bias)",
+            ),
+            Strategy::Split => Some(
+                "the map's bright regions as lights, sampled by their own tables with MIS \
+                 (power heuristic) against the BRDF lobe; the residual by isotropic FIS \
+                 (FIS_VARIANT = 0); N split as docs/split.md says",
             ),
             _ => None,
         }
@@ -218,6 +228,14 @@ const BINDINGS: [BindingKind; 10] = super::shading_layout(&[
     BindingKind::StorageBuffer, // 9: its importance-sampling table (mis, reference)
 ]);
 
+/// `split`: 7 the residual, 8 the sampler, 9 the lights' table, 10 the light map.
+const SPLIT_BINDINGS: [BindingKind; 11] = super::shading_layout(&[
+    BindingKind::SampledImage,
+    BindingKind::Sampler,
+    BindingKind::StorageBuffer,
+    BindingKind::SampledImage,
+]);
+
 /// One strategy's pass: its uber pipeline, and the variants specialized to one BRDF
 /// that planned frames ask for (compiled on first use, kept in a [`VariantCache`]).
 pub struct EnvironmentPass {
@@ -280,6 +298,10 @@ impl EnvironmentPass {
             Strategy::Prefiltered => (
                 &super::prefiltered::BINDINGS[..],
                 super::prefiltered::PUSH_SIZE,
+            ),
+            Strategy::Split => (
+                &SPLIT_BINDINGS[..],
+                std::mem::size_of::<GpuEnvParams>() as u32,
             ),
             s if s.uses_env_sampling() => {
                 (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32)
@@ -424,6 +446,14 @@ impl EnvironmentPass {
                 coverage,
             );
         }
+        // `split` without lights runs the fis estimator on the map itself.
+        let split = env
+            .split
+            .as_ref()
+            .filter(|_| self.strategy == Strategy::Split);
+        let light_samples = split.map_or(0, |s| {
+            crate::env::split::sample_counts(settings.samples, s.light_fraction).1
+        });
         let params = GpuEnvParams {
             eye,
             width: gbuffer.width(),
@@ -441,13 +471,31 @@ impl EnvironmentPass {
                 Heuristic::Balance => 0,
                 Heuristic::Power => 1,
             },
+            light_samples,
+            split_lights: u32::from(split.is_some()),
+            pad0: 0,
+            pad1: 0,
         };
         let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
-        bindings.extend([
-            Binding::SampledImage(&env.map.image),
-            Binding::Sampler(&env.map.sampler),
-            Binding::Buffer(&env.sampling),
-        ]);
+        match split {
+            Some(s) => bindings.extend([
+                Binding::SampledImage(&s.residual.image),
+                Binding::Sampler(&env.map.sampler),
+                Binding::Buffer(&s.light_sampling),
+                Binding::SampledImage(&s.lights.image),
+            ]),
+            None => {
+                bindings.extend([
+                    Binding::SampledImage(&env.map.image),
+                    Binding::Sampler(&env.map.sampler),
+                    Binding::Buffer(&env.sampling),
+                ]);
+                if self.strategy == Strategy::Split {
+                    // Bound but not read (no lights).
+                    bindings.push(Binding::SampledImage(&env.map.image));
+                }
+            }
+        }
         let n = self.layout().0.len();
         super::dispatch_shading(
             &pipeline,

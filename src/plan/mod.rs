@@ -265,6 +265,18 @@ impl FramePlan {
         FramePlan { mode, passes }
     }
 
+    /// Appends `note` to the environment pass's reason (e.g. [`resolve_split`]'s).
+    pub fn note_environment(&mut self, note: &str) {
+        if let Some(p) = self
+            .passes
+            .iter_mut()
+            .find(|p| matches!(p.kind, PassKind::Environment(_)))
+        {
+            p.reason.push_str("; ");
+            p.reason.push_str(note);
+        }
+    }
+
     /// Whether the plan bins tiles (and its shading passes run per BRDF kind).
     pub fn binned(&self) -> bool {
         self.passes.iter().any(|p| p.kind == PassKind::TileBinning)
@@ -294,6 +306,40 @@ impl FramePlan {
         }
         out
     }
+}
+
+/// The frame plan's rule for `split` (docs/split.md): it runs only where `map` has
+/// bright regions ([`crate::env::EnvSplit::build`]); otherwise the settings become
+/// plain `fis` (same N, lod bias, seed). Returns the settings to plan with and, for
+/// `split` requested, a note for `--explain` saying what was found or why `fis` runs.
+pub fn resolve_split(
+    settings: EnvSettings,
+    map: &crate::env::EnvMap,
+) -> crate::Result<(EnvSettings, Option<String>)> {
+    use crate::pass::environment::Strategy;
+    if settings.strategy != Strategy::Split {
+        return Ok((settings, None));
+    }
+    let split = crate::env::EnvSplit::build(map)?;
+    let what = crate::env::split::describe(map, split.as_ref());
+    Ok(match split {
+        Some(s) => {
+            let (b, l) = crate::env::split::sample_counts(settings.samples, s.light_fraction);
+            (
+                settings,
+                Some(format!(
+                    "split: {what}; per pixel {b} BRDF sample(s) (FIS on the residual, MIS on the lights) + {l} light sample(s)"
+                )),
+            )
+        }
+        None => (
+            EnvSettings {
+                strategy: Strategy::Fis,
+                ..settings
+            },
+            Some(format!("'split' asked for, plain 'fis' runs: {what}")),
+        ),
+    })
 }
 
 fn variant_text(p: &PlannedPass, d: &Dispatch) -> String {

@@ -28,6 +28,7 @@ pub const PASSES: &[&str] = &[
     "pass/env_mc.comp",
     "pass/env_fis.comp",
     "pass/env_mis.comp",
+    "pass/env_split.comp",
     "pass/env_reference.comp",
     "pass/tile_classify.comp",
     "pass/tile_compact.comp",

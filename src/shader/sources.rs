@@ -41,6 +41,7 @@ shader_table!(
     "pass/env_prefilter.comp",
     "pass/env_prefiltered.comp",
     "pass/env_mis.comp",
+    "pass/env_split.comp",
     "pass/env_reference.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",

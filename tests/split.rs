@@ -1,0 +1,321 @@
+//! The `split` strategy (issue 15, docs/split.md): the split of a map into lights and a
+//! residual is exact, the light sampler passes χ², the strategy passes the white
+//! furnace and the energy bounds, equals `fis` on a map without bright regions, and on
+//! the 2° sun over coloured patches beats `fis` and `mis` at N = 40 against the
+//! converged reference, its error falling with N.
+//!
+//! The real maps are not in the repository: where they are missing the test that needs
+//! them prints `SKIPPED: …` and returns, and when `CI` is set it fails instead.
+
+mod common;
+
+use burnish::bench::metrics;
+use burnish::brdf::{BrdfKind, Material};
+use burnish::env::split::{sample_counts, EnvSplit};
+use burnish::env::{EnvMap, EnvSampling, GpuEnvironment};
+use burnish::gbuffer::BACKGROUND_ID;
+use burnish::pass::environment::{EnvSettings, Strategy};
+use burnish::render::{Environment, Rendered, Renderer};
+use burnish::scene::Scene;
+use common::{data_file, Gpu};
+use glam::{DVec2, DVec3};
+
+#[path = "support/pooled_chi2.rs"]
+mod pooled;
+
+fn sphere(material: Material, size: u32) -> Scene {
+    let mut scene = Scene::builtin("sphere", Some(material)).unwrap();
+    scene.width = size;
+    scene.height = size;
+    scene.lights.clear();
+    scene
+}
+
+fn ggx(alpha_x: f64, alpha_y: f64) -> Material {
+    let mut m = Material::new(BrdfKind::GgxAniso);
+    (m.params.alpha_x, m.params.alpha_y) = (alpha_x, alpha_y);
+    m
+}
+
+fn render(gpu: &Gpu, scene: &Scene, env: &GpuEnvironment, strategy: Strategy, n: u32) -> Rendered {
+    let renderer = Renderer::with_environment(gpu, strategy).unwrap();
+    let settings = EnvSettings::new(strategy, n);
+    let r = renderer
+        .render_lit(gpu, scene, Some(Environment { map: env, settings }))
+        .unwrap();
+    renderer.destroy(gpu);
+    r
+}
+
+fn rgb(p: &[f32; 4]) -> [f64; 3] {
+    [p[0] as f64, p[1] as f64, p[2] as f64]
+}
+
+/// Relative RMSE (the bench's `rel_rmse`, src/bench/metrics.rs) over the sphere.
+fn rel_rmse(x: &Rendered, reference: &Rendered) -> f64 {
+    let covered: Vec<bool> = reference
+        .gbuffer
+        .material
+        .iter()
+        .map(|&m| m != BACKGROUND_ID)
+        .collect();
+    let a: Vec<[f64; 3]> = x.frame.pixels.iter().map(rgb).collect();
+    let b: Vec<[f64; 3]> = reference.frame.pixels.iter().map(rgb).collect();
+    metrics::errors(&a, &b, &covered, 0.05).rel_rmse
+}
+
+/// light + residual = original, texel by texel, to 1e-6 relative (f32 rounding).
+fn assert_exact(name: &str, map: &EnvMap) -> Option<EnvSplit> {
+    let split = EnvSplit::build(map).unwrap();
+    let Some(s) = &split else {
+        println!("{name}: no bright region");
+        return None;
+    };
+    let mut worst = 0.0f64;
+    for (i, t) in map.texels().iter().enumerate() {
+        let (r, l) = (s.residual.texels()[i], s.light_map.texels()[i]);
+        for c in 0..3 {
+            assert!(
+                r[c] >= 0.0 && l[c] >= 0.0,
+                "{name}: texel {i} negative part"
+            );
+            let sum = f64::from(r[c] + l[c]);
+            let rel = (sum - f64::from(t[c])).abs() / f64::from(t[c]).max(1e-30);
+            worst = worst.max(rel);
+        }
+    }
+    println!(
+        "{name}: {} light(s), {} texels, {:.4} of the power, threshold {:.3}; worst relative error of light + residual {worst:.2e}",
+        s.lights.len(),
+        s.lights.iter().map(|l| l.texels).sum::<usize>(),
+        s.light_fraction,
+        s.threshold
+    );
+    assert!(worst <= 1e-6, "{name}: light + residual off by {worst:e}");
+    split
+}
+
+#[test]
+fn split_is_exact_on_the_synthetic_suns() {
+    let s = assert_exact("synthetic_sun", &EnvMap::synthetic_sun().unwrap()).unwrap();
+    assert_eq!((s.lights.len(), s.lights[0].texels), (1, 1));
+    let s = assert_exact("synthetic_sun_sky", &EnvMap::synthetic_sun_sky().unwrap()).unwrap();
+    // The 2° disc: π (2°)² ≈ 3.8e-3 sr, about 22 texels of 256×128 at 37° from the pole.
+    assert_eq!(s.lights.len(), 1);
+    let omega = s.lights[0].solid_angle;
+    assert!((3.0e-3..4.8e-3).contains(&omega), "{omega}");
+    assert!(s.light_fraction > 0.8, "{}", s.light_fraction);
+    // A constant map has no bright region.
+    assert!(
+        EnvSplit::build(&EnvMap::constant([1.0; 3], 64, 32).unwrap())
+            .unwrap()
+            .is_none()
+    );
+}
+
+#[test]
+fn split_is_exact_on_the_real_maps() {
+    for name in [
+        "chinese_garden_1k.hdr",
+        "studio_small_05_1k.hdr",
+        "brown_photostudio_02_1k.hdr",
+        "kloppenheim_05_1k.hdr",
+        "pmndrs_studio.hdr",
+    ] {
+        let Some(path) = data_file(name) else {
+            return;
+        };
+        let (map, _) = EnvMap::load(&path).unwrap();
+        let split = assert_exact(name, &map);
+        if name == "chinese_garden_1k.hdr" {
+            let s = split.expect("chinese_garden's sun is a bright region");
+            assert!(s.light_fraction > 0.2, "{}", s.light_fraction);
+        }
+    }
+}
+
+/// The lights' sampler draws directions with the density its pdf states: χ² of the
+/// directions over cells of 2×2 sub-texels (φ and cos θ halves of every texel) with
+/// positive probability, against N · P(texel) · (sub-cell's share of the texel's solid
+/// angle) — the sampler is uniform in solid angle within a texel.
+#[test]
+fn light_sampler_passes_chi2_against_its_pdf() {
+    let map = EnvMap::synthetic_sun_sky().unwrap();
+    let s = EnvSplit::build(&map).unwrap().unwrap();
+    let table = EnvSampling::build_bilinear(&s.light_map);
+    let (w, h) = (s.light_map.width(), s.light_map.height());
+    let cells: Vec<(u32, u32)> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| table.texel_probability(x, y) > 0.0)
+        .collect();
+    assert!(cells.len() < 200, "{} texels carry the lights", cells.len());
+    let index = |x: u32, y: u32| cells.iter().position(|&c| c == (x, y));
+    // Sub-cells: 2 in φ × 2 in cos θ per texel (equal solid angle halves).
+    let samples = 400_000usize;
+    let mut expected = vec![0.0; cells.len() * 4];
+    for (k, &(x, y)) in cells.iter().enumerate() {
+        for q in 0..4 {
+            expected[4 * k + q] = samples as f64 * table.texel_probability(x, y) / 4.0;
+        }
+    }
+    let mut observed = vec![0usize; cells.len() * 4];
+    let mut rng = common::Rng::new(15);
+    let mut pdf_err = 0.0f64;
+    for _ in 0..samples {
+        let e = table.sample(DVec2::new(rng.uniform(), rng.uniform()));
+        let (x, y) = s.light_map.texel_of(e.direction);
+        let k = index(x, y).expect("a sample outside the lights' texels");
+        let uv = burnish::env::direction_to_uv(e.direction);
+        let fx = uv.x * w as f64 - x as f64;
+        let t0 = std::f64::consts::PI * y as f64 / h as f64;
+        let t1 = std::f64::consts::PI * (y + 1) as f64 / h as f64;
+        let mid = (t0.cos() + t1.cos()) / 2.0;
+        let q = usize::from(fx >= 0.5) + 2 * usize::from(e.direction.y < mid);
+        observed[4 * k + q] += 1;
+        // The returned pdf is the density of the direction (as env_pdf computes it).
+        pdf_err = pdf_err.max((e.pdf - table.pdf(e.direction)).abs() / e.pdf);
+    }
+    let (chi2, dof, p, impossible) = pooled::pooled_chi2(&expected, &observed);
+    println!("light sampler: χ² {chi2:.1}, dof {dof}, p {p:.3}; pdf mismatch {pdf_err:.1e}");
+    assert_eq!(impossible, 0);
+    assert!(p > 0.01, "χ² rejects the light sampler: p = {p}");
+    assert!(pdf_err < 1e-5, "{pdf_err}");
+    // The same statistic rejects a sampler whose pdf is off by 5% in half the cells.
+    let wrong: Vec<f64> = expected
+        .iter()
+        .enumerate()
+        .map(|(i, e)| e * if (i / 4) % 2 == 0 { 1.05 } else { 0.95 })
+        .collect();
+    assert!(pooled::pooled_chi2(&wrong, &observed).2 < 1e-3);
+}
+
+fn furnace_materials() -> Vec<Material> {
+    let mut out = Vec::new();
+    let mut m = Material::new(BrdfKind::Lambert);
+    m.params.kd = DVec3::splat(0.8);
+    out.push(m);
+    let mut m = ggx(0.3, 0.5);
+    (m.params.kd, m.params.f0) = (DVec3::splat(0.1), DVec3::splat(0.8));
+    out.push(m);
+    let mut m = Material::new(BrdfKind::Ward);
+    (m.params.kd, m.params.ks) = (DVec3::splat(0.2), DVec3::splat(0.7));
+    (m.params.alpha_x, m.params.alpha_y) = (0.1, 0.4);
+    out.push(m);
+    out
+}
+
+/// A constant map has no bright region, so `split` is `fis` there, bit for bit; the
+/// white furnace (albedo within 2% at N = 256, as fis in tests/environment.rs) follows.
+#[test]
+fn split_equals_fis_without_bright_regions() {
+    let gpu = Gpu::new();
+    let white = EnvMap::constant([1.0; 3], 64, 32).unwrap();
+    let env = GpuEnvironment::upload(&gpu, &white).unwrap();
+    assert!(env.split.is_none());
+    for m in furnace_materials() {
+        let scene = sphere(m, 32);
+        let split = render(&gpu, &scene, &env, Strategy::Split, 40);
+        let fis = render(&gpu, &scene, &env, Strategy::Fis, 40);
+        assert_eq!(split.frame.pixels, fis.frame.pixels, "{}", m.kind.name());
+        let split = render(&gpu, &scene, &env, Strategy::Split, 256);
+        // Lambert's albedo is kd for every view; the other lobes are held to theirs
+        // through fis (tests/environment.rs), which split equals bit for bit.
+        let mut worst = 0.0f64;
+        if m.kind == BrdfKind::Lambert {
+            for (i, p) in split.frame.pixels.iter().enumerate() {
+                if split.gbuffer.material[i] != BACKGROUND_ID {
+                    worst = worst.max((p[0] as f64 - 0.8).abs() / 0.8);
+                }
+            }
+        }
+        println!("{}: split white furnace worst {worst:.2e}", m.kind.name());
+        assert!(worst < 0.02, "{}: {worst}", m.kind.name());
+    }
+    env.destroy(&gpu);
+}
+
+/// On the sun maps, split's output is finite, ≥ 0, below kd · max L (Lambert, as every
+/// estimator in tests/environment.rs), and its mean over the sphere within 3% of the
+/// reference's (unbiased lights, a blurred residual).
+#[test]
+fn split_on_the_sun_maps_is_bounded() {
+    let gpu = Gpu::new();
+    for map in [
+        EnvMap::synthetic_sun().unwrap(),
+        EnvMap::synthetic_sun_sky().unwrap(),
+    ] {
+        let peak = map.texels().iter().map(|t| t[0]).fold(0.0f32, f32::max) as f64;
+        let env = GpuEnvironment::upload(&gpu, &map).unwrap();
+        assert!(env.split.is_some());
+        let mut m = Material::new(BrdfKind::Lambert);
+        m.params.kd = DVec3::splat(0.9);
+        for n in [1, 4, 40] {
+            let r = render(&gpu, &sphere(m, 32), &env, Strategy::Split, n);
+            for p in &r.frame.pixels {
+                for &v in &p[..3] {
+                    assert!(v.is_finite() && v >= 0.0, "N={n}: {v}");
+                    assert!((v as f64) <= 0.9 * peak * 1.0001, "N={n}: {v}");
+                }
+            }
+        }
+        let scene = sphere(m, 32);
+        let r = render(&gpu, &scene, &env, Strategy::Split, 256);
+        let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+        let reference = renderer
+            .render_reference(&gpu, &scene, &env, 8192, 4096)
+            .unwrap();
+        renderer.destroy(&gpu);
+        let mean = |x: &Rendered| {
+            x.frame
+                .pixels
+                .iter()
+                .zip(&x.gbuffer.material)
+                .filter(|(_, &id)| id != BACKGROUND_ID)
+                .map(|(p, _)| p[0] as f64)
+                .sum::<f64>()
+        };
+        let ratio = mean(&r) / mean(&reference);
+        println!(
+            "{}x{}: split N=256 / reference mean {ratio:.4}",
+            map.width(),
+            map.height()
+        );
+        assert!((ratio - 1.0).abs() < 0.03, "{ratio}");
+        env.destroy(&gpu);
+    }
+}
+
+/// Issue 15's case: GGX αx 0.05 αy 0.3 under a 2° sun of 1e4 over coloured patches.
+#[test]
+fn split_beats_fis_and_mis_on_the_sun_map() {
+    let gpu = Gpu::new();
+    let map = EnvMap::synthetic_sun_sky().unwrap();
+    let env = GpuEnvironment::upload(&gpu, &map).unwrap();
+    let frac = env.split.as_ref().unwrap().light_fraction;
+    let scene = sphere(ggx(0.05, 0.3), 64);
+    let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+    let reference = renderer
+        .render_reference(&gpu, &scene, &env, 16384, 4096)
+        .unwrap();
+    renderer.destroy(&gpu);
+    let err = |s: Strategy, n: u32| rel_rmse(&render(&gpu, &scene, &env, s, n), &reference);
+    let (fis, mis) = (err(Strategy::Fis, 40), err(Strategy::Mis, 40));
+    let split: Vec<(u32, f64)> = [4, 16, 40, 160]
+        .iter()
+        .map(|&n| (n, err(Strategy::Split, n)))
+        .collect();
+    println!(
+        "rel. RMSE at N = 40: fis {fis:.4}, mis {mis:.4}, split {:.4} ({:?} BRDF/light samples); split by N: {split:?}",
+        split[2].1,
+        sample_counts(40, frac)
+    );
+    assert!(split[2].1 < fis, "split {} vs fis {fis}", split[2].1);
+    assert!(split[2].1 < mis, "split {} vs mis {mis}", split[2].1);
+    for w in split.windows(2) {
+        assert!(
+            w[1].1 < w[0].1,
+            "split's error does not fall with N: {split:?}"
+        );
+    }
+    env.destroy(&gpu);
+}
