@@ -123,8 +123,10 @@ fn furnace_case(strategy: Strategy) -> (u32, f64) {
             (256, 0.02)
         }
         Strategy::Grid => (4096, 0.06),
-        Strategy::Reference | Strategy::Prefiltered => {
-            unreachable!("the reference and prefiltering have their own tests")
+        Strategy::Reference | Strategy::Prefiltered | Strategy::Split => {
+            unreachable!(
+                "the reference, prefiltering and split (tests/split.rs) have their own tests"
+            )
         }
     }
 }

@@ -233,6 +233,7 @@ fn sun_reference_excess(
         map: GpuEnvMap::upload(gpu, sun).unwrap(),
         sampling: sampling.upload(gpu).unwrap(),
         prefiltered: None,
+        split: None,
     };
     let mut m = Material::new(BrdfKind::Lambert);
     m.params.kd = DVec3::splat(0.9);

@@ -219,8 +219,8 @@ impl EnvSplit {
                         seen[n] = l;
                         n += 1;
                         let s = &mut sums[l as usize];
-                        for c in 0..3 {
-                            s.0[c] += o * f64::from(t[c]);
+                        for (acc, &v) in s.0.iter_mut().zip(t) {
+                            *acc += o * f64::from(v);
                         }
                         s.1 += o;
                     }
@@ -316,9 +316,9 @@ mod tests {
         assert_eq!(s.lights[0].texels, 1);
         assert!(s.light_fraction > 0.9, "{}", s.light_fraction);
         for (i, t) in map.texels().iter().enumerate() {
-            for c in 0..3 {
-                let sum = s.residual.texels()[i][c] + s.light_map.texels()[i][c];
-                assert!((sum - t[c]).abs() <= 1e-6 * t[c], "{i} {c}");
+            let (r, l) = (s.residual.texels()[i], s.light_map.texels()[i]);
+            for (c, &v) in t.iter().enumerate() {
+                assert!((r[c] + l[c] - v).abs() <= 1e-6 * v, "{i} {c}");
             }
         }
     }
