@@ -112,6 +112,7 @@ mod tests {
                 "fis_aniso",
                 "fis_shared",
                 "mis",
+                "split",
                 "reference"
             ]
         );
@@ -123,7 +124,7 @@ mod tests {
         let e = Strategy::parse("fsi").unwrap_err().to_string();
         assert!(e.contains("unknown strategy 'fsi'"), "{e}");
         assert!(
-            e.contains("prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, reference"),
+            e.contains("prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, split, reference"),
             "{e}"
         );
         let e = serde_json::from_str::<BrdfKind>("\"ggx\"")

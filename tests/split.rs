@@ -319,3 +319,50 @@ fn split_beats_fis_and_mis_on_the_sun_map() {
     }
     env.destroy(&gpu);
 }
+
+/// The frame plan runs `split` only where the map has bright regions, `fis` otherwise,
+/// and says why (`burnish render --explain` prints the note with the plan).
+#[test]
+fn plan_picks_split_only_with_bright_regions() {
+    let scene = sphere(ggx(0.05, 0.3), 16);
+    let asked = EnvSettings::new(Strategy::Split, 40);
+    let flat = EnvMap::constant([1.0; 3], 64, 32).unwrap();
+    let (s, note) = burnish::plan::resolve_split(asked, &flat).unwrap();
+    let note = note.unwrap();
+    assert_eq!(s, EnvSettings::new(Strategy::Fis, 40));
+    assert!(
+        note.contains("plain 'fis' runs") && note.contains("no bright region"),
+        "{note}"
+    );
+    let mut plan = burnish::plan::FramePlan::new(&scene, Some(&s));
+    plan.note_environment(&note);
+    let text = plan.to_string();
+    println!("{text}");
+    assert!(
+        text.contains("env_fis.comp") && text.contains("no bright region"),
+        "{text}"
+    );
+
+    let sun = EnvMap::synthetic_sun_sky().unwrap();
+    let (s, note) = burnish::plan::resolve_split(asked, &sun).unwrap();
+    let note = note.unwrap();
+    assert_eq!(s, asked);
+    assert!(
+        note.contains("1 light(s)") && note.contains("5 BRDF sample(s)"),
+        "{note}"
+    );
+    let mut plan = burnish::plan::FramePlan::new(&scene, Some(&s));
+    plan.note_environment(&note);
+    let text = plan.to_string();
+    println!("{text}");
+    assert!(
+        text.contains("env_split.comp") && text.contains("35 light sample(s)"),
+        "{text}"
+    );
+    // Other strategies are left alone.
+    let mis = EnvSettings::new(Strategy::Mis, 40);
+    assert_eq!(
+        burnish::plan::resolve_split(mis, &sun).unwrap(),
+        (mis, None)
+    );
+}

@@ -89,7 +89,8 @@ pub fn describe(map: &EnvMap, split: Option<&EnvSplit>) -> String {
             THRESHOLD_FACTOR
         ),
         None => {
-            let (frac, count) = analyze(map).map_or((0.0, 0), |a| (a.power, a.lights.len()));
+            // + 0.0: an empty f64 sum is −0.0.
+            let (frac, count) = analyze(map).map_or((0.0, 0), |a| (a.power + 0.0, a.lights.len()));
             format!(
                 "the map has no bright region: the ≤ {MAX_LIGHTS} small clusters of texels above {THRESHOLD_FACTOR} × the mean luminance ({count} found) carry {:.1}% of its power, below the {:.0}% that makes the split pay",
                 100.0 * frac,
