@@ -345,13 +345,20 @@ pub fn glsl_layout() -> String {
          #define BURNISH_INCLUDE_LAYOUT_GLSL\n\n",
     );
     s.push_str(&format!("const uint BACKGROUND_ID = {}u;\n", BACKGROUND_ID));
-    for k in crate::brdf::BrdfKind::ALL {
+    for k in crate::brdf::BrdfKind::ALL
+        .into_iter()
+        .chain([crate::brdf::BrdfKind::Factorized])
+    {
         s.push_str(&format!(
             "const uint BRDF_{} = {}u;\n",
             k.name().to_uppercase(),
             k as u32
         ));
     }
+    s.push_str(&format!(
+        "const uint FACTOR_HEADER_WORDS = {}u;\n",
+        crate::brdf::factorized::HEADER_WORDS
+    ));
     s.push_str(&format!("const uint TILE_SIZE = {TILE_SIZE}u;\n"));
     s.push_str(&format!("const uint TILE_BINS = {TILE_BINS}u;\n"));
     s.push_str(&format!(

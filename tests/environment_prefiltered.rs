@@ -341,6 +341,8 @@ fn mapping_bound(m: &Material) -> f64 {
         BrdfKind::WardGmd => 0.12,
         // 41%: its Schlick-weighted lobe and coupled diffuse term are not GGX's.
         BrdfKind::AshikhminShirley => 0.52,
+        // The prefiltered strategy refuses factorized materials (src/render.rs).
+        BrdfKind::Factorized => unreachable!("not in BrdfKind::ALL"),
     }
 }
 

@@ -19,6 +19,14 @@
 #include "../brdf/ashikhmin_shirley.glsl"
 #include "../brdf/ggx_aniso.glsl"
 
+// The factored BRDF's table (src/brdf/factorized.rs), one per frame: a pass that shades
+// it defines FACTOR_BINDING (its slot) before including this file; without it the kind
+// is not compiled in and shades as 0 (its samples fail).
+#ifdef FACTOR_BINDING
+layout(set = 0, binding = FACTOR_BINDING, std430) readonly buffer FactorTable { float factor_words[]; };
+#include "../brdf/factorized.glsl"
+#endif
+
 // Specialization constant (naga override) selecting the BRDF at pipeline creation:
 // BRDF_ALL (the default) dispatches on m.kind, the uber shader; a BRDF_* index
 // builds a pass for that one model, and the switch folds away.
@@ -49,6 +57,10 @@ vec3 brdf_eval(GpuMaterial m, vec3 wi, vec3 wo) {
         return ashikhmin_shirley_eval(m, wi, wo);
     case BRDF_GGX_ANISO:
         return ggx_aniso_eval(m, wi, wo);
+#ifdef FACTOR_BINDING
+    case BRDF_FACTORIZED:
+        return factorized_eval(m, wi, wo);
+#endif
     default:
         return vec3(0.0);
     }
@@ -79,6 +91,10 @@ BrdfSample brdf_sample(GpuMaterial m, vec3 wo, vec2 u) {
         return ashikhmin_shirley_sample(m, wo, u);
     case BRDF_GGX_ANISO:
         return ggx_aniso_sample(m, wo, u);
+#ifdef FACTOR_BINDING
+    case BRDF_FACTORIZED:
+        return factorized_sample(m, wo, u);
+#endif
     default:
         return sample_failed();
     }
@@ -107,6 +123,10 @@ float brdf_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
         return ashikhmin_shirley_pdf(m, wo, wi);
     case BRDF_GGX_ANISO:
         return ggx_aniso_pdf(m, wo, wi);
+#ifdef FACTOR_BINDING
+    case BRDF_FACTORIZED:
+        return factorized_pdf(m, wo, wi);
+#endif
     default:
         return 0.0;
     }

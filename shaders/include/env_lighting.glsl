@@ -8,6 +8,8 @@
 // they really differ. All estimators return the full reflected radiance (diffuse
 // and specular): the BRDF samplers sample the whole mixture.
 
+// The factored BRDF's table (shaders/include/brdf.glsl), after the env slots 7-9.
+#define FACTOR_BINDING 10
 #include "shading.glsl"
 #include "env.glsl"
 #include "sequence.glsl"

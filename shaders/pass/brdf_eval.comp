@@ -4,6 +4,8 @@
 // queries in the local frame: what `burnish brdf eval --device gpu` runs, and how the
 // GLSL BRDFs are checked against their f64 references. Output: vec4(f.rgb, pdf).
 
+// The factored BRDF's table (shaders/include/brdf.glsl).
+#define FACTOR_BINDING 3
 #include "../include/brdf.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;

@@ -5,6 +5,8 @@
 // are checked against their f64 references. Output per query: two vec4,
 // (wi, pdf) and (weight, ok); a failed sample has pdf = 0, weight = 0, ok = 0.
 
+// The factored BRDF's table (shaders/include/brdf.glsl).
+#define FACTOR_BINDING 3
 #include "../include/brdf.glsl"
 #include "../include/sequence.glsl"
 

@@ -4,6 +4,8 @@
 // with E = I / r^2 for a point light of intensity I (W/sr) at distance r, and the
 // light's irradiance for a directional light.
 
+// The factored BRDF's table (shaders/include/brdf.glsl).
+#define FACTOR_BINDING 8
 #include "../include/shading.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;

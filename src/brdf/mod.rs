@@ -46,6 +46,7 @@ use crate::{Error, Result};
 pub mod ashikhmin_shirley;
 pub mod banks;
 pub mod blinn_phong;
+pub mod factorized;
 pub mod frame;
 pub mod ggx_aniso;
 pub mod lambert;
@@ -101,6 +102,10 @@ pub enum BrdfKind {
     AshikhminShirley = 6,
     /// Anisotropic GGX, KHR_materials_anisotropy form.
     GgxAniso = 7,
+    /// A factored BRDF α p(ωi) q(ωh) p(ωo) from two maps ([`factorized`]): the table
+    /// installed in the process, one per frame. Not in [`BrdfKind::ALL`] (that lists
+    /// the analytic models, each with its own tile bin and f64 reference).
+    Factorized = 8,
 }
 
 crate::named!(BrdfKind, "BRDF");
@@ -181,7 +186,8 @@ impl ParamName {
 }
 
 impl BrdfKind {
-    /// Every model, in `kind`-index order (also the default scene's layout order).
+    /// Every analytic model, in `kind`-index order (also the default scene's layout
+    /// order); [`BrdfKind::Factorized`] is not one.
     pub const ALL: [BrdfKind; 8] = [
         BrdfKind::Lambert,
         BrdfKind::Phong,
@@ -213,6 +219,7 @@ impl BrdfKind {
             BrdfKind::Ward | BrdfKind::WardGmd => &[Kd, Ks, AlphaX, AlphaY],
             BrdfKind::AshikhminShirley => &[Rd, Rs, Nu, Nv],
             BrdfKind::GgxAniso => &[Kd, F0, AlphaX, AlphaY],
+            BrdfKind::Factorized => &[],
         }
     }
 }
@@ -311,12 +318,12 @@ impl Material {
     /// Whether the material's value is unchanged by a rotation about the normal, so
     /// that shading it needs no tangent: Lambert, Phong and Blinn–Phong always; Ward,
     /// Ward–GMD and GGX with αx = αy; Ashikhmin–Shirley with nu = nv; Banks never
-    /// (its lobe is around the tangent).
+    /// (its lobe is around the tangent), nor a factored BRDF (its maps cover every azimuth).
     pub fn is_isotropic(&self) -> bool {
         let p = &self.params;
         match self.kind {
             BrdfKind::Lambert | BrdfKind::Phong | BrdfKind::BlinnPhong => true,
-            BrdfKind::Banks => false,
+            BrdfKind::Banks | BrdfKind::Factorized => false,
             BrdfKind::Ward | BrdfKind::WardGmd | BrdfKind::GgxAniso => p.alpha_x == p.alpha_y,
             BrdfKind::AshikhminShirley => p.nu == p.nv,
         }
@@ -375,6 +382,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::eval(p, wi, wo),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::eval(p, wi, wo),
             BrdfKind::GgxAniso => ggx_aniso::eval(p, wi, wo),
+            BrdfKind::Factorized => factorized::eval(wi, wo),
         }
     }
 
@@ -395,6 +403,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::sample(p, wo, u),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::sample(p, wo, u),
             BrdfKind::GgxAniso => ggx_aniso::sample(p, wo, u),
+            BrdfKind::Factorized => factorized::sample(wo, u),
         }?;
         // The per-model samplers end in warp::finish; this re-check keeps the contract
         // in one place.
@@ -417,6 +426,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::pdf(p, wo, wi),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::pdf(p, wo, wi),
             BrdfKind::GgxAniso => ggx_aniso::pdf(p, wo, wi),
+            BrdfKind::Factorized => factorized::pdf(wo, wi),
         }
     }
 

@@ -226,6 +226,12 @@ impl Factorization {
         param::lookup(&self.ln_q, self.size, h).exp()
     }
 
+    /// The table the GPU's `factorized` material kind reads (maps rounded to f32,
+    /// sampling tables built).
+    pub fn table(&self) -> Result<crate::brdf::factorized::FactorTable> {
+        crate::brdf::factorized::FactorTable::new(self.size, self.ln_alpha, &self.ln_p, &self.ln_q)
+    }
+
     /// f̃(ωi, ωo) = α p(ωi) q(ωh) p(ωo), 0 when either is at or below the horizon.
     pub fn eval(&self, wi: DVec3, wo: DVec3) -> f64 {
         if !(wi.z > 0.0 && wo.z > 0.0) {

@@ -12,11 +12,8 @@ use crate::{Error, Result};
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/brdf_eval.comp";
 
-const BINDINGS: [BindingKind; 3] = [
-    BindingKind::StorageBuffer,
-    BindingKind::StorageBuffer,
-    BindingKind::StorageBuffer,
-];
+/// Queries, materials, results, the factored BRDF's table.
+const BINDINGS: [BindingKind; 4] = [BindingKind::StorageBuffer; 4];
 
 /// The BRDF-evaluation pipeline.
 pub struct BrdfEvalPass {

@@ -12,9 +12,10 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/direct.comp";
 
-/// The shading slots 0–6, then the lights.
-pub(crate) const BINDINGS: [BindingKind; 8] = super::shading_layout(&[
+/// The shading slots 0–6, then the lights and the factored BRDF's table.
+pub(crate) const BINDINGS: [BindingKind; 9] = super::shading_layout(&[
     BindingKind::StorageBuffer, // 7: lights
+    BindingKind::StorageBuffer, // 8: factor table (src/brdf/factorized.rs)
 ]);
 
 /// Push-constant size of the pass.
@@ -36,7 +37,17 @@ pub(crate) fn record_with(
     coverage: Coverage<'_>,
 ) -> Result<()> {
     let [p, n, t, m, o, mats, bins] = super::shading_slots(gbuffer, tables, tiles, output);
-    let bindings = [p, n, t, m, o, mats, bins, Binding::Buffer(&tables.lights)];
+    let bindings = [
+        p,
+        n,
+        t,
+        m,
+        o,
+        mats,
+        bins,
+        Binding::Buffer(&tables.lights),
+        Binding::Buffer(&tables.factor),
+    ];
     super::dispatch_shading(
         pipeline,
         ctx,

@@ -136,11 +136,6 @@ impl Strategy {
             _ => None,
         }
     }
-
-    /// Whether the pass reads the environment's sampling table (binding 9).
-    fn uses_env_sampling(self) -> bool {
-        matches!(self, Strategy::Mis | Strategy::Reference)
-    }
 }
 
 /// `constant_id` of `FIS_VARIANT` in `shaders/include/env_lighting.glsl` (see
@@ -211,11 +206,13 @@ impl EnvSettings {
     }
 }
 
-/// The shading slots 0–6, then the map and its sampling table.
-const BINDINGS: [BindingKind; 10] = super::shading_layout(&[
+/// The shading slots 0–6, then the map, its sampling table and the factored BRDF's
+/// table.
+const BINDINGS: [BindingKind; 11] = super::shading_layout(&[
     BindingKind::SampledImage,  // 7: environment map, all levels
     BindingKind::Sampler,       // 8: its sampler
     BindingKind::StorageBuffer, // 9: its importance-sampling table (mis, reference)
+    BindingKind::StorageBuffer, // 10: factor table (src/brdf/factorized.rs)
 ]);
 
 /// One strategy's pass: its uber pipeline, and the variants specialized to one BRDF
@@ -281,10 +278,9 @@ impl EnvironmentPass {
                 &super::prefiltered::BINDINGS[..],
                 super::prefiltered::PUSH_SIZE,
             ),
-            s if s.uses_env_sampling() => {
-                (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32)
-            }
-            _ => (&BINDINGS[..9], std::mem::size_of::<GpuEnvParams>() as u32),
+            // Slot 9 is bound for every strategy (slot 10 follows it); only mis and
+            // the reference read it.
+            _ => (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32),
         }
     }
 
@@ -447,6 +443,7 @@ impl EnvironmentPass {
             Binding::SampledImage(&env.map.image),
             Binding::Sampler(&env.map.sampler),
             Binding::Buffer(&env.sampling),
+            Binding::Buffer(&tables.factor),
         ]);
         let n = self.layout().0.len();
         super::dispatch_shading(

@@ -77,12 +77,33 @@ pub(crate) fn load_pipeline_from(
     )
 }
 
-/// The per-frame tables the shading passes read: materials and lights.
+/// The per-frame tables the shading passes read: materials, lights and the factored
+/// BRDF's table.
 pub struct SceneTables {
     /// Material table (`GpuMaterial[]`), indexed by G-buffer material id.
     pub materials: Buffer,
     /// Light list (`GpuLight[]`).
     pub lights: Buffer,
+    /// The installed factored BRDF's words ([`crate::brdf::factorized`]) when a
+    /// material is [`BrdfKind::Factorized`](crate::brdf::BrdfKind), else a placeholder.
+    pub factor: Buffer,
+}
+
+/// The words of the factor-table buffer for `materials`: the installed table when one
+/// of them is factorized (an error when none is installed), else a zeroed placeholder
+/// (Vulkan cannot bind an empty buffer; no shader reads it).
+pub(crate) fn factor_words(materials: &[Material]) -> Result<Vec<f32>> {
+    use crate::brdf::{factorized, BrdfKind};
+    if !materials.iter().any(|m| m.kind == BrdfKind::Factorized) {
+        return Ok(vec![0.0; factorized::HEADER_WORDS]);
+    }
+    factorized::current().map(|t| t.words()).ok_or_else(|| {
+        crate::Error::InvalidArgument(
+            "a material is 'factorized' but no factored BRDF is installed \
+                 (brdf::factorized::install)"
+                .into(),
+        )
+    })
 }
 
 impl SceneTables {
@@ -99,6 +120,7 @@ impl SceneTables {
             l.push(GpuLight::default());
         }
         let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
+        let words = factor_words(materials)?;
         let materials = Buffer::from_slice(ctx, &m, usage, "scene.materials")?;
         let lights = match Buffer::from_slice(ctx, &l, usage, "scene.lights") {
             Ok(b) => b,
@@ -107,11 +129,24 @@ impl SceneTables {
                 return Err(e);
             }
         };
-        Ok(SceneTables { materials, lights })
+        let factor = match Buffer::from_slice(ctx, &words, usage, "scene.factor") {
+            Ok(b) => b,
+            Err(e) => {
+                lights.destroy(ctx);
+                materials.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(SceneTables {
+            materials,
+            lights,
+            factor,
+        })
     }
 
-    /// Frees both buffers, in reverse creation order.
+    /// Frees the buffers, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        self.factor.destroy(ctx);
         self.lights.destroy(ctx);
         self.materials.destroy(ctx);
     }
@@ -122,7 +157,7 @@ impl SceneTables {
 const TABLE_BATCH: usize = 1 << 20;
 
 /// Runs a 1-D "table" pass (`brdf_eval`, `brdf_sample`): bindings are (queries,
-/// materials, results), the push constants start with the query count, workgroups
+/// materials, results, factor table), the push constants start with the query count, workgroups
 /// are 64 wide. Uploads `materials` once, then `queries` in batches; `push` builds
 /// the push constants for a batch of `count` queries. Returns `vec4s_per_query`
 /// result vectors per query, in order.
@@ -140,16 +175,33 @@ pub(crate) fn run_table_pass<Q: bytemuck::Pod>(
         m.push(GpuMaterial::default());
     }
     let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
+    let words = factor_words(materials)?;
     let mbuf = Buffer::from_slice(ctx, &m, usage, &format!("{name}.materials"))?;
+    let fbuf = match Buffer::from_slice(ctx, &words, usage, &format!("{name}.factor")) {
+        Ok(b) => b,
+        Err(e) => {
+            mbuf.destroy(ctx);
+            return Err(e);
+        }
+    };
     let mut results = Vec::with_capacity(queries.len() * vec4s_per_query);
     let mut status = Ok(());
     for batch in queries.chunks(TABLE_BATCH) {
-        status = table_batch(ctx, pipeline, name, batch, &mbuf, vec4s_per_query, &push)
-            .map(|r| results.extend(r));
+        status = table_batch(
+            ctx,
+            pipeline,
+            name,
+            batch,
+            [&mbuf, &fbuf],
+            vec4s_per_query,
+            &push,
+        )
+        .map(|r| results.extend(r));
         if status.is_err() {
             break;
         }
     }
+    fbuf.destroy(ctx);
     mbuf.destroy(ctx);
     status.map(|_| results)
 }
@@ -159,7 +211,7 @@ fn table_batch<Q: bytemuck::Pod>(
     pipeline: &ComputePipeline,
     name: &str,
     queries: &[Q],
-    materials: &Buffer,
+    [materials, factor]: [&Buffer; 2],
     vec4s_per_query: usize,
     push: &impl Fn(u32) -> Vec<u8>,
 ) -> Result<Vec<[f32; 4]>> {
@@ -186,6 +238,7 @@ fn table_batch<Q: bytemuck::Pod>(
                 Binding::Buffer(&qbuf),
                 Binding::Buffer(materials),
                 Binding::Buffer(&out),
+                Binding::Buffer(factor),
             ];
             pipeline.dispatch(
                 ctx,

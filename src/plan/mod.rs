@@ -153,7 +153,13 @@ impl FramePlan {
     /// The plan of a frame, with the shading passes built as `mode` says.
     pub fn with_mode(scene: &Scene, env: Option<&EnvSettings>, mode: PlanMode) -> FramePlan {
         let brdfs = brdfs_used(scene);
-        let planned = mode == PlanMode::Planned && !brdfs.is_empty();
+        // A factored BRDF has no tile bin (src/brdf/factorized.rs): such a scene runs
+        // the uber variants.
+        let factored = scene
+            .materials
+            .iter()
+            .any(|m| m.kind == BrdfKind::Factorized);
+        let planned = mode == PlanMode::Planned && !brdfs.is_empty() && !factored;
         // Binning pays only when tiles differ in kind: with one kind, a specialized
         // variant over the whole image costs what the classification alone would
         // (one material-id load for a background pixel).

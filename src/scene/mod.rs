@@ -454,6 +454,8 @@ pub fn showcase_material(kind: BrdfKind) -> Material {
             p.alpha_x = 0.05;
             p.alpha_y = 0.3;
         }
+        // Its maps are its parameters (src/brdf/factorized.rs).
+        BrdfKind::Factorized => {}
     }
     m
 }

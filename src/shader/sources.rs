@@ -32,6 +32,7 @@ shader_table!(
     "brdf/ward_gmd.glsl",
     "brdf/ashikhmin_shirley.glsl",
     "brdf/ggx_aniso.glsl",
+    "brdf/factorized.glsl",
     "pass/brdf_eval.comp",
     "pass/brdf_sample.comp",
     "pass/direct.comp",

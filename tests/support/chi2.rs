@@ -95,6 +95,8 @@ pub fn materials() -> Vec<(String, Material)> {
                     out.push((format!("nu={nu},nv={nv}"), m));
                 }
             }
+            // Not in BrdfKind::ALL; its sampler has its own cases (tests/factorized.rs).
+            BrdfKind::Factorized => {}
         }
     }
     for (_, m) in &mut out {

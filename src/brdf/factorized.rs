@@ -1,0 +1,340 @@
+//! The `factorized` material kind: a BRDF stored as two maps and a scale (McCool, Ang &
+//! Ahmad 2001, "Homomorphic factorization of BRDFs for high-performance rendering",
+//! SIGGRAPH 2001), evaluated exactly as `shaders/brdf/factorized.glsl` does, in f64:
+//!
+//! f(ωi, ωo) = α · p(ωi) · q(ωh) · p(ωo) = exp(ln α + (ln p(ωi) + ln p(ωo)) + ln q(ωh)),
+//!
+//! ωh = (ωi + ωo)/|ωi + ωo|, ln p and ln q interpolated bilinearly on the vertex-centred
+//! N × N hemi-octahedral grids of [`crate::factor::param`] (the form and the fit:
+//! [`crate::factor`]). The maps are held as the f32 values the GPU reads, so this is the
+//! GPU's function up to f32 arithmetic. Three map lookups per evaluation.
+//!
+//! # Sampling
+//! A tabulated-CDF sampler over q(ωh) (in the spirit of Lawrence, Rusinkiewicz &
+//! Ramamoorthi 2004, "Efficient BRDF importance sampling using a factored
+//! representation", SIGGRAPH 2004, §4, which samples the half-vector factor from a
+//! tabulated CDF): the (N−1)² cells of the square c ∈ [−1, 1]² get weights
+//! w = q̄ · s³, q̄ the mean of q at the cell's four vertices and s = |x| + |y| + z at the
+//! cell centre's direction (so w ∝ the cell's share of ∫ q dω, see below). A cell is
+//! chosen by a marginal CDF over rows and a conditional CDF within the row, c is uniform
+//! within the cell, ωh = [`from_square`](crate::factor::param::from_square)(c), and
+//! ωi = 2 (ωo·ωh) ωh − ωo.
+//!
+//! Densities: the map c → ω of the hemi-octahedral square has dω = ½ s³ dc (the
+//! unnormalized point v = ω/s lies on the plane patch |x| + |y| + z = 1, whose
+//! projection onto the sphere gives dω = d(area of o)/|v|³, and dc = 2 d(area of o)),
+//! so pdf(ωh) = 2 p_c(c)/s³ with p_c the piecewise-constant density of c, and
+//! pdf(ωi) = pdf(ωh) / (4 ωo·ωh) (the reflection's Jacobian; Walter et al. 2007, eq. 14).
+//! Half-vectors with ωo·ωh ≤ 0 or a reflected ωi at or below the horizon are failed
+//! samples, so the pdf integrates to less than 1 over ωi (the sampling conventions of
+//! [`crate::brdf`]).
+//!
+//! # One factored BRDF per frame
+//! A [`Material`](super::Material) of kind [`BrdfKind::Factorized`](super::BrdfKind)
+//! has no parameters: it uses the table [`install`]ed in this process (the last one
+//! installed). Every factorized material of a scene is the same factored BRDF; the
+//! scene tables upload that table once ([`FactorTable::words`]).
+
+use std::sync::{Arc, RwLock};
+
+use glam::{DVec2, DVec3};
+
+use super::warp::finish;
+use super::Sample;
+use crate::factor::param;
+use crate::{Error, Result};
+
+/// 32-bit words of the table header: N, ln α, 2 unused.
+pub const HEADER_WORDS: usize = 4;
+
+/// A factored BRDF as the GPU holds it (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FactorTable {
+    /// Map size N ≥ 2.
+    pub size: usize,
+    /// ln α.
+    pub ln_alpha: f32,
+    /// ln p at the N² vertices (index j·N + i).
+    pub ln_p: Vec<f32>,
+    /// ln q at the N² vertices.
+    pub ln_q: Vec<f32>,
+    /// Marginal CDF over the N − 1 cell rows (last entry 1).
+    pub row_cdf: Vec<f32>,
+    /// Per row, the conditional CDF over its N − 1 cells (last entry of each row 1).
+    pub col_cdf: Vec<f32>,
+    /// Density p_c of c in each cell ((N − 1)² values, ∫ p_c dc = 1 over the square).
+    pub cell_pdf: Vec<f32>,
+}
+
+impl FactorTable {
+    /// A table from a map size and the ln values of its maps; the sampling tables are
+    /// built here. Fails for a size < 2, mismatched lengths or non-finite values.
+    pub fn new(size: usize, ln_alpha: f64, ln_p: &[f64], ln_q: &[f64]) -> Result<FactorTable> {
+        let nn = size * size;
+        if size < 2 || ln_p.len() != nn || ln_q.len() != nn {
+            return Err(Error::InvalidArgument(format!(
+                "factored BRDF: maps of {} and {} values do not form two {size}x{size} grids (N ≥ 2)",
+                ln_p.len(),
+                ln_q.len()
+            )));
+        }
+        let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+        let (ln_p, ln_q) = (f32s(ln_p), f32s(ln_q));
+        if !(ln_alpha.is_finite()
+            && (ln_alpha as f32).is_finite()
+            && ln_p.iter().chain(&ln_q).all(|v| v.is_finite()))
+        {
+            return Err(Error::InvalidArgument(
+                "factored BRDF: ln α or a map value is not finite".into(),
+            ));
+        }
+        let m = size - 1;
+        let cell_area = (2.0 / m as f64).powi(2);
+        // Cell weights ∝ ∫_cell q dω ≈ q̄ · ½ s³ · area (see the module docs).
+        let mut w = vec![0.0f64; m * m];
+        for j in 0..m {
+            for i in 0..m {
+                let b = j * size + i;
+                let qbar = [b, b + 1, b + size, b + size + 1]
+                    .iter()
+                    .map(|&k| (ln_q[k] as f64).exp())
+                    .sum::<f64>()
+                    / 4.0;
+                let c = DVec2::new(
+                    -1.0 + (2 * i + 1) as f64 / m as f64,
+                    -1.0 + (2 * j + 1) as f64 / m as f64,
+                );
+                let d = param::from_square(c);
+                let s = d.x.abs() + d.y.abs() + d.z;
+                w[j * m + i] = qbar * s * s * s;
+            }
+        }
+        let total: f64 = w.iter().sum();
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(Error::InvalidArgument(
+                "factored BRDF: q has no positive mass to sample".into(),
+            ));
+        }
+        let mut row_cdf = Vec::with_capacity(m);
+        let mut col_cdf = Vec::with_capacity(m * m);
+        let mut acc = 0.0;
+        for j in 0..m {
+            let row = &w[j * m..(j + 1) * m];
+            let row_sum: f64 = row.iter().sum();
+            acc += row_sum;
+            row_cdf.push((acc / total) as f32);
+            let mut r = 0.0;
+            for &x in row {
+                r += x;
+                col_cdf.push((r / row_sum) as f32);
+            }
+            // Exact ends, so that u < 1 always finds a cell.
+            if let Some(last) = col_cdf.last_mut() {
+                *last = 1.0;
+            }
+        }
+        if let Some(last) = row_cdf.last_mut() {
+            *last = 1.0;
+        }
+        // The density the CDFs realize (from their f32 values, as the GPU samples them).
+        let cell_pdf = (0..m * m)
+            .map(|k| {
+                let (i, j) = (k % m, k / m);
+                let pr = row_cdf[j] as f64 - if j > 0 { row_cdf[j - 1] as f64 } else { 0.0 };
+                let pc = col_cdf[k] as f64 - if i > 0 { col_cdf[k - 1] as f64 } else { 0.0 };
+                (pr * pc / cell_area) as f32
+            })
+            .collect();
+        Ok(FactorTable {
+            size,
+            ln_alpha: ln_alpha as f32,
+            ln_p,
+            ln_q,
+            row_cdf,
+            col_cdf,
+            cell_pdf,
+        })
+    }
+
+    /// The 32-bit words the GPU reads (`shaders/brdf/factorized.glsl`): the header
+    /// (N, ln α, 0, 0) as floats, then ln p, ln q (N² each), the row CDF (N − 1), the
+    /// conditional CDFs ((N − 1)²) and the cell densities ((N − 1)²).
+    pub fn words(&self) -> Vec<f32> {
+        let mut v = vec![self.size as f32, self.ln_alpha, 0.0, 0.0];
+        for part in [
+            &self.ln_p,
+            &self.ln_q,
+            &self.row_cdf,
+            &self.col_cdf,
+            &self.cell_pdf,
+        ] {
+            v.extend_from_slice(part);
+        }
+        v
+    }
+
+    fn lookup(&self, values: &[f32], w: DVec3) -> f64 {
+        let n = self.size;
+        let cell = param::cell(param::to_square(w), n);
+        cell.taps(n)
+            .iter()
+            .map(|&(k, wt)| wt * values[k] as f64)
+            .sum()
+    }
+
+    /// f(ωi, ωo) for directions above the horizon (the caller applies the horizon rule).
+    pub fn eval(&self, wi: DVec3, wo: DVec3) -> f64 {
+        let h = (wi + wo).normalize();
+        // (ln p(ωi) + ln p(ωo)) first: commutative, so f is exactly reciprocal.
+        let pp = self.lookup(&self.ln_p, wi) + self.lookup(&self.ln_p, wo);
+        (self.ln_alpha as f64 + pp + self.lookup(&self.ln_q, h)).exp()
+    }
+
+    /// The density of the sampled half-vector, pdf(ωh) = 2 p_c(c)/s³ (see the module docs).
+    pub fn half_pdf(&self, h: DVec3) -> f64 {
+        if !(h.z > 0.0) {
+            return 0.0;
+        }
+        let m = self.size - 1;
+        let c = param::to_square(h);
+        let g = (c + DVec2::ONE) * (0.5 * m as f64);
+        let i = (g.x.floor().max(0.0) as usize).min(m - 1);
+        let j = (g.y.floor().max(0.0) as usize).min(m - 1);
+        let h = h.normalize();
+        let s = h.x.abs() + h.y.abs() + h.z;
+        2.0 * self.cell_pdf[j * m + i] as f64 / (s * s * s)
+    }
+
+    /// The solid-angle density of [`FactorTable::sample`] at ωi, both above the horizon.
+    pub fn pdf(&self, wo: DVec3, wi: DVec3) -> f64 {
+        let h = (wi + wo).normalize();
+        let hw = h.dot(wo);
+        if !(hw > 0.0) {
+            return 0.0;
+        }
+        self.half_pdf(h) / (4.0 * hw)
+    }
+
+    /// The half-vector for u (see the module docs).
+    pub fn sample_half(&self, u: DVec2) -> DVec3 {
+        let m = self.size - 1;
+        let j = pick(&self.row_cdf, u.x);
+        let row = &self.col_cdf[j * m..(j + 1) * m];
+        let i = pick(row, u.y);
+        let fx = remap(row, i, u.y);
+        let fy = remap(&self.row_cdf, j, u.x);
+        let step = 2.0 / m as f64;
+        param::from_square(DVec2::new(
+            -1.0 + (i as f64 + fx) * step,
+            -1.0 + (j as f64 + fy) * step,
+        ))
+    }
+
+    /// Importance-samples ωi for ωo (above the horizon); `None` for a failed sample.
+    pub fn sample(&self, wo: DVec3, u: DVec2) -> Option<Sample> {
+        let h = self.sample_half(u);
+        let hw = h.dot(wo);
+        if !(hw > 0.0) {
+            return None;
+        }
+        let wi = 2.0 * hw * h - wo;
+        finish(wi, self.pdf(wo, wi), |wi| DVec3::splat(self.eval(wi, wo)))
+    }
+}
+
+/// The first index k with u < cdf[k] (the last one when none: u < 1 always finds one).
+fn pick(cdf: &[f32], u: f64) -> usize {
+    cdf.partition_point(|&c| (c as f64) <= u).min(cdf.len() - 1)
+}
+
+/// u's position within entry k of the CDF, in [0, 1].
+fn remap(cdf: &[f32], k: usize, u: f64) -> f64 {
+    let lo = if k > 0 { cdf[k - 1] as f64 } else { 0.0 };
+    let hi = cdf[k] as f64;
+    if hi > lo {
+        ((u - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
+}
+
+static CURRENT: RwLock<Option<Arc<FactorTable>>> = RwLock::new(None);
+
+/// Makes `table` the factored BRDF of every [`BrdfKind::Factorized`](super::BrdfKind)
+/// material in this process (see the module docs), replacing any earlier one.
+pub fn install(table: Arc<FactorTable>) {
+    // A poisoned lock only means a writer panicked; the slot itself is still valid.
+    let mut slot = CURRENT.write().unwrap_or_else(|e| e.into_inner());
+    *slot = Some(table);
+}
+
+/// The installed table, if any.
+pub fn current() -> Option<Arc<FactorTable>> {
+    CURRENT.read().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
+/// f(ωi, ωo) of the installed table, grey; 0 when none is installed.
+pub fn eval(wi: DVec3, wo: DVec3) -> DVec3 {
+    current().map_or(DVec3::ZERO, |t| DVec3::splat(t.eval(wi, wo)))
+}
+
+/// [`FactorTable::sample`] of the installed table; `None` when none is installed.
+pub fn sample(wo: DVec3, u: DVec2) -> Option<Sample> {
+    current().and_then(|t| t.sample(wo, u))
+}
+
+/// [`FactorTable::pdf`] of the installed table; 0 when none is installed.
+pub fn pdf(wo: DVec3, wi: DVec3) -> f64 {
+    current().map_or(0.0, |t| t.pdf(wo, wi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A table whose maps are exactly bilinear in c: ln p = a·c, ln q = b·c + const.
+    fn table(n: usize) -> FactorTable {
+        let m = (n - 1) as f64;
+        let grid = |f: &dyn Fn(f64, f64) -> f64| -> Vec<f64> {
+            (0..n * n)
+                .map(|k| {
+                    let (i, j) = ((k % n) as f64, (k / n) as f64);
+                    f(-1.0 + 2.0 * i / m, -1.0 + 2.0 * j / m)
+                })
+                .collect()
+        };
+        FactorTable::new(
+            n,
+            0.5,
+            &grid(&|x, y| 0.3 * x - 0.2 * y - 0.5),
+            &grid(&|x, y| -2.0 * (x * x + y * y)),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn eval_matches_the_closed_form_at_vertices() {
+        let t = table(9);
+        // ωi = ωo = the pole: c = 0 for all three lookups, a vertex of the 9-grid.
+        let z = DVec3::Z;
+        let expect = (0.5f32 as f64 + 2.0 * (-0.5f32) as f64 + 0.0).exp();
+        assert!((t.eval(z, z) - expect).abs() < 1e-12 * expect);
+    }
+
+    #[test]
+    fn sampling_tables_are_normalized() {
+        let t = table(9);
+        let m = 8;
+        let area = (2.0 / m as f64).powi(2);
+        let total: f64 = t.cell_pdf.iter().map(|&p| p as f64 * area).sum();
+        assert!((total - 1.0).abs() < 1e-5, "∫ p_c dc = {total}");
+        assert_eq!(*t.row_cdf.last().unwrap(), 1.0);
+    }
+
+    #[test]
+    fn bad_tables_are_rejected() {
+        assert!(FactorTable::new(1, 0.0, &[0.0], &[0.0]).is_err());
+        assert!(FactorTable::new(2, 0.0, &[0.0; 4], &[0.0; 3]).is_err());
+        assert!(FactorTable::new(2, 0.0, &[0.0, f64::NAN, 0.0, 0.0], &[0.0; 4]).is_err());
+    }
+}

@@ -1,0 +1,326 @@
+//! The `factorized` material kind (src/brdf/factorized.rs, shaders/brdf/factorized.glsl):
+//! GPU evaluation against the f64 factored form, its tabulated-CDF sampler by χ² (CPU
+//! and GPU) and by quadrature of its pdf, and renders with point lights and with every
+//! environment strategy that takes it.
+//!
+//! One factored BRDF per process (the installed table): every test here installs the
+//! same one, Ward (default parameters) factored at 32², so that tests running in
+//! parallel threads agree on it.
+
+#[path = "support/chi2.rs"]
+mod chi2;
+mod common;
+
+use std::sync::{Arc, OnceLock};
+
+use burnish::brdf::factorized::{self, FactorTable};
+use burnish::brdf::{BrdfKind, Material};
+use burnish::factor::{self, Options};
+use burnish::pass::brdf_eval::{BrdfEvalPass, EvalQuery};
+use burnish::pass::brdf_sample::{BrdfSamplePass, SampleQuery, UniformSource};
+use burnish::sampling::{Sequence, SequenceKind};
+use common::{Gpu, Rng};
+use glam::{DVec2, DVec3};
+
+const SIZE: usize = 32;
+
+/// The source factored: Ward, default parameters.
+fn source() -> Material {
+    Material::new(BrdfKind::Ward)
+}
+
+/// The installed table (factored once per process, through the disk cache).
+fn table() -> Arc<FactorTable> {
+    static TABLE: OnceLock<Arc<FactorTable>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let (f, _) = factor::factor_cached(&source(), &Options::new(SIZE)).unwrap();
+            let t = Arc::new(f.table().unwrap());
+            factorized::install(t.clone());
+            t
+        })
+        .clone()
+}
+
+fn factored() -> Material {
+    table();
+    Material::new(BrdfKind::Factorized)
+}
+
+fn direction(theta: f64, phi: f64) -> DVec3 {
+    DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
+}
+
+fn f32x3(v: DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn f64x3(v: [f32; 3]) -> DVec3 {
+    DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+}
+
+/// GPU f and pdf against the f64 factored evaluation on 12,000 (ωi, ωo) tuples: a third
+/// uniform in cos θ, a third at grazing angles (80°–89.9°), a third uniform in θ, half
+/// of the ωo near the mirror direction. Pass: relative error ≤ 1e-3 (1e-5 absolute
+/// below 1e-4), all finite.
+#[test]
+fn gpu_matches_the_f64_factored_form() {
+    let t = table();
+    let m = factored();
+    let mut rng = Rng::new(0xFAC7);
+    let max = 89.9f64.to_radians();
+    let random_dir = |rng: &mut Rng| {
+        let theta = match rng.next_u64() % 3 {
+            0 => rng.uniform().acos().min(max),
+            1 => rng.range(80f64.to_radians(), max),
+            _ => rng.range(0.0, max),
+        };
+        direction(theta, rng.range(0.0, std::f64::consts::TAU))
+    };
+    let mut pairs = Vec::new();
+    while pairs.len() < 12_000 {
+        let wi = random_dir(&mut rng);
+        let wo = if pairs.len() % 2 == 0 {
+            random_dir(&mut rng)
+        } else {
+            let j = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0) * 0.3;
+            (DVec3::new(-wi.x, -wi.y, wi.z) + j).normalize()
+        };
+        if wo.z > 1e-3 {
+            // What the GPU sees.
+            pairs.push((f64x3(f32x3(wi)), f64x3(f32x3(wo))));
+        }
+    }
+    let grazing = pairs
+        .iter()
+        .filter(|(wi, wo)| wi.z.max(wo.z) < 80f64.to_radians().cos() || wi.z < 0.17)
+        .count();
+    assert!(grazing > 3000, "only {grazing} grazing tuples");
+    let gpu = Gpu::new();
+    let pass = BrdfEvalPass::new(&gpu).unwrap();
+    let queries: Vec<EvalQuery> = pairs
+        .iter()
+        .map(|&(wi, wo)| EvalQuery {
+            wi: f32x3(wi),
+            wo: f32x3(wo),
+            material: 0,
+        })
+        .collect();
+    let got = pass.eval_with_pdf(&gpu, &queries, &[m]).unwrap();
+    pass.destroy(&gpu);
+    let (mut worst_f, mut worst_pdf) = (0.0f64, 0.0f64);
+    let mut failures = Vec::new();
+    for (&(wi, wo), g) in pairs.iter().zip(&got) {
+        let want_f = t.eval(wi, wo);
+        let want_pdf = t.pdf(wo, wi);
+        for (name, want, have, worst) in [
+            ("f", want_f, g[0] as f64, &mut worst_f),
+            ("pdf", want_pdf, g[3] as f64, &mut worst_pdf),
+        ] {
+            let err = (have - want).abs();
+            let ok = have.is_finite()
+                && if want >= 1e-4 {
+                    err <= 1e-3 * want
+                } else {
+                    err <= 1e-5
+                };
+            if want >= 1e-4 {
+                *worst = worst.max(err / want);
+            }
+            if !ok && failures.len() < 10 {
+                failures.push(format!("{name}({wi}, {wo}) = {have} vs {want}"));
+            }
+        }
+        // The channels are one grey value.
+        assert_eq!(g[0], g[1]);
+        assert_eq!(g[0], g[2]);
+    }
+    println!(
+        "{} tuples ({grazing} grazing): worst relative error f {worst_f:.2e}, pdf {worst_pdf:.2e}",
+        pairs.len()
+    );
+    assert!(failures.is_empty(), "{failures:?}");
+    assert!(worst_f > 0.0, "the comparison compared something");
+}
+
+/// The f64 factored form is the factorization's own f̃ (src/factor) up to the f32
+/// rounding of the maps, and exactly reciprocal.
+#[test]
+fn table_reproduces_the_factorization_and_is_reciprocal() {
+    let t = table();
+    let (f, _) = factor::factor_cached(&source(), &Options::new(SIZE)).unwrap();
+    let mut rng = Rng::new(7);
+    let mut worst = 0.0f64;
+    for _ in 0..10_000 {
+        let wi = direction(rng.range(0.0, 1.55), rng.range(0.0, 6.28));
+        let wo = direction(rng.range(0.0, 1.55), rng.range(0.0, 6.28));
+        let (a, b) = (t.eval(wi, wo), f.eval(wi, wo));
+        worst = worst.max((a - b).abs() / b);
+        assert_eq!(t.eval(wi, wo), t.eval(wo, wi), "reciprocity at {wi}, {wo}");
+    }
+    println!("f32 maps vs f64 maps: worst relative difference {worst:.2e}");
+    // ln values of magnitude ≤ ~20 rounded to f32: ≤ 3 · 20 · 6e-8 in the exponent.
+    assert!(worst < 1e-5, "{worst}");
+}
+
+const OUTGOING_DEG: [f64; 5] = [0.0, 30.0, 60.0, 75.0, 85.0];
+
+/// ∫ pdf(ωh) dωh = 1 over the hemisphere, by midpoint quadrature in (θ, φ) (independent
+/// of the sampler's square parameterization), and for each ωo the mass of pdf(ωi)
+/// equals the mass of the half-vectors that reflect above the horizon (a quadrature
+/// over ωi against one over ωh: the 1/(4 ωo·ωh) Jacobian).
+#[test]
+fn pdf_integrates_to_one_by_quadrature() {
+    let t = table();
+    let (nt, np) = (1024, 2048);
+    let quad = |g: &dyn Fn(DVec3) -> f64| -> f64 {
+        let (dt, dp) = (
+            std::f64::consts::FRAC_PI_2 / nt as f64,
+            std::f64::consts::TAU / np as f64,
+        );
+        let mut sum = 0.0;
+        for i in 0..nt {
+            let th = (i as f64 + 0.5) * dt;
+            let mut row = 0.0;
+            for j in 0..np {
+                row += g(direction(th, (j as f64 + 0.5) * dp));
+            }
+            sum += row * th.sin() * dt * dp;
+        }
+        sum
+    };
+    let total = quad(&|h| t.half_pdf(h));
+    println!("∫ pdf(ωh) dωh = {total:.6}");
+    assert!((total - 1.0).abs() < 2e-3, "{total}");
+    for deg in OUTGOING_DEG {
+        let wo = chi2::dir(deg, 40.0);
+        let over_wi = quad(&|wi| t.pdf(wo, wi));
+        let over_h = quad(&|h| {
+            let hw = h.dot(wo);
+            let wi = 2.0 * hw * h - wo;
+            if hw > 0.0 && wi.z > 0.0 {
+                t.half_pdf(h)
+            } else {
+                0.0
+            }
+        });
+        println!("θo = {deg}°: ∫ pdf dωi = {over_wi:.5}, half-vector mass {over_h:.5}");
+        assert!(over_wi <= 1.0 + 2e-3 && (over_wi - over_h).abs() < 3e-3);
+    }
+}
+
+/// χ² of 10⁶ CPU samples for each of the χ² harness's outgoing directions, same level
+/// (Šidák over these cases) and checks as every other sampler.
+#[test]
+fn chi2_factorized_cpu() {
+    let m = factored();
+    let wos: Vec<DVec3> = OUTGOING_DEG.iter().map(|&d| chi2::dir(d, 40.0)).collect();
+    let level = chi2::sidak(wos.len());
+    let outcomes = chi2::parallel_map(&wos, |&wo| {
+        let pilot = chi2::cpu_samples(&m, wo, 20_000, 0xC0FFEE);
+        let samples = chi2::cpu_samples(&m, wo, chi2::SAMPLES, 0x5EED_0001);
+        chi2::chi2(
+            &m,
+            wo,
+            &format!("factorized wo.z={:.3}", wo.z),
+            &pilot,
+            &samples,
+        )
+    });
+    let mut failures = Vec::new();
+    for o in &outcomes {
+        println!(
+            "{}: p = {:.3e}, χ² {:.1} / {} dof, ∫pdf {:.5}, failed {:.5}",
+            o.label, o.p_value, o.chi2, o.dof, o.integral, o.failed
+        );
+        failures.extend(chi2::verdict(o, false, level, chi2::SAMPLES));
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// χ² of 10⁶ GPU samples (hashed random sequence) per outgoing direction, same checks.
+#[test]
+fn chi2_factorized_gpu() {
+    let m = factored();
+    let gpu = Gpu::new();
+    let pass = BrdfSamplePass::new(&gpu).unwrap();
+    let seq = Sequence {
+        kind: SequenceKind::Random,
+        count: 1,
+        rotate: false,
+    };
+    let wos: Vec<DVec3> = OUTGOING_DEG
+        .iter()
+        .map(|&d| f64x3(f32x3(chi2::dir(d, 40.0))))
+        .collect();
+    let mut samples = Vec::new();
+    for (k, wo) in wos.iter().enumerate() {
+        let queries: Vec<SampleQuery> = (0..chi2::SAMPLES as u32)
+            .map(|i| SampleQuery {
+                wo: f32x3(*wo),
+                material: 0,
+                index: i,
+                seed: 0x2000 + k as u32,
+                u: [0.0; 2],
+            })
+            .collect();
+        let got = pass
+            .sample(&gpu, &queries, &[m], UniformSource::Sequence(seq))
+            .unwrap();
+        samples.push(
+            got.into_iter()
+                .map(|s| s.ok.then(|| f64x3(s.wi)))
+                .collect::<Vec<_>>(),
+        );
+    }
+    pass.destroy(&gpu);
+    let level = chi2::sidak(wos.len());
+    let jobs: Vec<usize> = (0..wos.len()).collect();
+    let outcomes = chi2::parallel_map(&jobs, |&k| {
+        let pilot = chi2::cpu_samples(&m, wos[k], 20_000, 0xC0FFEE);
+        let label = format!("factorized (GPU) wo.z={:.3}", wos[k].z);
+        chi2::chi2(&m, wos[k], &label, &pilot, &samples[k])
+    });
+    let mut failures = Vec::new();
+    for o in &outcomes {
+        println!(
+            "{}: p = {:.3e}, χ² {:.1} / {} dof, failed {:.5}",
+            o.label, o.p_value, o.chi2, o.dof, o.failed
+        );
+        failures.extend(chi2::verdict(o, false, level, chi2::SAMPLES));
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// Ideal-sampler sanity: the sampler's weights estimate the directional albedo that a
+/// dense quadrature of f cos θi gives (an error in the weight, not in the direction,
+/// would pass χ²).
+#[test]
+fn sample_weights_estimate_the_albedo() {
+    let t = table();
+    for deg in [0.0, 45.0, 80.0] {
+        let wo = chi2::dir(deg, 10.0);
+        let k = 512;
+        let mut est = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                let u = DVec2::new((i as f64 + 0.5) / k as f64, (j as f64 + 0.5) / k as f64);
+                if let Some(s) = t.sample(wo, u) {
+                    est += s.weight.x;
+                }
+            }
+        }
+        est /= (k * k) as f64;
+        let pilot = chi2::cpu_samples(&factored(), wo, 20_000, 0xA1BED0);
+        let grid = chi2::Grid::from_pilot(&pilot);
+        let quad: f64 = chi2::integrate_cells(&|wi| t.eval(wi, wo) * wi.z, &grid)
+            .iter()
+            .sum();
+        println!("θo = {deg}°: albedo by sampling {est:.5}, by quadrature {quad:.5}");
+        assert!((est - quad).abs() < 0.01 * quad, "{est} vs {quad}");
+    }
+}
