@@ -67,6 +67,16 @@ pub fn reference_key(
     let mut h = Fnv64::default();
     // The scene's Debug text covers every field with full float precision.
     h.write(format!("{scene:?}").as_bytes());
+    // A factored BRDF's maps are not in the scene (src/brdf/factorized.rs).
+    if scene
+        .materials
+        .iter()
+        .any(|m| m.kind == crate::brdf::BrdfKind::Factorized)
+    {
+        if let Some(t) = crate::brdf::factorized::current() {
+            h.write(bytemuck::cast_slice(&t.words()));
+        }
+    }
     h.write(&env_size.0.to_le_bytes())
         .write(&env_size.1.to_le_bytes());
     h.write(bytemuck::cast_slice(env_texels));

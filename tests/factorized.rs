@@ -9,6 +9,8 @@
 
 #[path = "support/chi2.rs"]
 mod chi2;
+#[path = "common/cli.rs"]
+mod cli_support;
 mod common;
 
 use std::sync::{Arc, OnceLock};
@@ -156,8 +158,8 @@ fn table_reproduces_the_factorization_and_is_reciprocal() {
     let mut rng = Rng::new(7);
     let mut worst = 0.0f64;
     for _ in 0..10_000 {
-        let wi = direction(rng.range(0.0, 1.55), rng.range(0.0, 6.28));
-        let wo = direction(rng.range(0.0, 1.55), rng.range(0.0, 6.28));
+        let wi = direction(rng.range(0.0, 1.55), rng.range(0.0, std::f64::consts::TAU));
+        let wo = direction(rng.range(0.0, 1.55), rng.range(0.0, std::f64::consts::TAU));
         let (a, b) = (t.eval(wi, wo), f.eval(wi, wo));
         worst = worst.max((a - b).abs() / b);
         assert_eq!(t.eval(wi, wo), t.eval(wo, wi), "reciprocity at {wi}, {wo}");
@@ -323,4 +325,268 @@ fn sample_weights_estimate_the_albedo() {
         println!("θo = {deg}°: albedo by sampling {est:.5}, by quadrature {quad:.5}");
         assert!((est - quad).abs() < 0.01 * quad, "{est} vs {quad}");
     }
+}
+
+/// Relative L2 difference √(Σ |a − b|² / Σ |b|²) over the pixels where `mask` holds.
+fn image_error(a: &[DVec3], b: &[DVec3], mask: &[bool]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((a, b), &m) in a.iter().zip(b).zip(mask) {
+        if m {
+            num += (*a - *b).length_squared();
+            den += b.length_squared();
+        }
+    }
+    (num / den).sqrt()
+}
+
+/// The sphere under its point lights, factored Ward (32²) against Ward itself: the
+/// GPU frame of the factored material equals the f64 direct-lighting reference of the
+/// factored form (1e-3 relative where bright), and differs from the GPU frame of
+/// Ward by the f64 references' own difference (the factorization's error at these
+/// light/view pairs) to within 1e-3, which is below the factorization's measured
+/// cos-weighted error.
+#[test]
+fn sphere_render_against_the_direct_brdf() {
+    use burnish::pass::direct;
+    use burnish::render::Renderer;
+    use burnish::scene::Scene;
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let render = |m: Material| {
+        let mut scene = Scene::builtin("sphere", Some(m)).unwrap();
+        (scene.width, scene.height) = (96, 96);
+        let r = renderer.render(&gpu, &scene).unwrap();
+        let f64_ref = direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
+        let px: Vec<DVec3> = r
+            .frame
+            .pixels
+            .iter()
+            .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+            .collect();
+        let mask: Vec<bool> = r
+            .gbuffer
+            .material
+            .iter()
+            .map(|&id| id != burnish::gbuffer::BACKGROUND_ID)
+            .collect();
+        (px, f64_ref, mask)
+    };
+    let (fac_gpu, fac_ref, mask) = render(factored());
+    let (dir_gpu, dir_ref, mask2) = render(source());
+    renderer.destroy(&gpu);
+    assert_eq!(mask, mask2);
+    assert!(mask.iter().filter(|&&m| m).count() > 3000);
+    let peak = fac_ref.iter().map(|v| v.max_element()).fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for ((g, r), &m) in fac_gpu.iter().zip(&fac_ref).zip(&mask) {
+        if m && r.max_element() > 1e-3 * peak {
+            for c in 0..3 {
+                worst = worst.max((g[c] - r[c]).abs() / r[c].max(1e-3 * peak));
+            }
+        }
+    }
+    let (f, _) = factor::factor_cached(&source(), &Options::new(SIZE)).unwrap();
+    let measured = factor::relative_error(&source(), &f, factor::ERROR_PAIRS);
+    let gpu_err = image_error(&fac_gpu, &dir_gpu, &mask);
+    let ref_err = image_error(&fac_ref, &dir_ref, &mask);
+    println!(
+        "factored vs f64 factored: worst {worst:.2e}; image error factored vs direct: GPU {gpu_err:.4}, f64 {ref_err:.4}; factorization's error {measured:.4}"
+    );
+    assert!(worst < 1e-3, "factored frame vs its f64 reference: {worst}");
+    assert!((gpu_err - ref_err).abs() < 1e-3, "{gpu_err} vs {ref_err}");
+    assert!(
+        gpu_err < measured,
+        "{gpu_err} ≥ the factorization's error {measured}"
+    );
+}
+
+/// Every environment strategy that takes a factorized material renders it: a white
+/// furnace (constant map, no lights) gives the factored BRDF's directional albedo
+/// within 2 % (6 % for the 4096-direction grid, as in tests/environment.rs; the
+/// sampling strategies use 1024 samples, since the q-only sampler, which ignores p,
+/// measured 2.1 % at 256), the reference shades every sphere pixel, and the
+/// prefiltered strategy refuses it with an error naming the reason.
+#[test]
+fn environment_strategies_render_the_factored_brdf() {
+    use burnish::brdf::frame::Frame;
+    use burnish::env::{EnvMap, GpuEnvironment};
+    use burnish::pass::environment::{EnvSettings, Strategy};
+    use burnish::render::{Environment, Renderer};
+    use burnish::scene::Scene;
+    use glam::DVec4;
+    let t = table();
+    let gpu = Gpu::new();
+    let white = EnvMap::constant([1.0; 3], 64, 32).unwrap();
+    let map = GpuEnvironment::upload(&gpu, &white).unwrap();
+    let mut scene = Scene::builtin("sphere", Some(factored())).unwrap();
+    (scene.width, scene.height) = (32, 32);
+    scene.lights.clear();
+    // Directional albedo by the sampler's weights on a 256² stratified grid of u (the
+    // estimator sample_weights_estimate_the_albedo checks against quadrature).
+    let albedo = |wo: DVec3| {
+        let k = 256;
+        let mut sum = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                let u = DVec2::new((i as f64 + 0.5) / k as f64, (j as f64 + 0.5) / k as f64);
+                sum += t.sample(wo, u).map_or(0.0, |s| s.weight.x);
+            }
+        }
+        sum / (k * k) as f64
+    };
+    let mut failures = Vec::new();
+    for (strategy, n, tol) in [
+        (Strategy::Mc, 1024, 0.02),
+        (Strategy::Fis, 1024, 0.02),
+        (Strategy::FisAniso, 1024, 0.02),
+        (Strategy::FisShared, 1024, 0.02),
+        (Strategy::Mis, 1024, 0.02),
+        (Strategy::Grid, 4096, 0.06),
+    ] {
+        let renderer = Renderer::with_environment(&gpu, strategy).unwrap();
+        let r = renderer
+            .render_lit(
+                &gpu,
+                &scene,
+                Some(Environment {
+                    map: &map,
+                    settings: EnvSettings::new(strategy, n),
+                }),
+            )
+            .unwrap();
+        renderer.destroy(&gpu);
+        let eye = scene.view().eye;
+        let to3 = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        let (mut worst, mut checked) = (0.0f64, 0);
+        for (i, &id) in r.gbuffer.material.iter().enumerate() {
+            if id == burnish::gbuffer::BACKGROUND_ID || i % 29 != 0 {
+                continue;
+            }
+            let tg = r.gbuffer.tangent[i];
+            let frame = Frame::new(
+                to3(r.gbuffer.normal[i]),
+                DVec4::new(tg[0] as f64, tg[1] as f64, tg[2] as f64, tg[3] as f64),
+            )
+            .unwrap();
+            let wo = frame.to_local(to3(eye));
+            if wo.z > 0.05 {
+                let want = albedo(wo);
+                let got = r.frame.pixels[i][0] as f64;
+                worst = worst.max((got - want).abs() / want);
+                checked += 1;
+            }
+        }
+        println!(
+            "{:>10}: worst relative error vs f64 albedo {worst:.2e} over {checked} pixels",
+            strategy.name()
+        );
+        assert!(checked >= 10);
+        if worst > tol {
+            failures.push(format!("{}: {worst:.3e}", strategy.name()));
+        }
+    }
+    // The reference strategy runs through render_reference.
+    let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+    let r = renderer
+        .render_reference(&gpu, &scene, &map, 8192, 4096)
+        .unwrap();
+    renderer.destroy(&gpu);
+    let lit = r
+        .frame
+        .pixels
+        .iter()
+        .filter(|p| p[3] > 0.0 && p[0] > 0.0 && p[0].is_finite())
+        .count();
+    assert!(lit > 100, "the reference shaded {lit} pixels");
+    let renderer = Renderer::with_environment(&gpu, Strategy::Prefiltered).unwrap();
+    let err = renderer.render_lit(
+        &gpu,
+        &scene,
+        Some(Environment {
+            map: &map,
+            settings: EnvSettings::new(Strategy::Prefiltered, 1),
+        }),
+    );
+    renderer.destroy(&gpu);
+    let msg = err.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(msg.contains("factorized"), "prefiltered: {msg:?}");
+    map.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// `burnish render --brdf factorized:DIR` renders what `burnish brdf factor` wrote,
+/// `factorized:NAME` factors on the fly, and bad directories and maps (missing, not
+/// square, of different sizes, with a NaN or a zero) are errors naming the file.
+#[test]
+fn cli_reads_factored_directories_and_rejects_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = d.join("good");
+    let good_s = good.to_str().unwrap();
+    let o = cli_support::burnish(&[
+        "brdf", "factor", "--brdf", "ward", "--size", "8", "--output", good_s,
+    ]);
+    assert!(o.status.success(), "{}", cli_support::stderr(&o));
+    for spec in [
+        format!("factorized:{good_s}"),
+        "factorized:ward".to_string(),
+    ] {
+        let out = d.join("img.exr");
+        let o = cli_support::burnish(&[
+            "render",
+            "--scene",
+            "sphere",
+            "--brdf",
+            &spec,
+            "--factor-size",
+            "8",
+            "--size",
+            "16x16",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{spec}: {}", cli_support::stderr(&o));
+        assert!(out.is_file());
+    }
+    // Broken copies of the good directory.
+    let write = |dir: &std::path::Path, name: &str, w: u32, h: u32, v: f32| {
+        std::fs::create_dir_all(dir).unwrap();
+        for f in ["p.exr", "q.exr", "factor.json"] {
+            std::fs::copy(good.join(f), dir.join(f)).unwrap();
+        }
+        let mut data = vec![1.0f32; (w * h * 4) as usize];
+        data[4] = v;
+        image::Rgba32FImage::from_raw(w, h, data)
+            .unwrap()
+            .save_with_format(dir.join(name), image::ImageFormat::OpenExr)
+            .unwrap();
+    };
+    let cases = [
+        ("square", "q.exr", 8, 6, 1.0, "not square"),
+        ("size", "q.exr", 9, 9, 1.0, "same size"),
+        ("nan", "p.exr", 8, 8, f32::NAN, "positive and finite"),
+        ("zero", "q.exr", 8, 8, 0.0, "positive and finite"),
+    ];
+    for (label, file, w, h, v, why) in cases {
+        let bad = d.join(label);
+        write(&bad, file, w, h, v);
+        let e = burnish::factor::read_dir(&bad).unwrap_err().to_string();
+        assert!(e.contains(file) && e.contains(why), "{label}: {e}");
+    }
+    std::fs::remove_file(d.join("zero").join("factor.json")).unwrap();
+    let e = burnish::factor::read_dir(&d.join("zero"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("factor.json"), "{e}");
+    let missing = d.join("missing");
+    let o = cli_support::burnish(&[
+        "render",
+        "--scene",
+        "sphere",
+        "--brdf",
+        &format!("factorized:{}", missing.display()),
+        "-o",
+        d.join("x.exr").to_str().unwrap(),
+    ]);
+    cli_support::assert_clean_failure(&o, "missing: not found");
 }

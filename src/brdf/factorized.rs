@@ -192,7 +192,8 @@ impl FactorTable {
 
     /// The density of the sampled half-vector, pdf(ωh) = 2 p_c(c)/s³ (see the module docs).
     pub fn half_pdf(&self, h: DVec3) -> f64 {
-        if !(h.z > 0.0) {
+        // Also catches a NaN.
+        if h.z.is_nan() || h.z <= 0.0 {
             return 0.0;
         }
         let m = self.size - 1;
@@ -209,7 +210,7 @@ impl FactorTable {
     pub fn pdf(&self, wo: DVec3, wi: DVec3) -> f64 {
         let h = (wi + wo).normalize();
         let hw = h.dot(wo);
-        if !(hw > 0.0) {
+        if hw.is_nan() || hw <= 0.0 {
             return 0.0;
         }
         self.half_pdf(h) / (4.0 * hw)
@@ -234,7 +235,7 @@ impl FactorTable {
     pub fn sample(&self, wo: DVec3, u: DVec2) -> Option<Sample> {
         let h = self.sample_half(u);
         let hw = h.dot(wo);
-        if !(hw > 0.0) {
+        if hw.is_nan() || hw <= 0.0 {
             return None;
         }
         let wi = 2.0 * hw * h - wo;

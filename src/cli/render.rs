@@ -18,9 +18,15 @@ pub struct RenderArgs {
     /// Built-in scene: default, sphere, plane or disc.
     #[arg(long, default_value = "default")]
     scene: String,
-    /// BRDF of the single-object scenes (sphere, plane, disc).
+    /// BRDF of the single-object scenes (sphere, plane, disc). `factorized:NAME`
+    /// factors NAME (an analytic BRDF with its --param, or poulin_fournier) at
+    /// --factor-size (cached on disk); `factorized:DIR` reads what `burnish brdf factor
+    /// --output DIR` wrote.
     #[arg(long)]
     brdf: Option<String>,
+    /// Map size N of `--brdf factorized:NAME`.
+    #[arg(long, default_value_t = 32)]
+    factor_size: usize,
     /// BRDF parameter, KEY=VALUE (repeatable), e.g. --param alpha_x=0.05.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
@@ -66,6 +72,7 @@ impl RenderArgs {
         RenderArgs {
             scene: "default".into(),
             brdf: None,
+            factor_size: 32,
             params: Vec::new(),
             size: None,
             output: None,
@@ -99,6 +106,9 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let material = match (&args.brdf, args.params.is_empty()) {
+        (Some(name), _) if name.starts_with("factorized") => {
+            Some(factored_material(name, &args.params, args.factor_size)?)
+        }
         (Some(name), _) => Some(Material::from_key_values(
             BrdfKind::from_name(name)?,
             &args.params,
@@ -211,6 +221,37 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         png.display()
     );
     Ok(())
+}
+
+/// The material of `--brdf factorized:NAME|DIR`, its table installed
+/// ([`crate::brdf::factorized`]).
+fn factored_material(spec: &str, params: &[String], size: usize) -> anyhow::Result<Material> {
+    use crate::brdf::factorized;
+    use crate::factor;
+    let Some(what) = spec.strip_prefix("factorized:").filter(|w| !w.is_empty()) else {
+        anyhow::bail!(
+            "--brdf {spec}: write factorized:NAME (a BRDF to factor, e.g. factorized:ward) \
+             or factorized:DIR (the output of `burnish brdf factor`)"
+        );
+    };
+    let source_name = BrdfKind::from_name(what).is_ok_and(|k| k != BrdfKind::Factorized)
+        || what == "poulin_fournier";
+    let fact = if source_name {
+        let source = factor::source_from_cli(what, params, None)?;
+        let (f, cached) = factor::factor_cached(source.as_ref(), &factor::Options::new(size))?;
+        eprintln!(
+            "factorized:{what} at {size}x{size}{}",
+            if cached { " (from the disk cache)" } else { "" }
+        );
+        f
+    } else {
+        if !params.is_empty() {
+            anyhow::bail!("--brdf factorized:DIR takes no --param (the maps are the BRDF)");
+        }
+        factor::read_dir(std::path::Path::new(what))?
+    };
+    factorized::install(std::sync::Arc::new(fact.table()?));
+    Ok(Material::new(BrdfKind::Factorized))
 }
 
 /// The reference frame, from the disk cache when the same inputs were rendered before.

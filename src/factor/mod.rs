@@ -602,6 +602,97 @@ pub fn factor_to_dir(source: &dyn Source, opt: &Options, dir: &Path) -> Result<R
     Ok(report)
 }
 
+/// Reads what [`factor_to_dir`] wrote: `DIR/p.exr`, `DIR/q.exr` (square, the same
+/// size N ≥ 2, every value positive and finite; the red channel is used) and α from
+/// `DIR/factor.json`. Each failure names the file and the problem.
+pub fn read_dir(dir: &Path) -> Result<Factorization> {
+    if !dir.is_dir() {
+        return Err(Error::InvalidArgument(format!(
+            "factored BRDF directory {}: not found (write one with `burnish brdf factor --output DIR`)",
+            dir.display()
+        )));
+    }
+    let json = dir.join("factor.json");
+    let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
+        path: json.clone(),
+        source,
+    })?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::InvalidArgument(format!("{}: {e}", json.display())))?;
+    let alpha = value
+        .get("alpha")
+        .and_then(|a| a.as_f64())
+        .ok_or_else(|| Error::InvalidArgument(format!("{}: no number 'alpha'", json.display())))?;
+    if !(alpha > 0.0 && alpha.is_finite()) {
+        return Err(Error::InvalidArgument(format!(
+            "{}: alpha = {alpha} must be positive and finite",
+            json.display()
+        )));
+    }
+    let (p, n) = read_map(&dir.join("p.exr"))?;
+    let qpath = dir.join("q.exr");
+    let (q, nq) = read_map(&qpath)?;
+    if nq != n {
+        return Err(Error::InvalidArgument(format!(
+            "{}: {nq}x{nq}, but p.exr is {n}x{n} (the maps must have the same size)",
+            qpath.display()
+        )));
+    }
+    Ok(Factorization {
+        size: n,
+        ln_alpha: alpha.ln(),
+        ln_p: p,
+        ln_q: q,
+        iterations: 0,
+        residual: 0.0,
+    })
+}
+
+/// One map written by [`write_map`]: its ln values (red channel) and size.
+fn read_map(path: &Path) -> Result<(Vec<f64>, usize)> {
+    if !path.is_file() {
+        return Err(Error::InvalidArgument(format!(
+            "{}: not found (a factored BRDF directory holds p.exr, q.exr and factor.json)",
+            path.display()
+        )));
+    }
+    let img = image::open(path)
+        .map_err(|source| Error::Image {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .into_rgba32f();
+    let (w, h) = img.dimensions();
+    if w != h {
+        return Err(Error::InvalidArgument(format!(
+            "{}: {w}x{h} is not square (a map is N x N)",
+            path.display()
+        )));
+    }
+    let (lo, hi) = SIZE_RANGE;
+    let n = w as usize;
+    if !(lo..=hi).contains(&n) {
+        return Err(Error::InvalidArgument(format!(
+            "{}: size {n} is outside {lo}..={hi}",
+            path.display()
+        )));
+    }
+    let mut out = Vec::with_capacity(n * n);
+    for (k, px) in img.pixels().enumerate() {
+        let v = px.0[0] as f64;
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "{}: pixel ({}, {}) = {v}: map values must be positive and finite",
+                path.display(),
+                k % n,
+                k / n
+            )));
+        }
+        out.push(v.ln());
+    }
+    Ok((out, n))
+}
+
 /// Writes exp(ln values) as a grey 32-bit float RGBA EXR, pixel (i, j) = vertex (i, j).
 fn write_map(path: &Path, ln_values: &[f64], n: usize) -> Result<()> {
     let data: Vec<f32> = ln_values
