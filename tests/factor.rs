@@ -80,6 +80,13 @@ fn analytic() -> Vec<Material> {
     BrdfKind::ALL.iter().map(|&k| Material::new(k)).collect()
 }
 
+/// The error falls strictly from 8² to 16² to 32² for every analytic BRDF but two, and
+/// for Poulin–Fournier. Lambert is exact at every size. Phong only falls from 8²: its
+/// lobe about the mirror direction is not a function of ωh, and the value-weighted log
+/// fit (weight (f/f̄ + 0.05)², Options::value_weight) trades tail against peak
+/// differently at each size, so its linear error rises from 16² to 32² (measured
+/// 0.455 → 0.718; not a solver problem: CG reaches its 1e-8 residual, and without the
+/// smoothness term it is worse, 0.763 — docs/factorization.md).
 #[test]
 fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
     let mut sources: Vec<Box<dyn Source>> = analytic()
@@ -92,6 +99,14 @@ fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
             .iter()
             .map(|&n| {
                 let f = factor::factor(s.as_ref(), &Options::new(n)).unwrap();
+                let o = Options::new(n);
+                assert!(
+                    f.iterations < o.max_iterations && f.residual <= o.tolerance,
+                    "{}: CG stopped early at {n}² ({} iterations, residual {:e})",
+                    s.key(),
+                    f.iterations,
+                    f.residual
+                );
                 factor::relative_error(s.as_ref(), &f, 1 << 16)
             })
             .collect();
@@ -99,12 +114,16 @@ fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
         if s.key().contains("Lambert") {
             // A constant: exact at every size.
             assert!(errs.iter().all(|&e| e < 1e-6), "{errs:?}");
-        } else {
-            // It falls from 8² to 16² and 32² everywhere; beyond 16² it approaches the
-            // form's own error (a lobe about the mirror direction, as Phong's, is not a
-            // function of ωh), so 32² is not required to beat 16².
+        } else if s.key().contains("kind: Phong") {
             assert!(
                 errs[1] < errs[0] && errs[2] < errs[0],
+                "{}: {errs:?}",
+                s.key()
+            );
+            assert!(errs[2] < 0.8, "{}: {errs:?}", s.key());
+        } else {
+            assert!(
+                errs[1] < errs[0] && errs[2] < errs[1],
                 "{}: {errs:?}",
                 s.key()
             );
