@@ -95,7 +95,8 @@ mod tests {
                 "ward",
                 "ward_gmd",
                 "ashikhmin_shirley",
-                "ggx_aniso"
+                "ggx_aniso",
+                "factorized"
             ]
         );
         assert_eq!(
