@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // The split strategy (docs/split.md, src/env/split.rs): the map's bright regions are
-// lights (binding 10, their own sampling table at binding 9), the rest a residual
+// lights (binding 11, their own sampling table at binding 9), the rest a residual
 // (binding 7, its own mip chain). Per pixel, N = n_b + n_l samples
 // (src/env/split.rs sample_counts): n_b BRDF samples read the residual by filtered
 // importance sampling (Colbert & Krivanek, GPU Gems 3 ch. 20) and the lights at
@@ -11,7 +11,7 @@
 
 #include "../include/env_mis.glsl"
 
-layout(set = 0, binding = 10) uniform texture2D light_tex;
+layout(set = 0, binding = 11) uniform texture2D light_tex;
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 

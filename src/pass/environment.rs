@@ -146,11 +146,6 @@ impl Strategy {
             _ => None,
         }
     }
-
-    /// Whether the pass reads the environment's sampling table (binding 9).
-    fn uses_env_sampling(self) -> bool {
-        matches!(self, Strategy::Mis | Strategy::Reference)
-    }
 }
 
 /// `constant_id` of `FIS_VARIANT` in `shaders/include/env_lighting.glsl` (see
@@ -221,17 +216,21 @@ impl EnvSettings {
     }
 }
 
-/// The shading slots 0–6, then the map and its sampling table.
-const BINDINGS: [BindingKind; 10] = super::shading_layout(&[
+/// The shading slots 0–6, then the map, its sampling table and the factored BRDF's
+/// table.
+const BINDINGS: [BindingKind; 11] = super::shading_layout(&[
     BindingKind::SampledImage,  // 7: environment map, all levels
     BindingKind::Sampler,       // 8: its sampler
     BindingKind::StorageBuffer, // 9: its importance-sampling table (mis, reference)
+    BindingKind::StorageBuffer, // 10: factor table (src/brdf/factorized.rs)
 ]);
 
-/// `split`: 7 the residual, 8 the sampler, 9 the lights' table, 10 the light map.
-const SPLIT_BINDINGS: [BindingKind; 11] = super::shading_layout(&[
+/// `split`: 7 the residual, 8 the sampler, 9 the lights' table, 10 the factor table
+/// (as for every strategy), 11 the light map.
+const SPLIT_BINDINGS: [BindingKind; 12] = super::shading_layout(&[
     BindingKind::SampledImage,
     BindingKind::Sampler,
+    BindingKind::StorageBuffer,
     BindingKind::StorageBuffer,
     BindingKind::SampledImage,
 ]);
@@ -303,10 +302,9 @@ impl EnvironmentPass {
                 &SPLIT_BINDINGS[..],
                 std::mem::size_of::<GpuEnvParams>() as u32,
             ),
-            s if s.uses_env_sampling() => {
-                (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32)
-            }
-            _ => (&BINDINGS[..9], std::mem::size_of::<GpuEnvParams>() as u32),
+            // Slot 9 is bound for every strategy (slot 10 follows it); only mis and
+            // the reference read it.
+            _ => (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32),
         }
     }
 
@@ -482,6 +480,7 @@ impl EnvironmentPass {
                 Binding::SampledImage(&s.residual.image),
                 Binding::Sampler(&env.map.sampler),
                 Binding::Buffer(&s.light_sampling),
+                Binding::Buffer(&tables.factor),
                 Binding::SampledImage(&s.lights.image),
             ]),
             None => {
@@ -489,6 +488,7 @@ impl EnvironmentPass {
                     Binding::SampledImage(&env.map.image),
                     Binding::Sampler(&env.map.sampler),
                     Binding::Buffer(&env.sampling),
+                    Binding::Buffer(&tables.factor),
                 ]);
                 if self.strategy == Strategy::Split {
                     // Bound but not read (no lights).
