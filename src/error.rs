@@ -82,6 +82,17 @@ pub enum Error {
     /// An external tool (glslangValidator, spirv-val) failed or is missing.
     #[error("{0}")]
     Tool(String),
+    /// A glTF file is malformed, or uses something burnish cannot render.
+    #[error("{path}: {json_path}: {message}")]
+    Gltf {
+        /// The .gltf or .glb file.
+        path: PathBuf,
+        /// Where in its JSON, e.g. `meshes[0].primitives[1].indices` (`(file)` for the
+        /// file as a whole).
+        json_path: String,
+        /// What is wrong there.
+        message: String,
+    },
     /// A benchmark suite file is malformed or names something that does not exist.
     #[error("{path}:{line}: {message}")]
     Suite {

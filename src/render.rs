@@ -6,6 +6,7 @@
 use crate::embed::{self, FrameInputs, Pipelines};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
+use crate::gbuffer::raster::{Mesh, RasterGBufferPass, RasterGeometry, RasterTargets};
 use crate::gbuffer::{CpuGBuffer, GBuffer};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
@@ -256,6 +257,24 @@ impl Renderer {
         result.map(|r| r.frame)
     }
 
+    /// Shades a G-buffer already on the device (e.g. drawn by
+    /// [`crate::gbuffer::raster::RasterGBufferPass`]) with the scene's materials, lights
+    /// and camera, lit also by `env` if given; the scene's primitives are ignored.
+    /// [`Rendered::gbuffer`] is left empty (0×0).
+    pub fn shade_gbuffer(
+        &self,
+        ctx: &Context,
+        scene: &Scene,
+        gbuffer: &GBuffer,
+        env: Option<Environment>,
+    ) -> Result<Rendered> {
+        scene.validate()?;
+        if let Some(e) = &env {
+            self.check_environment(e)?;
+        }
+        self.render_into(ctx, scene, gbuffer, false, env)
+    }
+
     fn render_into(
         &self,
         ctx: &Context,
@@ -280,7 +299,11 @@ impl Renderer {
                 return Err(e);
             }
         };
-        let geometry = match AnalyticGeometry::new(ctx, scene) {
+        // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
+        let geometry = match generate
+            .then(|| AnalyticGeometry::new(ctx, scene))
+            .transpose()
+        {
             Ok(g) => g,
             Err(e) => {
                 tables.destroy(ctx);
@@ -297,7 +320,9 @@ impl Renderer {
         ) {
             Ok(i) => i,
             Err(e) => {
-                geometry.destroy(ctx);
+                if let Some(g) = geometry {
+                    g.destroy(ctx);
+                }
                 tables.destroy(ctx);
                 tiles.destroy(ctx);
                 return Err(e);
@@ -313,7 +338,7 @@ impl Renderer {
                     view: &view,
                     output: &output,
                     env,
-                    geometry: generate.then_some(&geometry),
+                    geometry: geometry.as_ref(),
                 };
                 embed::record_plan(
                     ctx,
@@ -357,7 +382,9 @@ impl Renderer {
             })
         })();
         output.destroy(ctx);
-        geometry.destroy(ctx);
+        if let Some(g) = geometry {
+            g.destroy(ctx);
+        }
         tables.destroy(ctx);
         tiles.destroy(ctx);
         result
@@ -651,4 +678,66 @@ fn check_device_limits(ctx: &Context, width: u32, height: u32, plan: &FramePlan)
         ));
     }
     Ok(())
+}
+
+/// A frame of triangle meshes ([`Renderer::render_mesh`]).
+pub struct MeshFrame {
+    /// The shaded frame and the raster pass's G-buffer, read back.
+    pub rendered: Rendered,
+    /// GPU time of the raster G-buffer pass (draws and the copies into the G-buffer), ns.
+    pub raster_ns: f64,
+}
+
+impl Renderer {
+    /// Renders `mesh` (world-space triangles, e.g. a glTF scene's) with `scene`'s camera,
+    /// materials and lights: the raster G-buffer pass, then the same shading passes as
+    /// every other frame, lit also by `env` if given.
+    pub fn render_mesh(
+        &self,
+        ctx: &Context,
+        raster: &RasterGBufferPass,
+        scene: &Scene,
+        mesh: &Mesh,
+        env: Option<Environment>,
+    ) -> Result<MeshFrame> {
+        scene.validate()?;
+        let (w, h) = (scene.width, scene.height);
+        let gbuffer = GBuffer::new(ctx, w, h)?;
+        let result = (|| {
+            let geometry = RasterGeometry::new(ctx, mesh)?;
+            let drawn = RasterTargets::new(ctx, raster, w, h).and_then(|targets| {
+                let timed = GpuTimer::new(ctx, 2, "raster.timer").and_then(|timer| {
+                    let r = ctx
+                        .one_shot("raster", |cmd| {
+                            timer.reset(ctx, cmd);
+                            timer.write(ctx, cmd, 0)?;
+                            raster.record(
+                                ctx,
+                                cmd,
+                                &geometry,
+                                &scene.camera,
+                                &targets,
+                                &gbuffer,
+                            )?;
+                            timer.write(ctx, cmd, 1)
+                        })
+                        .and_then(|_| timer.elapsed_ns(ctx, 0, 1));
+                    timer.destroy(ctx);
+                    r
+                });
+                targets.destroy(ctx);
+                timed
+            });
+            geometry.destroy(ctx);
+            let raster_ns = drawn?;
+            let mut rendered = self.shade_gbuffer(ctx, scene, &gbuffer, env)?;
+            rendered.gbuffer = gbuffer.download(ctx)?;
+            Ok(MeshFrame {
+                rendered,
+                raster_ns,
+            })
+        })();
+        gbuffer.destroy(ctx);
+        result
+    }
 }

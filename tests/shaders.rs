@@ -44,7 +44,7 @@ fn every_entry_file_is_a_pass_with_committed_spirv() {
     let entries: Vec<&str> = shader::sources::SHADERS
         .iter()
         .map(|(p, _)| *p)
-        .filter(|p| p.ends_with(".comp"))
+        .filter(|p| p.ends_with(".comp") || p.ends_with(".vert") || p.ends_with(".frag"))
         .collect();
     let missing: Vec<&&str> = entries
         .iter()

@@ -15,6 +15,13 @@ use crate::vk::Context;
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
+    /// A glTF 2.0 scene (.gltf or .glb) to render instead of a built-in scene, lit by
+    /// its own KHR_lights_punctual lights (and --env); see docs/gltf.md.
+    #[arg(value_name = "FILE.gltf|FILE.glb")]
+    file: Option<PathBuf>,
+    /// The glTF file's camera to render through (its index in `cameras`).
+    #[arg(long, value_name = "N")]
+    camera: Option<usize>,
     /// Built-in scene: default, sphere, plane or disc.
     #[arg(long, default_value = "default")]
     scene: String,
@@ -64,6 +71,8 @@ impl RenderArgs {
     /// What `burnish` with no arguments renders.
     pub fn default_scene() -> RenderArgs {
         RenderArgs {
+            file: None,
+            camera: None,
             scene: "default".into(),
             brdf: None,
             params: Vec::new(),
@@ -98,6 +107,12 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    if let Some(file) = &args.file {
+        return run_gltf(args, file);
+    }
+    if args.camera.is_some() {
+        anyhow::bail!("--camera N picks a glTF file's camera; give the file too");
+    }
     let material = match (&args.brdf, args.params.is_empty()) {
         (Some(name), _) => Some(Material::from_key_values(
             BrdfKind::from_name(name)?,
@@ -207,6 +222,141 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         frame.height,
         ctx.device_name(),
         frame.shading_ns * 1e-6,
+        exr.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// The environment settings of `args`, checked.
+fn env_settings(args: &RenderArgs) -> anyhow::Result<EnvSettings> {
+    let strategy = Strategy::from_name(&args.strategy)?;
+    if strategy == Strategy::Reference {
+        anyhow::bail!("--strategy reference is not available for glTF scenes yet");
+    }
+    let samples = args.samples.unwrap_or(40);
+    let settings = EnvSettings {
+        lod_bias: args.lod_bias,
+        ..EnvSettings::new(strategy, samples)
+    };
+    settings.validate()?;
+    Ok(settings)
+}
+
+/// `burnish render FILE.gltf|FILE.glb`: the raster G-buffer pass, then the shading passes.
+fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
+    use crate::gbuffer::raster::RasterGBufferPass;
+    use crate::scene::gltf::{load, LoadOptions};
+    if args.scene != "default" || args.brdf.is_some() || !args.params.is_empty() {
+        anyhow::bail!(
+            "--scene, --brdf and --param apply to the built-in scenes; a glTF file brings its own \
+             materials (see the `extras` schema in docs/gltf.md)"
+        );
+    }
+    let size = args.size.as_deref().map(parse_size).transpose()?;
+    let loaded = load(
+        file,
+        &LoadOptions {
+            camera: args.camera,
+            size,
+        },
+    )?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mut scene = loaded.scene.clone();
+    if args.no_lights {
+        scene.lights.clear();
+    }
+    scene.validate()?;
+    let settings = env_settings(args)?;
+    let env_map = match &args.env {
+        Some(path) => {
+            let (map, report) = EnvMap::load(path)?;
+            if let Some(w) = report.warning(&path.display().to_string()) {
+                eprintln!("{w}");
+            }
+            Some(map)
+        }
+        None => None,
+    };
+    if env_map.is_none() && scene.lights.is_empty() {
+        eprintln!(
+            "warning: {} has no lights{} and no --env was given: the image is black",
+            file.display(),
+            if args.no_lights { " (--no-lights)" } else { "" }
+        );
+    }
+    if !(args.exposure.is_finite() && args.exposure > 0.0) {
+        anyhow::bail!("--exposure {} must be a positive number", args.exposure);
+    }
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned());
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/{stem}.exr")));
+    let (exr, png) = output::output_paths(&out);
+    let mode = PlanMode::from_name(&args.plan)?;
+    if args.explain {
+        let env = env_map.as_ref().map(|_| &settings);
+        let mut plan = FramePlan::with_mode(&scene, env, mode);
+        plan.passes
+            .retain(|p| p.kind != crate::plan::PassKind::AnalyticGBuffer);
+        println!(
+            "raster G-buffer (pass/gbuffer_raster.vert + .frag): {} triangles in {} draws, \
+             {} materials, through {}; per-material parameters (textures not applied)",
+            loaded.mesh.indices.len() / 3,
+            loaded.mesh.draws.len(),
+            scene.materials.len(),
+            loaded.camera_note
+        );
+        print!("{plan}");
+    }
+    let ctx = Context::new(&Default::default())?;
+    let raster = RasterGBufferPass::new(&ctx)?;
+    let result = (|| -> anyhow::Result<crate::render::MeshFrame> {
+        match &env_map {
+            None => {
+                let renderer = Renderer::with_mode(&ctx, mode)?;
+                let r = renderer.render_mesh(&ctx, &raster, &scene, &loaded.mesh, None);
+                renderer.destroy(&ctx);
+                Ok(r?)
+            }
+            Some(map) => {
+                let gpu_map = if settings.strategy == Strategy::Prefiltered {
+                    GpuEnvironment::upload_with_prefiltered(&ctx, map)?
+                } else {
+                    GpuEnvironment::upload(&ctx, map)?
+                };
+                let r = Renderer::with_environment(&ctx, settings.strategy).and_then(|mut r| {
+                    r.set_mode(mode);
+                    let env = Environment {
+                        map: &gpu_map,
+                        settings,
+                    };
+                    let out = r.render_mesh(&ctx, &raster, &scene, &loaded.mesh, Some(env));
+                    r.destroy(&ctx);
+                    out
+                });
+                gpu_map.destroy(&ctx);
+                Ok(r?)
+            }
+        }
+    })();
+    raster.destroy(&ctx);
+    let frame = result?;
+    output::write_exr(&exr, &frame.rendered.frame)?;
+    output::write_png(&png, &frame.rendered.frame, args.exposure)?;
+    println!(
+        "rendered {} {}x{} on {} (raster {:.2} ms, shading {:.2} ms GPU): {} and {}",
+        file.display(),
+        scene.width,
+        scene.height,
+        ctx.device_name(),
+        frame.raster_ns * 1e-6,
+        frame.rendered.frame.shading_ns * 1e-6,
         exr.display(),
         png.display()
     );

@@ -30,6 +30,7 @@
 //! `GENERAL` for its passes and back to the layouts the caller asks for.
 
 pub mod analytic;
+pub mod raster;
 
 pub use crate::gpu::BACKGROUND_ID;
 use crate::vk::{raw, Context, Image};

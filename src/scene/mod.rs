@@ -17,6 +17,8 @@
 //! All built-in scenes are lit by [`default_lights`] unless told otherwise.
 //! Tangent handedness is +1 everywhere (bitangent = cross(n, t)).
 
+pub mod gltf;
+
 use glam::{DVec3, Vec3};
 
 use crate::brdf::{BrdfKind, Material};

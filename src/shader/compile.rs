@@ -37,7 +37,19 @@ impl Variant {
 /// The entry point every pass uses.
 pub const ENTRY: &str = "main";
 
-/// Compiles a compute pass (path relative to `shaders/`) to SPIR-V words.
+/// The pipeline stage of a shader file, by its extension: `.vert` vertex, `.frag`
+/// fragment, anything else (`.comp`) compute.
+pub fn stage_of(pass: &str) -> naga::ShaderStage {
+    if pass.ends_with(".vert") {
+        naga::ShaderStage::Vertex
+    } else if pass.ends_with(".frag") {
+        naga::ShaderStage::Fragment
+    } else {
+        naga::ShaderStage::Compute
+    }
+}
+
+/// Compiles a pass (path relative to `shaders/`; its stage from [`stage_of`]) to SPIR-V words.
 ///
 /// The output is deterministic (no debug info, fixed writer flags), so the
 /// committed `spirv/` files can be compared byte for byte.
@@ -52,7 +64,7 @@ pub fn compile(pass: &str, variant: &Variant) -> Result<Vec<u32>> {
 pub fn module(pass: &str, variant: &Variant) -> Result<(naga::Module, naga::valid::ModuleInfo)> {
     let src = preprocess::expand(pass)?;
     let module = glsl::Frontend::default()
-        .parse(&glsl::Options::from(naga::ShaderStage::Compute), &src.text)
+        .parse(&glsl::Options::from(stage_of(pass)), &src.text)
         .map_err(|errs| {
             let msgs: Vec<String> = errs
                 .errors
@@ -75,7 +87,7 @@ pub fn module(pass: &str, variant: &Variant) -> Result<(naga::Module, naga::vali
     let (module, info) = naga::back::pipeline_constants::process_overrides(
         &module,
         &info,
-        Some((naga::ShaderStage::Compute, ENTRY)),
+        Some((stage_of(pass), ENTRY)),
         &constants,
     )
     .map_err(|e| {
@@ -101,7 +113,7 @@ fn write_spirv(
         ..Default::default()
     };
     let pipeline = spv::PipelineOptions {
-        shader_stage: naga::ShaderStage::Compute,
+        shader_stage: stage_of(pass),
         entry_point: ENTRY.to_string(),
     };
     spv::write_vec(module, info, &options, Some(&pipeline))

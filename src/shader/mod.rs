@@ -13,8 +13,8 @@ pub mod tools;
 
 pub use compile::{compile, Variant};
 
-/// The compute passes, by file (relative to `shaders/`): every `.comp` entry file, the
-/// test and benchmark ones included. Each has a committed SPIR-V build of its default
+/// The passes, by file (relative to `shaders/`): every `.comp` entry file, the
+/// test and benchmark ones included, and the raster G-buffer pass's `.vert` and `.frag`. Each has a committed SPIR-V build of its default
 /// variant in `spirv/<stem>.spv`, checked by `spirv-val`.
 pub const PASSES: &[&str] = &[
     "pass/brdf_eval.comp",
@@ -34,9 +34,12 @@ pub const PASSES: &[&str] = &[
     "pass/roofline_fma.comp",
     "pass/env_sample_test.comp",
     "bench/direct_blinn_phong.comp",
+    "pass/gbuffer_raster.vert",
+    "pass/gbuffer_raster.frag",
 ];
 
-/// Path of the committed SPIR-V of a pass's default variant, relative to the repository root.
+/// Path of the committed SPIR-V of a pass's default variant, relative to the repository
+/// root: `spirv/<stem>.spv` for a compute pass, `spirv/<stem>.vert.spv` etc. otherwise.
 pub fn committed_spirv_path(pass: &str) -> String {
     let stem = pass
         .rsplit('/')

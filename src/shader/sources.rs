@@ -49,6 +49,8 @@ shader_table!(
     "pass/tile_compact.comp",
     "bench/direct_blinn_phong.comp",
     "pass/roofline_fma.comp",
+    "pass/gbuffer_raster.vert",
+    "pass/gbuffer_raster.frag",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.

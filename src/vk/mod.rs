@@ -27,6 +27,7 @@
 
 mod buffer;
 mod context;
+mod graphics;
 mod image;
 mod pipeline;
 mod pipeline_cache;
@@ -40,6 +41,7 @@ pub use context::{
     ExternalDevice, Validation, VALIDATION_ECHO,
 };
 pub use gpu_allocator::MemoryLocation;
+pub use graphics::{Attachment, Framebuffer, GraphicsDesc, GraphicsPipeline, VertexAttribute};
 pub use image::Image;
 pub use pipeline::{Binding, BindingKind, ComputePipeline};
 pub use sampler::{AddressMode, Sampler};

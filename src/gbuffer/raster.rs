@@ -1,0 +1,632 @@
+//! The raster G-buffer pass (`shaders/pass/gbuffer_raster.vert` + `.frag`): triangle
+//! meshes (from glTF, [`crate::scene::gltf`]) drawn with a depth test into the G-buffer
+//! of the module table, the same contents the analytic generator writes: world
+//! position (w = 1), unit shading normal, tangent (the anisotropy direction) with the
+//! bitangent sign in w, material id; [`super::BACKGROUND_ID`] where nothing is drawn.
+//!
+//! Shape of the pass, like the shading pass of [`crate::embed`]: [`RasterGBufferPass`]
+//! is created once; [`RasterGBufferPass::record`] records into a given command buffer,
+//! over given G-buffer images (in GENERAL, left in GENERAL). It renders into its own
+//! colour attachments ([`RasterTargets`]) and copies them into the G-buffer images, so
+//! those stay plain storage images.
+//!
+//! Camera: the projection reproduces [`Camera::to_gpu`]'s rays exactly (pixel centres,
+//! row 0 at the top), so a mesh and the analytic primitive it approximates land on the
+//! same pixels. Depth runs over the scene's bounds (`depth_range`).
+
+use glam::{Mat4, Vec3, Vec4};
+
+use super::GBuffer;
+use crate::scene::Camera;
+use crate::shader;
+use crate::vk::{
+    raw, Attachment, Buffer, Context, Framebuffer, GraphicsDesc, GraphicsPipeline, VertexAttribute,
+};
+use crate::{Error, Result};
+
+/// The vertex shader of this pass.
+pub const VERTEX_SHADER: &str = "pass/gbuffer_raster.vert";
+/// The fragment shader of this pass.
+pub const FRAGMENT_SHADER: &str = "pass/gbuffer_raster.frag";
+
+const RGBA: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+const COLOR_FORMATS: [raw::Format; 4] = [RGBA, RGBA, RGBA, raw::Format::R32_UINT];
+const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
+
+/// One world-space vertex.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// World position.
+    pub position: [f32; 3],
+    /// World normal (need not be unit).
+    pub normal: [f32; 3],
+    /// World tangent xyz, w = bitangent sign (glTF's TANGENT convention).
+    pub tangent: [f32; 4],
+}
+
+/// A range of the index buffer drawn with one material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Draw {
+    /// First index.
+    pub first_index: u32,
+    /// Number of indices (a multiple of 3).
+    pub index_count: u32,
+    /// Material id written to the G-buffer.
+    pub material: u32,
+    /// Anisotropy direction: the tangent rotated by this angle (radians) towards the
+    /// bitangent (KHR_materials_anisotropy's `anisotropyRotation`).
+    pub rotation: f32,
+    /// Back faces drawn with reversed normals (glTF `doubleSided`) or discarded.
+    pub double_sided: bool,
+}
+
+/// Triangle meshes in world space, ready to upload.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertices.
+    pub vertices: Vec<Vertex>,
+    /// Triangle-list indices into `vertices`.
+    pub indices: Vec<u32>,
+    /// Draws over `indices`.
+    pub draws: Vec<Draw>,
+}
+
+impl Mesh {
+    /// Axis-aligned bounds of the vertices drawn (`None` for no triangles).
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut it = self.indices.iter().map(|&i| {
+            let p = self.vertices[i as usize].position;
+            Vec3::from(p)
+        });
+        let first = it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+
+    /// Checks that every index and draw is in range.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.vertices.len() as u32;
+        if let Some(i) = self.indices.iter().position(|&i| i >= n) {
+            return Err(Error::InvalidArgument(format!(
+                "mesh index {i} is {}, but there are {n} vertices",
+                self.indices[i]
+            )));
+        }
+        for (k, d) in self.draws.iter().enumerate() {
+            let end = u64::from(d.first_index) + u64::from(d.index_count);
+            if end > self.indices.len() as u64 || !d.index_count.is_multiple_of(3) {
+                return Err(Error::InvalidArgument(format!(
+                    "draw {k} covers indices {}..{end} of {} (must be whole triangles)",
+                    d.first_index,
+                    self.indices.len()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Push constants of both stages (the `Push` block of the two shaders).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct RasterPush {
+    view_proj: [[f32; 4]; 4],
+    rotation: [f32; 4],
+    material: u32,
+    double_sided: u32,
+    pad: [u32; 2],
+}
+
+/// A mesh uploaded for the pass.
+pub struct RasterGeometry {
+    vertices: Buffer,
+    indices: Buffer,
+    draws: Vec<Draw>,
+    bounds: Option<(Vec3, Vec3)>,
+}
+
+impl RasterGeometry {
+    /// Uploads `mesh` (validated first).
+    pub fn new(ctx: &Context, mesh: &Mesh) -> Result<RasterGeometry> {
+        mesh.validate()?;
+        // A buffer must not be empty: a mesh without triangles uploads one dummy entry.
+        let vertices: &[Vertex] = if mesh.vertices.is_empty() {
+            &[Vertex {
+                position: [0.0; 3],
+                normal: [0.0; 3],
+                tangent: [0.0; 4],
+            }]
+        } else {
+            &mesh.vertices
+        };
+        let indices: &[u32] = if mesh.indices.is_empty() {
+            &[0]
+        } else {
+            &mesh.indices
+        };
+        let vb = Buffer::from_slice(
+            ctx,
+            vertices,
+            raw::BufferUsageFlags::VERTEX_BUFFER,
+            "raster.vertices",
+        )?;
+        let ib = match Buffer::from_slice(
+            ctx,
+            indices,
+            raw::BufferUsageFlags::INDEX_BUFFER,
+            "raster.indices",
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                vb.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(RasterGeometry {
+            vertices: vb,
+            indices: ib,
+            draws: mesh.draws.clone(),
+            bounds: mesh.bounds(),
+        })
+    }
+
+    /// Bounds of the drawn vertices.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.bounds
+    }
+
+    /// Frees the buffers, in reverse creation order.
+    pub fn destroy(self, ctx: &Context) {
+        self.indices.destroy(ctx);
+        self.vertices.destroy(ctx);
+    }
+}
+
+/// The pass's own render targets for one G-buffer extent.
+pub struct RasterTargets {
+    colors: Vec<Attachment>,
+    depth: Attachment,
+    framebuffer: Framebuffer,
+}
+
+impl RasterTargets {
+    /// Attachments and framebuffer of `width` × `height`.
+    pub fn new(
+        ctx: &Context,
+        pass: &RasterGBufferPass,
+        width: u32,
+        height: u32,
+    ) -> Result<RasterTargets> {
+        let mut colors = Vec::new();
+        let names = [
+            "raster.position",
+            "raster.normal",
+            "raster.tangent",
+            "raster.material",
+        ];
+        for (format, name) in COLOR_FORMATS.iter().zip(names) {
+            match Attachment::new(ctx, width, height, *format, name) {
+                Ok(a) => colors.push(a),
+                Err(e) => {
+                    colors.into_iter().rev().for_each(|a| a.destroy(ctx));
+                    return Err(e);
+                }
+            }
+        }
+        let depth = match Attachment::new(ctx, width, height, DEPTH_FORMAT, "raster.depth") {
+            Ok(d) => d,
+            Err(e) => {
+                colors.into_iter().rev().for_each(|a| a.destroy(ctx));
+                return Err(e);
+            }
+        };
+        let refs: Vec<&Attachment> = colors.iter().collect();
+        match Framebuffer::new(ctx, &pass.pipeline, &refs, &depth, "raster.framebuffer") {
+            Ok(framebuffer) => Ok(RasterTargets {
+                colors,
+                depth,
+                framebuffer,
+            }),
+            Err(e) => {
+                depth.destroy(ctx);
+                colors.into_iter().rev().for_each(|a| a.destroy(ctx));
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys the framebuffer, then the attachments in reverse creation order.
+    pub fn destroy(self, ctx: &Context) {
+        self.framebuffer.destroy(ctx);
+        self.depth.destroy(ctx);
+        self.colors.into_iter().rev().for_each(|a| a.destroy(ctx));
+    }
+}
+
+/// The raster pass's pipeline.
+pub struct RasterGBufferPass {
+    pipeline: GraphicsPipeline,
+}
+
+impl RasterGBufferPass {
+    /// Compiles both stages through naga and builds the pipeline.
+    pub fn new(ctx: &Context) -> Result<RasterGBufferPass> {
+        let vertex = shader::compile(VERTEX_SHADER, &Default::default())?;
+        let fragment = shader::compile(FRAGMENT_SHADER, &Default::default())?;
+        let f = raw::Format::R32G32B32_SFLOAT;
+        let attributes = [
+            VertexAttribute {
+                location: 0,
+                format: f,
+                offset: 0,
+            },
+            VertexAttribute {
+                location: 1,
+                format: f,
+                offset: 12,
+            },
+            VertexAttribute {
+                location: 2,
+                format: RGBA,
+                offset: 24,
+            },
+        ];
+        let pipeline = GraphicsPipeline::new(
+            ctx,
+            &GraphicsDesc {
+                name: "gbuffer_raster",
+                vertex: &vertex,
+                fragment: &fragment,
+                vertex_stride: std::mem::size_of::<Vertex>() as u32,
+                attributes: &attributes,
+                color_formats: &COLOR_FORMATS,
+                depth_format: DEPTH_FORMAT,
+                push_constant_size: std::mem::size_of::<RasterPush>() as u32,
+            },
+        )?;
+        Ok(RasterGBufferPass { pipeline })
+    }
+
+    /// Records the drawing of `geometry` seen by `camera` into `gbuffer` (whose images
+    /// are in GENERAL and stay there; earlier compute/transfer work on them is waited
+    /// for, and later compute/transfer work sees the result).
+    pub fn record(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        geometry: &RasterGeometry,
+        camera: &Camera,
+        targets: &RasterTargets,
+        gbuffer: &GBuffer,
+    ) -> Result<()> {
+        let (w, h) = (gbuffer.width(), gbuffer.height());
+        if targets.framebuffer.extent()
+            != (raw::Extent2D {
+                width: w,
+                height: h,
+            })
+        {
+            return Err(Error::InvalidArgument(format!(
+                "raster targets are {:?}, the G-buffer {w}x{h}",
+                targets.framebuffer.extent()
+            )));
+        }
+        let (near, far) = depth_range(camera, geometry.bounds);
+        let view_proj = view_projection(camera, w, h, near, far).to_cols_array_2d();
+        let device = ctx.device();
+        let f4 = |v: [f32; 4]| raw::ClearValue {
+            color: raw::ClearColorValue { float32: v },
+        };
+        let clears = [
+            f4([0.0; 4]),
+            f4([0.0; 4]),
+            f4([0.0; 4]),
+            raw::ClearValue {
+                color: raw::ClearColorValue {
+                    uint32: [super::BACKGROUND_ID, 0, 0, 0],
+                },
+            },
+            raw::ClearValue {
+                depth_stencil: raw::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let extent = targets.framebuffer.extent();
+        let area = raw::Rect2D {
+            offset: raw::Offset2D { x: 0, y: 0 },
+            extent,
+        };
+        let begin = raw::RenderPassBeginInfo::default()
+            .render_pass(self.pipeline.render_pass())
+            .framebuffer(targets.framebuffer.raw())
+            .render_area(area)
+            .clear_values(&clears);
+        let viewport = raw::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: w as f32,
+            height: h as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: `cmd` is recording outside a render pass; every bound object is alive
+        // until the caller's submission completes; indices were validated against the
+        // vertex count in `RasterGeometry::new`.
+        unsafe {
+            device.cmd_begin_render_pass(cmd, &begin, raw::SubpassContents::INLINE);
+            device.cmd_bind_pipeline(cmd, raw::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
+            device.cmd_set_viewport(cmd, 0, &[viewport]);
+            device.cmd_set_scissor(cmd, 0, &[area]);
+            device.cmd_bind_vertex_buffers(cmd, 0, &[geometry.vertices.raw()], &[0]);
+            device.cmd_bind_index_buffer(cmd, geometry.indices.raw(), 0, raw::IndexType::UINT32);
+            for d in geometry.draws.iter().filter(|d| d.index_count > 0) {
+                let push = RasterPush {
+                    view_proj,
+                    rotation: [d.rotation.cos(), d.rotation.sin(), 0.0, 0.0],
+                    material: d.material,
+                    double_sided: d.double_sided as u32,
+                    pad: [0; 2],
+                };
+                device.cmd_push_constants(
+                    cmd,
+                    self.pipeline.layout(),
+                    raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&push),
+                );
+                device.cmd_draw_indexed(cmd, d.index_count, 1, d.first_index, 0, 0);
+            }
+            device.cmd_end_render_pass(cmd);
+        }
+        // The G-buffer images go GENERAL → TRANSFER_DST_OPTIMAL for the copies (the
+        // layout copies want) and back, after earlier shader/transfer accesses and before
+        // later ones. The attachments are ordered by the render pass's external dependency.
+        let any = raw::AccessFlags::SHADER_READ
+            | raw::AccessFlags::SHADER_WRITE
+            | raw::AccessFlags::TRANSFER_READ
+            | raw::AccessFlags::TRANSFER_WRITE;
+        let stages = raw::PipelineStageFlags::COMPUTE_SHADER | raw::PipelineStageFlags::TRANSFER;
+        let dst = [
+            &gbuffer.position,
+            &gbuffer.normal,
+            &gbuffer.tangent,
+            &gbuffer.material,
+        ];
+        let range = raw::ImageSubresourceRange {
+            aspect_mask: raw::ImageAspectFlags::COLOR,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let barrier = |img: raw::Image, from: raw::ImageLayout, to: raw::ImageLayout, src, dst| {
+            raw::ImageMemoryBarrier::default()
+                .src_access_mask(src)
+                .dst_access_mask(dst)
+                .old_layout(from)
+                .new_layout(to)
+                .src_queue_family_index(raw::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(raw::QUEUE_FAMILY_IGNORED)
+                .image(img)
+                .subresource_range(range)
+        };
+        let (general, transfer) = (
+            raw::ImageLayout::GENERAL,
+            raw::ImageLayout::TRANSFER_DST_OPTIMAL,
+        );
+        let before: Vec<_> = dst
+            .iter()
+            .map(|i| {
+                barrier(
+                    i.raw(),
+                    general,
+                    transfer,
+                    any,
+                    raw::AccessFlags::TRANSFER_WRITE,
+                )
+            })
+            .collect();
+        let after: Vec<_> = dst
+            .iter()
+            .map(|i| {
+                barrier(
+                    i.raw(),
+                    transfer,
+                    general,
+                    raw::AccessFlags::TRANSFER_WRITE,
+                    any,
+                )
+            })
+            .collect();
+        let layers = raw::ImageSubresourceLayers {
+            aspect_mask: raw::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = raw::ImageCopy {
+            src_subresource: layers,
+            src_offset: raw::Offset3D::default(),
+            dst_subresource: layers,
+            dst_offset: raw::Offset3D::default(),
+            extent: raw::Extent3D {
+                width: w,
+                height: h,
+                depth: 1,
+            },
+        };
+        // SAFETY: `cmd` is recording outside a render pass; the attachments are in
+        // TRANSFER_SRC_OPTIMAL (the render pass's final layout), the G-buffer images in
+        // GENERAL (moved to TRANSFER_DST_OPTIMAL and back here), of the same extent and
+        // format.
+        unsafe {
+            device.cmd_pipeline_barrier(
+                cmd,
+                stages,
+                raw::PipelineStageFlags::TRANSFER,
+                raw::DependencyFlags::empty(),
+                &[],
+                &[],
+                &before,
+            );
+            for (src, dst) in targets.colors.iter().zip(dst) {
+                device.cmd_copy_image(
+                    cmd,
+                    src.raw(),
+                    raw::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    dst.raw(),
+                    transfer,
+                    &[region],
+                );
+            }
+            device.cmd_pipeline_barrier(
+                cmd,
+                raw::PipelineStageFlags::TRANSFER,
+                stages,
+                raw::DependencyFlags::empty(),
+                &[],
+                &[],
+                &after,
+            );
+        }
+        Ok(())
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+    }
+}
+
+/// Near and far distances along the view direction that enclose `bounds`: for an
+/// orthographic camera near is its image plane (as the analytic generator, which sees
+/// only what lies in front of it); for a pinhole the nearest corner (at least 1e-5 of
+/// far, when the eye is inside the bounds).
+pub fn depth_range(camera: &Camera, bounds: Option<(Vec3, Vec3)>) -> (f32, f32) {
+    let (origin, forward, ortho) = match *camera {
+        Camera::Orthographic {
+            center, forward, ..
+        } => (center, forward.normalize(), true),
+        Camera::Pinhole { eye, target, .. } => (eye, (target - eye).normalize(), false),
+    };
+    let Some((lo, hi)) = bounds else {
+        return (if ortho { 0.0 } else { 1e-3 }, 1.0);
+    };
+    let depths = (0..8).map(|i| {
+        let c = Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        );
+        (c - origin).dot(forward)
+    });
+    let (dmin, dmax) = depths.fold((f32::MAX, f32::MIN), |(a, b), d| (a.min(d), b.max(d)));
+    let far = (dmax * 1.01).max(1e-3) + 1e-3;
+    let near = if ortho {
+        0.0
+    } else {
+        (dmin * 0.99).max(far * 1e-5)
+    };
+    (near, far)
+}
+
+/// World → Vulkan clip space for `camera` on a `width` × `height` image, depth 0 at
+/// `near` and 1 at `far` along the view direction. Pixel centres map to the rays of
+/// [`Camera::to_gpu`]: clip y is negated because Vulkan's framebuffer y points down
+/// while burnish's image-plane `up` points up (row 0 at the top).
+pub fn view_projection(camera: &Camera, width: u32, height: u32, near: f32, far: f32) -> Mat4 {
+    let g = camera.to_gpu(width, height, 0);
+    let v3 = |v: [f32; 4]| Vec3::new(v[0], v[1], v[2]);
+    let (o, f, r, u) = (v3(g.origin), v3(g.forward), v3(g.right), v3(g.up));
+    // `right`/`up` are the half-extent vectors: a point at o + a·right + b·up (+ depth)
+    // is at screen (a, b).
+    let row = |axis: Vec3, scale: f32, w: f32| {
+        let a = axis * scale;
+        Vec4::new(a.x, a.y, a.z, -a.dot(o) + w)
+    };
+    let rows = match camera {
+        Camera::Orthographic { .. } => {
+            let depth = far - near;
+            [
+                row(r, 1.0 / r.length_squared(), 0.0),
+                row(u, -1.0 / u.length_squared(), 0.0),
+                row(f, 1.0 / depth, -near / depth),
+                Vec4::new(0.0, 0.0, 0.0, 1.0),
+            ]
+        }
+        Camera::Pinhole { .. } => {
+            // x_c = dot(d, r̂)/|r|, y_c = -dot(d, û)/|u|, w_c = dot(d, f), d = p − eye;
+            // z_c = far (w_c − near) / (far − near), so z/w runs 0 at near to 1 at far.
+            let k = far / (far - near);
+            [
+                row(r, 1.0 / r.length_squared(), 0.0),
+                row(u, -1.0 / u.length_squared(), 0.0),
+                row(f, k, -k * near),
+                row(f, 1.0, 0.0),
+            ]
+        }
+    };
+    Mat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A world point at the ray through a pixel centre lands on that pixel centre.
+    #[test]
+    fn projection_matches_the_ray_camera() {
+        let cams = [
+            Camera::Orthographic {
+                center: Vec3::new(0.3, 0.1, 10.0),
+                forward: Vec3::NEG_Z,
+                up: Vec3::Y,
+                half_width: 1.1,
+                half_height: 0.7,
+            },
+            Camera::Pinhole {
+                eye: Vec3::new(0.0, 2.0, 3.0),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y_deg: 45.0,
+            },
+        ];
+        let (w, h) = (64u32, 48u32);
+        for cam in cams {
+            let g = cam.to_gpu(w, h, 0);
+            let v3 = |v: [f32; 4]| Vec3::new(v[0], v[1], v[2]);
+            let m = view_projection(&cam, w, h, 0.5, 20.0);
+            for (px, py) in [(0u32, 0u32), (63, 47), (10, 30)] {
+                // The analytic generator's ray (shaders/pass/gbuffer_analytic.comp).
+                let sx = 2.0 * (px as f32 + 0.5) / w as f32 - 1.0;
+                let sy = 1.0 - 2.0 * (py as f32 + 0.5) / h as f32;
+                let (o, d) = if g.kind == 0 {
+                    (
+                        v3(g.origin) + sx * v3(g.right) + sy * v3(g.up),
+                        v3(g.forward),
+                    )
+                } else {
+                    let d = v3(g.forward) + sx * v3(g.right) + sy * v3(g.up);
+                    (v3(g.origin), d.normalize())
+                };
+                let p = o + 3.0 * d;
+                let c = m * p.extend(1.0);
+                let (nx, ny, nz) = (c.x / c.w, c.y / c.w, c.z / c.w);
+                // Vulkan viewport: pixel x = (nx + 1) w / 2, y = (ny + 1) h / 2.
+                let fx = (nx + 1.0) * 0.5 * w as f32;
+                let fy = (ny + 1.0) * 0.5 * h as f32;
+                assert!(
+                    (fx - (px as f32 + 0.5)).abs() < 1e-3,
+                    "{cam:?} x {fx} vs {px}"
+                );
+                assert!(
+                    (fy - (py as f32 + 0.5)).abs() < 1e-3,
+                    "{cam:?} y {fy} vs {py}"
+                );
+                assert!((0.0..1.0).contains(&nz), "{cam:?} depth {nz}");
+            }
+        }
+    }
+}
