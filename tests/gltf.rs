@@ -1,0 +1,813 @@
+//! glTF scenes through the raster G-buffer pass: a tessellated sphere against the
+//! analytic one, MikkTSpace tangents, the photometric light mapping, the Khronos sample
+//! models against committed golden images, and bad files.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use burnish::brdf::{BrdfKind, Material, ParamName};
+use burnish::gbuffer::raster::RasterGBufferPass;
+use burnish::pass::environment::{EnvSettings, Strategy};
+use burnish::render::{Environment, Frame, Renderer};
+use burnish::scene::gltf::{load, GltfScene, LoadOptions};
+use burnish::scene::{default_lights, showcase_material, Scene};
+use common::{write_artifact, Gpu};
+use glam::{DVec3, Vec3};
+use serde_json::{json, Value};
+
+// ---------------------------------------------------------------- file writers
+
+/// Little-endian bytes of f32s / u32s.
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+fn u32_bytes(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Geometry of one primitive, host side.
+struct Geometry {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    tangents: Option<Vec<[f32; 4]>>,
+    uvs: Vec<[f32; 2]>,
+    indices: Vec<u32>,
+}
+
+/// The buffer, views, accessors and mesh JSON of `g` (one primitive of material 0).
+fn mesh_json(g: &Geometry) -> (Vec<u8>, Value) {
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors = Vec::new();
+    let mut add = |bytes: Vec<u8>, count: usize, kind: &str, component: u32, extra: Value| {
+        let offset = bin.len();
+        bin.extend_from_slice(&bytes);
+        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
+        let mut a = json!({"bufferView": views.len() - 1, "componentType": component,
+                           "count": count, "type": kind});
+        if let (Some(a), Some(e)) = (a.as_object_mut(), extra.as_object()) {
+            a.extend(e.clone());
+        }
+        accessors.push(a);
+        accessors.len() - 1
+    };
+    let flat3: Vec<f32> = g.positions.iter().flatten().copied().collect();
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in &g.positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let n = g.positions.len();
+    let pos = add(
+        f32_bytes(&flat3),
+        n,
+        "VEC3",
+        5126,
+        json!({"min": lo, "max": hi}),
+    );
+    let nrm_flat: Vec<f32> = g.normals.iter().flatten().copied().collect();
+    let nrm = add(f32_bytes(&nrm_flat), n, "VEC3", 5126, json!({}));
+    let uv_flat: Vec<f32> = g.uvs.iter().flatten().copied().collect();
+    let uv = add(f32_bytes(&uv_flat), n, "VEC2", 5126, json!({}));
+    let mut attributes = json!({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv});
+    if let Some(t) = &g.tangents {
+        let flat: Vec<f32> = t.iter().flatten().copied().collect();
+        attributes["TANGENT"] = json!(add(f32_bytes(&flat), n, "VEC4", 5126, json!({})));
+    }
+    let idx = add(
+        u32_bytes(&g.indices),
+        g.indices.len(),
+        "SCALAR",
+        5125,
+        json!({}),
+    );
+    let doc = json!({
+        "bufferViews": views,
+        "accessors": accessors,
+        "meshes": [{"primitives": [{"attributes": attributes, "indices": idx, "material": 0}]}],
+    });
+    (bin, doc)
+}
+
+/// Writes `doc` (a whole glTF document without `buffers`) and `bin` as NAME.gltf +
+/// NAME.bin in `dir`.
+fn write_gltf(dir: &Path, name: &str, mut doc: Value, bin: &[u8]) -> PathBuf {
+    std::fs::write(dir.join(format!("{name}.bin")), bin).unwrap();
+    doc["buffers"] = json!([{"uri": format!("{name}.bin"), "byteLength": bin.len()}]);
+    doc["asset"] = json!({"version": "2.0"});
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+/// Writes `doc` and `bin` as one NAME.glb in `dir`.
+fn write_glb(dir: &Path, name: &str, mut doc: Value, bin: &[u8]) -> PathBuf {
+    doc["buffers"] = json!([{"byteLength": bin.len()}]);
+    doc["asset"] = json!({"version": "2.0"});
+    let mut js = serde_json::to_vec(&doc).unwrap();
+    while !js.len().is_multiple_of(4) {
+        js.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while !b.len().is_multiple_of(4) {
+        b.push(0);
+    }
+    let total = 12 + 8 + js.len() + 8 + b.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&js);
+    out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&b);
+    let path = dir.join(format!("{name}.glb"));
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+/// A UV sphere of radius 1 at the origin, parametrized like the analytic sphere:
+/// p = (sinθ sinφ, cosθ, sinθ cosφ), tangent ∝ ∂p/∂φ ∝ (z, 0, −x) (latitude circles
+/// around +Y), handedness +1, outward CCW triangles.
+fn uv_sphere(n_lon: usize, n_lat: usize) -> Geometry {
+    let mut g = Geometry {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        tangents: Some(Vec::new()),
+        uvs: Vec::new(),
+        indices: Vec::new(),
+    };
+    for i in 0..=n_lat {
+        let theta = std::f64::consts::PI * i as f64 / n_lat as f64;
+        for j in 0..=n_lon {
+            let phi = std::f64::consts::TAU * j as f64 / n_lon as f64;
+            let p = DVec3::new(
+                theta.sin() * phi.sin(),
+                theta.cos(),
+                theta.sin() * phi.cos(),
+            );
+            let t = DVec3::new(phi.cos(), 0.0, -phi.sin());
+            g.positions.push(p.as_vec3().to_array());
+            g.normals.push(p.as_vec3().to_array());
+            g.tangents
+                .as_mut()
+                .unwrap()
+                .push([t.x as f32, t.y as f32, t.z as f32, 1.0]);
+            g.uvs
+                .push([j as f32 / n_lon as f32, i as f32 / n_lat as f32]);
+        }
+    }
+    let at = |i: usize, j: usize| (i * (n_lon + 1) + j) as u32;
+    for i in 0..n_lat {
+        for j in 0..n_lon {
+            for tri in [
+                [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+            ] {
+                let p = |k: u32| Vec3::from(g.positions[k as usize]);
+                let (a, b, c) = (p(tri[0]), p(tri[1]), p(tri[2]));
+                let face = (b - a).cross(c - a);
+                if face.length() < 1e-12 {
+                    continue; // collapsed at a pole
+                }
+                if face.dot(a + b + c) > 0.0 {
+                    g.indices.extend(tri);
+                } else {
+                    g.indices.extend([tri[0], tri[2], tri[1]]);
+                }
+            }
+        }
+    }
+    g
+}
+
+/// The `extras` of a material selecting `m` (see burnish::scene::gltf).
+fn extras(m: &Material) -> Value {
+    let p = &m.params;
+    let mut params = serde_json::Map::new();
+    for &name in m.kind.params() {
+        let v = match name {
+            ParamName::Kd => json!(p.kd.to_array()),
+            ParamName::Ks => json!(p.ks.to_array()),
+            ParamName::Rd => json!(p.rd.to_array()),
+            ParamName::Rs => json!(p.rs.to_array()),
+            ParamName::F0 => json!(p.f0.to_array()),
+            ParamName::N => json!(p.n),
+            ParamName::AlphaX => json!(p.alpha_x),
+            ParamName::AlphaY => json!(p.alpha_y),
+            ParamName::Nu => json!(p.nu),
+            ParamName::Nv => json!(p.nv),
+        };
+        params.insert(name.name().to_string(), v);
+    }
+    json!({"burnish": {"brdf": m.kind.name(), "params": params}})
+}
+
+/// RMS over pixels covered in both frames and channels of |a − b| / max(b, floor),
+/// floor 1e-3 of b's peak (as tests/frame.rs), and the fraction of b's covered pixels
+/// that `a` also covers.
+fn rms_relative(a: &Frame, b: &Frame) -> (f64, f64) {
+    let peak = b
+        .pixels
+        .iter()
+        .map(|p| p[0].max(p[1]).max(p[2]) as f64)
+        .fold(0.0, f64::max);
+    let floor = 1e-3 * peak;
+    let (mut sum, mut n, mut both, mut covered) = (0.0, 0usize, 0usize, 0usize);
+    for (x, y) in a.pixels.iter().zip(&b.pixels) {
+        if y[3] == 0.0 {
+            continue;
+        }
+        covered += 1;
+        if x[3] == 0.0 {
+            continue;
+        }
+        both += 1;
+        for c in 0..3 {
+            let rel = (x[c] as f64 - y[c] as f64).abs() / (y[c] as f64).abs().max(floor);
+            sum += rel * rel;
+            n += 1;
+        }
+    }
+    (
+        (sum / n.max(1) as f64).sqrt(),
+        both as f64 / covered.max(1) as f64,
+    )
+}
+
+fn sphere_doc(material: &Material) -> Value {
+    json!({
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [
+            {"mesh": 0},
+            {"camera": 0, "translation": [0.0, 0.0, 10.0]}
+        ],
+        "cameras": [{"type": "orthographic",
+                     "orthographic": {"xmag": 1.1, "ymag": 1.1, "znear": 0.01, "zfar": 100.0}}],
+        "materials": [{"extras": extras(material)}],
+    })
+}
+
+fn load_sized(path: &Path, size: u32) -> GltfScene {
+    load(
+        path,
+        &LoadOptions {
+            camera: None,
+            size: Some((size, size)),
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+const SPHERE_SIZE: u32 = 160;
+/// Relative RMSE bound of the tessellated sphere against the analytic one.
+const SPHERE_RMSE: f64 = 1e-3;
+
+#[test]
+fn uv_sphere_renders_like_the_analytic_sphere_for_every_brdf() {
+    let dir = tempfile::tempdir().unwrap();
+    let geometry = uv_sphere(1024, 512);
+    let (bin, mesh) = mesh_json(&geometry);
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let mut failures = Vec::new();
+    for (k, kind) in BrdfKind::ALL.into_iter().enumerate() {
+        let material = showcase_material(kind);
+        let mut doc = sphere_doc(&material);
+        for key in ["bufferViews", "accessors", "meshes"] {
+            doc[key] = mesh[key].clone();
+        }
+        // Both containers: .gltf with an external buffer and .glb.
+        let path = if k % 2 == 0 {
+            write_gltf(dir.path(), "sphere", doc, &bin)
+        } else {
+            write_glb(dir.path(), "sphere", doc, &bin)
+        };
+        let loaded = load_sized(&path, SPHERE_SIZE);
+        let mut analytic = Scene::builtin("sphere", Some(material)).unwrap();
+        analytic.width = SPHERE_SIZE;
+        analytic.height = SPHERE_SIZE;
+        assert_eq!(
+            loaded.scene.camera, analytic.camera,
+            "the file's orthographic camera"
+        );
+        assert_eq!(
+            loaded.scene.materials,
+            vec![material],
+            "extras → {}",
+            kind.name()
+        );
+        let mut scene = loaded.scene.clone();
+        scene.lights = default_lights();
+        let mesh_frame = renderer
+            .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+            .unwrap();
+        let exact = renderer.render(&gpu, &analytic).unwrap();
+        let (rmse, coverage) = rms_relative(&mesh_frame.rendered.frame, &exact.frame);
+        println!(
+            "{}: relative RMSE {rmse:.2e} over covered pixels, coverage {coverage:.4}",
+            kind.name()
+        );
+        assert!(coverage > 0.99, "{}: coverage {coverage}", kind.name());
+        if rmse > SPHERE_RMSE {
+            let f = &mesh_frame.rendered.frame;
+            let a = write_artifact(
+                &format!("gltf_sphere_{}", kind.name()),
+                f.width,
+                f.height,
+                &f.pixels,
+            );
+            failures.push(format!(
+                "{}: {rmse:.2e} (actual {})",
+                kind.name(),
+                a.display()
+            ));
+        }
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(
+        failures.is_empty(),
+        "relative RMSE over {SPHERE_RMSE}: {failures:?}"
+    );
+}
+
+#[test]
+fn mikktspace_tangents_give_the_same_image_for_isotropic_materials() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut geometry = uv_sphere(256, 128);
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let mut frames = Vec::new();
+    for with_tangents in [true, false] {
+        if !with_tangents {
+            geometry.tangents = None;
+        }
+        let (bin, mesh) = mesh_json(&geometry);
+        // Isotropic GGX (strength 0) through the metallic-roughness mapping.
+        let mut doc = sphere_doc(&Material::new(BrdfKind::Lambert));
+        doc["materials"] = json!([{"pbrMetallicRoughness": {
+            "baseColorFactor": [0.8, 0.5, 0.3, 1.0], "metallicFactor": 0.5, "roughnessFactor": 0.4}}]);
+        for key in ["bufferViews", "accessors", "meshes"] {
+            doc[key] = mesh[key].clone();
+        }
+        let path = write_gltf(dir.path(), "sphere", doc, &bin);
+        let loaded = load_sized(&path, 96);
+        assert!(loaded.scene.materials[0].is_isotropic());
+        if !with_tangents {
+            // MikkTSpace ran: with u = φ/2π its tangents follow ∂p/∂u ∝ (z, 0, −x), the
+            // tangents the file had. Checked on the loaded vertices: a failed generation
+            // leaves zeros there (the raster pass's fallback, cross(+Y, n), would hide it
+            // in the image, being the same vector on this sphere).
+            let mut checked = 0;
+            for v in &loaded.mesh.vertices {
+                let (p, t) = (Vec3::from(v.position), Vec3::from_slice(&v.tangent[..3]));
+                let along = Vec3::new(p.z, 0.0, -p.x);
+                if along.length() < 0.2 {
+                    continue; // near the poles
+                }
+                assert!(t.length() > 0.5, "MikkTSpace tangent {t} at {p}");
+                let cos = t.normalize().dot(along.normalize());
+                assert!(
+                    cos > 0.99,
+                    "MikkTSpace tangent {t} at {p}: cos {cos} to (z, 0, -x)"
+                );
+                checked += 1;
+            }
+            assert!(checked > 1000, "{checked} vertices checked");
+        }
+        let mut scene = loaded.scene.clone();
+        scene.lights = default_lights();
+        let f = renderer
+            .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+            .unwrap();
+        frames.push(f.rendered.frame);
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    let covered = frames[1].pixels.iter().filter(|p| p[3] != 0.0).count();
+    assert!(covered > 1000, "{covered} pixels covered");
+    let (rmse, coverage) = rms_relative(&frames[1], &frames[0]);
+    println!("MikkTSpace vs supplied tangents: relative RMSE {rmse:.2e}, coverage {coverage}");
+    assert_eq!(coverage, 1.0);
+    assert!(rmse < 1e-5, "relative RMSE {rmse}");
+}
+
+/// A 4×4 square at y = 0 facing +Y, seen from above by an orthographic camera.
+fn plane_doc(lights: Value, light_node: Value) -> (Vec<u8>, Value) {
+    let g = Geometry {
+        positions: vec![
+            [-2.0, 0.0, -2.0],
+            [2.0, 0.0, -2.0],
+            [2.0, 0.0, 2.0],
+            [-2.0, 0.0, 2.0],
+        ],
+        normals: vec![[0.0, 1.0, 0.0]; 4],
+        tangents: Some(vec![[1.0, 0.0, 0.0, 1.0]; 4]),
+        uvs: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        indices: vec![0, 2, 1, 0, 3, 2],
+    };
+    let (bin, mesh) = mesh_json(&g);
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let mut doc = json!({
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": lights}},
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"mesh": 0},
+            // Looking down −Y: −Z rotated by −90° about X.
+            {"camera": 0, "translation": [0.0, 5.0, 0.0], "rotation": [-s, 0.0, 0.0, s]},
+            light_node
+        ],
+        "cameras": [{"type": "orthographic",
+                     "orthographic": {"xmag": 2.0, "ymag": 2.0, "znear": 0.01, "zfar": 100.0}}],
+        "materials": [{"extras": {"burnish": {"brdf": "lambert", "params": {"kd": 0.5}}}}],
+    });
+    for key in ["bufferViews", "accessors", "meshes"] {
+        doc[key] = mesh[key].clone();
+    }
+    (bin, doc)
+}
+
+#[test]
+fn photometric_lights_follow_the_documented_mapping() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let kd = 0.5 / std::f64::consts::PI;
+    // (light, its node, expected radiance at a point p of the plane by the mapping
+    // 1 cd ↦ 1 W/sr, 1 lx ↦ 1 W/m²).
+    let tilt = -60f64.to_radians() / 2.0;
+    type Expect = Box<dyn Fn(DVec3) -> f64>;
+    let cases: Vec<(&str, Value, Value, Expect)> = vec![
+        (
+            "point 1 cd",
+            json!([{"type": "point", "intensity": 1.0}]),
+            json!({"translation": [0.3, 1.0, -0.2],
+                   "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+            Box::new(move |p: DVec3| {
+                let l = DVec3::new(0.3, 1.0, -0.2) - p;
+                kd * 1.0 * (l.y / l.length()) / l.length_squared()
+            }),
+        ),
+        (
+            "directional 1 lx",
+            json!([{"type": "directional", "intensity": 1.0, "color": [1.0, 0.5, 0.25]}]),
+            // Shines along −Z rotated by −60° about X: (0, −sin 60°, −cos 60°).
+            json!({"rotation": [tilt.sin(), 0.0, 0.0, tilt.cos()],
+                   "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+            Box::new(move |_p: DVec3| kd * 60f64.to_radians().sin()),
+        ),
+    ];
+    for (name, lights, node, expect) in cases {
+        let (bin, doc) = plane_doc(lights, node);
+        let path = write_glb(dir.path(), "plane", doc, &bin);
+        let loaded = load_sized(&path, 64);
+        assert_eq!(loaded.scene.lights.len(), 1, "{name}");
+        let f = renderer
+            .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+            .unwrap();
+        let (frame, gb) = (&f.rendered.frame, &f.rendered.gbuffer);
+        let color = if name.starts_with("directional") {
+            [1.0, 0.5, 0.25]
+        } else {
+            [1.0; 3]
+        };
+        let mut worst = 0.0f64;
+        let mut n = 0;
+        for (px, pos) in frame.pixels.iter().zip(&gb.position) {
+            if px[3] == 0.0 {
+                continue;
+            }
+            n += 1;
+            let want = expect(DVec3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64));
+            for c in 0..3 {
+                let w = want * color[c];
+                worst = worst.max((px[c] as f64 - w).abs() / w);
+            }
+        }
+        println!("{name}: {n} pixels, worst relative error {worst:.2e}");
+        assert_eq!(n, 64 * 64, "{name}: the plane fills the frame");
+        assert!(worst < 1e-4, "{name}: worst relative error {worst}");
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+}
+
+// ---------------------------------------------------------------- sample models
+
+/// A file under the shared data directory (`../shared/data/gltf/`), or `None` after
+/// SKIPPED (a panic under CI), through tests/common's finder.
+fn sample(name: &str) -> Option<PathBuf> {
+    common::data_file(&format!("../gltf/{name}"))
+}
+
+const SAMPLES: [&str; 5] = [
+    "AnisotropyBarnLamp/AnisotropyBarnLamp.gltf",
+    "AnisotropyRotationTest/AnisotropyRotationTest.glb",
+    "AnisotropyStrengthTest/AnisotropyStrengthTest.glb",
+    "NormalTangentTest/NormalTangentTest.glb",
+    "NormalTangentMirrorTest/NormalTangentMirrorTest.glb",
+];
+
+const GOLDEN_SIZE: u32 = 128;
+/// Mean and largest |difference| of the tone-mapped 8-bit images, in 1/255 steps.
+const GOLDEN_MEAN: f64 = 0.5;
+const GOLDEN_MAX: u8 = 24;
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/gltf")
+}
+
+/// Compares `frame` (tone-mapped) with the committed golden PNG; writes it instead when
+/// BURNISH_UPDATE_GOLDEN=1. On a mismatch writes the actual and difference images
+/// under the test's target directory and returns the problem.
+fn check_golden(name: &str, frame: &Frame) -> Option<String> {
+    let golden = golden_dir().join(format!("{name}.png"));
+    let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR")).join("artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    let actual_path = artifacts.join(format!("{name}.actual.png"));
+    burnish::output::write_png(&actual_path, frame, 1.0).unwrap();
+    if std::env::var("BURNISH_UPDATE_GOLDEN").as_deref() == Ok("1") {
+        std::fs::create_dir_all(golden_dir()).unwrap();
+        std::fs::copy(&actual_path, &golden).unwrap();
+        return None;
+    }
+    let actual = image::open(&actual_path).unwrap().to_rgba8();
+    let want = match image::open(&golden) {
+        Ok(i) => i.to_rgba8(),
+        Err(e) => {
+            return Some(format!(
+                "{}: {e} (BURNISH_UPDATE_GOLDEN=1 writes it)",
+                golden.display()
+            ))
+        }
+    };
+    if actual.dimensions() != want.dimensions() {
+        return Some(format!(
+            "{name}: size {:?} vs golden {:?}",
+            actual.dimensions(),
+            want.dimensions()
+        ));
+    }
+    let mut diff = image::RgbaImage::new(actual.width(), actual.height());
+    let (mut sum, mut max) = (0u64, 0u8);
+    for ((a, b), d) in actual.pixels().zip(want.pixels()).zip(diff.pixels_mut()) {
+        for c in 0..4 {
+            let x = a[c].abs_diff(b[c]);
+            sum += x as u64;
+            max = max.max(x);
+            d[c] = if c == 3 { 255 } else { x.saturating_mul(8) };
+        }
+    }
+    let mean = sum as f64 / (actual.len() as f64);
+    println!("{name}: mean |Δ| {mean:.3}/255, max {max}/255 against the golden image");
+    if mean > GOLDEN_MEAN || max > GOLDEN_MAX {
+        let diff_path = artifacts.join(format!("{name}.diff.png"));
+        diff.save(&diff_path).unwrap();
+        return Some(format!(
+            "{name}: mean |Δ| {mean:.3}, max {max} (bounds {GOLDEN_MEAN}, {GOLDEN_MAX}); actual {}, diff {}",
+            actual_path.display(),
+            diff_path.display()
+        ));
+    }
+    None
+}
+
+#[test]
+fn sample_models_render_validation_clean_and_match_their_golden_images() {
+    let Some(first) = sample(SAMPLES[0]) else {
+        return;
+    };
+    let Some(map_path) = common::data_file("studio_small_05_1k.hdr") else {
+        return;
+    };
+    let _ = first;
+    let (map, _) = burnish::env::EnvMap::load(&map_path).unwrap();
+    let gpu = Gpu::new();
+    let gpu_map = burnish::env::GpuEnvironment::upload(&gpu, &map).unwrap();
+    let lit = Renderer::new(&gpu).unwrap();
+    let env_renderer = Renderer::with_environment(&gpu, Strategy::Fis).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let mut problems = Vec::new();
+    for name in SAMPLES {
+        let path = sample(name).unwrap();
+        let loaded = load_sized(&path, GOLDEN_SIZE);
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+        if name.starts_with("AnisotropyBarnLamp") {
+            assert!(
+                loaded
+                    .warnings
+                    .iter()
+                    .any(|w| w.contains("AnisotropyBarnLamp_basecolor.png")),
+                "the missing base-colour image is named: {:?}",
+                loaded.warnings
+            );
+        }
+        assert!(!loaded.mesh.draws.is_empty(), "{name}: nothing to draw");
+        let stem = Path::new(name)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        // Without an environment: burnish's three point lights (the files have none).
+        let mut scene = loaded.scene.clone();
+        scene.lights = default_lights();
+        let f = lit
+            .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+            .unwrap();
+        let covered = f
+            .rendered
+            .frame
+            .pixels
+            .iter()
+            .filter(|p| p[3] != 0.0)
+            .count();
+        assert!(covered > 500, "{name}: {covered} pixels covered");
+        problems.extend(check_golden(&format!("{stem}_lights"), &f.rendered.frame));
+        // With the environment alone (the file's lights: none).
+        let env = Environment {
+            map: &gpu_map,
+            settings: EnvSettings::new(Strategy::Fis, 16),
+        };
+        let f = env_renderer
+            .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, Some(env))
+            .unwrap();
+        let bright = f
+            .rendered
+            .frame
+            .pixels
+            .iter()
+            .filter(|p| p[3] != 0.0 && p[0] + p[1] + p[2] > 1e-3)
+            .count();
+        assert!(
+            bright > 500,
+            "{name}: {bright} lit pixels under the environment"
+        );
+        problems.extend(check_golden(&format!("{stem}_env"), &f.rendered.frame));
+    }
+    raster.destroy(&gpu);
+    env_renderer.destroy(&gpu);
+    lit.destroy(&gpu);
+    gpu_map.destroy(&gpu);
+    assert!(problems.is_empty(), "{problems:#?}");
+}
+
+// ---------------------------------------------------------------- bad files
+
+fn triangle_doc() -> (Vec<u8>, Value) {
+    let g = Geometry {
+        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 3],
+        tangents: None,
+        uvs: vec![[0.0, 0.0]; 3],
+        indices: vec![0, 1, 2],
+    };
+    let (bin, mesh) = mesh_json(&g);
+    let mut doc = json!({"scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                         "materials": [{}]});
+    for key in ["bufferViews", "accessors", "meshes"] {
+        doc[key] = mesh[key].clone();
+    }
+    (bin, doc)
+}
+
+fn load_err(path: &Path) -> String {
+    match load(path, &LoadOptions::default()) {
+        Ok(_) => panic!("{} loaded", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_files_get_errors_naming_the_file_and_json_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // The well-formed file loads, so each failure below is the one change made.
+    let (bin, doc) = triangle_doc();
+    let ok = write_gltf(d, "ok", doc.clone(), &bin);
+    let loaded = load(&ok, &LoadOptions::default()).unwrap();
+    assert_eq!(loaded.mesh.indices.len(), 3);
+
+    let check = |path: &Path, want: &[&str]| {
+        let e = load_err(path);
+        println!("{e}");
+        assert!(
+            e.contains(&path.display().to_string()),
+            "names the file: {e}"
+        );
+        for w in want {
+            assert!(e.contains(w), "'{w}' in: {e}");
+        }
+    };
+
+    let malformed = d.join("malformed.gltf");
+    std::fs::write(
+        &malformed,
+        b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [",
+    )
+    .unwrap();
+    check(&malformed, &["(file)", "not a valid glTF"]);
+
+    let mut bad_index = bin.clone();
+    // The index buffer is the last view: its last index becomes 99 (3 vertices).
+    let n = bad_index.len();
+    bad_index[n - 4..].copy_from_slice(&99u32.to_le_bytes());
+    let p = write_gltf(d, "bad_index", doc.clone(), &bad_index);
+    check(
+        &p,
+        &["meshes[0].primitives[0].indices", "index 99", "3 vertices"],
+    );
+
+    let p = write_gltf(d, "missing_buffer", doc.clone(), &bin);
+    std::fs::remove_file(d.join("missing_buffer.bin")).unwrap();
+    check(&p, &["buffers[0].uri", "missing_buffer.bin"]);
+
+    let mut required = doc.clone();
+    required["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    let p = write_gltf(d, "required", required, &bin);
+    check(
+        &p,
+        &[
+            "extensionsRequired[0]",
+            "KHR_draco_mesh_compression",
+            "does not support",
+        ],
+    );
+
+    let mut bad_ref = doc.clone();
+    bad_ref["meshes"][0]["primitives"][0]["material"] = json!(7);
+    let p = write_gltf(d, "bad_ref", bad_ref, &bin);
+    check(&p, &["meshes[0].primitives[0].material"]);
+
+    let mut short = doc.clone();
+    short["accessors"][0]["count"] = json!(1000);
+    let p = write_gltf(d, "short", short, &bin);
+    check(
+        &p,
+        &["attributes.POSITION", "accessors[0]", "1000 elements"],
+    );
+
+    let mut aniso = doc.clone();
+    aniso["materials"][0]["extensions"] =
+        json!({"KHR_materials_anisotropy": {"anisotropyStrength": 2.0}});
+    let p = write_gltf(d, "aniso", aniso, &bin);
+    check(
+        &p,
+        &[
+            "materials[0].extensions.KHR_materials_anisotropy.anisotropyStrength",
+            "outside [0, 1]",
+        ],
+    );
+
+    let mut brdf = doc.clone();
+    brdf["materials"][0]["extras"] = json!({"burnish": {"brdf": "ward", "params": {"nu": 3}}});
+    let p = write_gltf(d, "extras", brdf, &bin);
+    check(
+        &p,
+        &[
+            "materials[0].extras.burnish.params.nu",
+            "ward has no parameter",
+        ],
+    );
+
+    let p = write_gltf(d, "camera", doc.clone(), &bin);
+    let e = match load(
+        &p,
+        &LoadOptions {
+            camera: Some(2),
+            size: None,
+        },
+    ) {
+        Ok(_) => panic!("camera 2 of none"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("--camera 2") && e.contains("0 camera"), "{e}");
+
+    // A missing texture is a warning naming it, and the file still loads.
+    let mut tex = doc.clone();
+    tex["images"] = json!([{"uri": "nowhere.png"}]);
+    tex["textures"] = json!([{"source": 0}]);
+    tex["materials"][0]["pbrMetallicRoughness"] = json!({"baseColorTexture": {"index": 0}});
+    let p = write_gltf(d, "texture", tex, &bin);
+    let loaded = load(&p, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.contains("images[0]") && w.contains("nowhere.png") && w.contains("factors")),
+        "{:?}",
+        loaded.warnings
+    );
+}
