@@ -811,3 +811,49 @@ fn bad_files_get_errors_naming_the_file_and_json_path() {
         loaded.warnings
     );
 }
+
+#[test]
+fn cli_renders_a_gltf_file_and_explains_its_raster_pass() {
+    let Some(file) = sample("NormalTangentTest/NormalTangentTest.glb") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ntt");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render".to_string(), file.display().to_string()];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+            .args(&args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[
+        "--size",
+        "32x24",
+        "--explain",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("raster G-buffer") && stdout.contains("triangles"),
+        "{stdout}"
+    );
+    assert!(
+        !stdout.contains("analytic"),
+        "no analytic pass in a glTF plan: {stdout}"
+    );
+    // The file has no lights and no --env was given: said, not silently black.
+    assert!(stderr.contains("no lights"), "{stderr}");
+    let png = image::open(dir.path().join("ntt.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (32, 24));
+    let o = run(&["--camera", "3"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        stderr.contains("--camera 3") && stderr.contains("0 camera"),
+        "{stderr}"
+    );
+}
