@@ -472,7 +472,7 @@ pub const ERROR_PAIRS: usize = 1 << 18;
 const MAGIC: &[u8; 8] = b"BRNFAC01";
 
 /// The cache file of `source` under `opt` (`None` without a
-/// [`cache_dir`](crate::cache::cache_dir)).
+/// [`cache_dir`]).
 pub fn cache_path(source: &dyn Source, opt: &Options) -> Option<PathBuf> {
     let mut h = Fnv64::default();
     h.write(MAGIC)
@@ -530,7 +530,7 @@ fn store(path: &Path, fact: &Factorization) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// [`factor`] through the disk cache (when a [`cache_dir`](crate::cache::cache_dir) is
+/// [`factor`] through the disk cache (when a [`cache_dir`] is
 /// set): `(factorization, true)` when it was read from it.
 /// A failure to store is reported on stderr, not returned.
 pub fn factor_cached(source: &dyn Source, opt: &Options) -> Result<(Factorization, bool)> {
