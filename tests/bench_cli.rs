@@ -483,9 +483,10 @@ fn bench_env_runs_the_env_suite_through_the_harness() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(json["suite"]["source"], "builtin:env");
-    // One map, GGX and Ward: prefiltered once, four strategies at two N.
+    // One map, GGX and Ward: prefiltered once, five strategies (grid, mc, fis, mis,
+    // split) at two N.
     let cases = json["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 2 * (1 + 4 * 2));
+    assert_eq!(cases.len(), 2 * (1 + 5 * 2));
     assert!(cases
         .iter()
         .all(|c| c["size"] == 16 && c["reference_samples"] == 64));
