@@ -167,21 +167,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             "--samples {samples} for the reference must be a multiple of 4096 (or at most 4096)"
         );
     }
-    let env_map = match &args.env {
-        Some(path) => {
-            let (map, report) = EnvMap::load(path)?;
-            if let Some(w) = report.warning(&path.display().to_string()) {
-                eprintln!("{w}");
-            }
-            Some(map)
-        }
-        None => None,
-    };
-    // The plan runs `split` only on a map with bright regions, `fis` otherwise.
-    let (settings, split_note) = match &env_map {
-        Some(map) => crate::plan::resolve_split(settings, map)?,
-        None => (settings, None),
-    };
+    let (env_map, settings, split_note) = load_environment(args, settings)?;
     if !(args.exposure.is_finite() && args.exposure > 0.0) {
         anyhow::bail!("--exposure {} must be a positive number", args.exposure);
     }
@@ -278,6 +264,24 @@ fn factored_material(spec: &str, params: &[String], size: usize) -> anyhow::Resu
     Ok(Material::new(BrdfKind::Factorized))
 }
 
+/// The `--env` map (its load warning printed), and `settings` resolved for it: the
+/// plan runs `split` only on a map with bright regions, `fis` otherwise (the note
+/// says why, for `--explain`).
+fn load_environment(
+    args: &RenderArgs,
+    settings: EnvSettings,
+) -> anyhow::Result<(Option<EnvMap>, EnvSettings, Option<String>)> {
+    let Some(path) = &args.env else {
+        return Ok((None, settings, None));
+    };
+    let (map, report) = EnvMap::load(path)?;
+    if let Some(w) = report.warning(&path.display().to_string()) {
+        eprintln!("{w}");
+    }
+    let (settings, note) = crate::plan::resolve_split(settings, &map)?;
+    Ok((Some(map), settings, note))
+}
+
 /// The environment settings of `args`, checked.
 fn env_settings(args: &RenderArgs) -> anyhow::Result<EnvSettings> {
     let strategy = Strategy::from_name(&args.strategy)?;
@@ -320,21 +324,7 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
     }
     scene.validate()?;
     let settings = env_settings(args)?;
-    let env_map = match &args.env {
-        Some(path) => {
-            let (map, report) = EnvMap::load(path)?;
-            if let Some(w) = report.warning(&path.display().to_string()) {
-                eprintln!("{w}");
-            }
-            Some(map)
-        }
-        None => None,
-    };
-    // As for the built-in scenes: `split` only on a map with bright regions.
-    let (settings, split_note) = match &env_map {
-        Some(map) => crate::plan::resolve_split(settings, map)?,
-        None => (settings, None),
-    };
+    let (env_map, settings, split_note) = load_environment(args, settings)?;
     if env_map.is_none() && scene.lights.is_empty() {
         eprintln!(
             "warning: {} has no lights{} and no --env was given: the image is black",
