@@ -17,6 +17,7 @@ pub const TARGETS: &[(&str, Entry)] = &[
     ("env_exr", env_exr),
     ("brdf_eval_csv", brdf_eval_csv),
     ("bench_suite_toml", bench_suite_toml),
+    ("gltf", gltf),
 ];
 
 /// Radiance `.hdr` files, as `burnish render --env` loads them.
@@ -61,5 +62,48 @@ pub fn brdf_eval_csv(data: &[u8]) {
 pub fn bench_suite_toml(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
         let _ = burnish::bench::suite::Suite::parse(text, "fuzz.toml", None);
+    }
+}
+
+/// glTF 2.0 scenes, `.gltf` JSON or `.glb` (`burnish render FILE.gltf|FILE.glb`), read
+/// from memory: only embedded buffers and images can be resolved, so the fuzzer never
+/// touches the file system.
+pub fn gltf(data: &[u8]) {
+    use burnish::scene::gltf::{load_bytes, LoadOptions};
+    let opts = LoadOptions {
+        camera: None,
+        size: Some((64, 64)),
+    };
+    let Ok(loaded) = load_bytes(data, Path::new("fuzz.glb"), None, &opts) else {
+        return;
+    };
+    // What a loaded scene promises the raster pass and the shading passes.
+    loaded
+        .mesh
+        .validate()
+        .expect("mesh indices and draws in range");
+    loaded.scene.validate().expect("scene renderable");
+    let materials = loaded.scene.materials.len() as u32;
+    for d in &loaded.mesh.draws {
+        assert!(
+            d.material < materials,
+            "draw material {} of {materials}",
+            d.material
+        );
+        assert!(d.rotation.is_finite());
+    }
+    for v in &loaded.mesh.vertices {
+        assert!(v.position.iter().all(|c| c.is_finite()), "{v:?}");
+        assert!(v.normal.iter().all(|c| c.is_finite()), "{v:?}");
+        assert!(v.tangent.iter().all(|c| c.is_finite()), "{v:?}");
+    }
+    for m in &loaded.scene.materials {
+        let p = &m.params;
+        let colours = [p.kd, p.ks, p.rd, p.rs, p.f0];
+        let scalars = [p.n, p.alpha_x, p.alpha_y, p.nu, p.nv];
+        assert!(
+            colours.iter().all(|c| c.is_finite()) && scalars.iter().all(|v| v.is_finite()),
+            "{m:?}"
+        );
     }
 }

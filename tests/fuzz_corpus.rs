@@ -67,3 +67,55 @@ fn brdf_eval_csv_corpus() {
 fn bench_suite_toml_corpus() {
     replay("bench_suite_toml");
 }
+
+#[test]
+fn gltf_corpus() {
+    replay("gltf");
+}
+
+/// The glTF corpus's bad files fail for the reason their names give, with the JSON
+/// path in the message, so the replay above also pins what the loader says.
+#[test]
+fn gltf_corpus_bad_files_name_their_problem() {
+    use burnish::scene::gltf::{load_bytes, LoadOptions};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/gltf");
+    let cases = [
+        ("bad_cycle.gltf", "nodes[0]"),
+        ("bad_shared_children.gltf", "reached twice"),
+        ("bad_required_ext.gltf", "extensionsRequired[0]"),
+        ("bad_missing_buffer.gltf", "buffers[0]"),
+        ("bad_no_bin.glb", "buffers[0]"),
+        ("bad_index.glb", "meshes[0].primitives[0]"),
+        ("bad_count.gltf", "accessors[0]"),
+        ("bad_aniso.gltf", "anisotropyStrength"),
+        ("bad_base_colour.gltf", "baseColorFactor"),
+        ("bad_json.gltf", "(file)"),
+    ];
+    let opts = LoadOptions::default();
+    for (file, expected) in cases {
+        let data = std::fs::read(dir.join(file)).unwrap();
+        match load_bytes(&data, Path::new(file), None, &opts) {
+            Ok(_) => panic!("{file} loaded"),
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(msg.contains(file), "{file}: {msg}");
+                assert!(
+                    msg.contains(expected),
+                    "{file}: expected '{expected}' in: {msg}"
+                );
+            }
+        }
+    }
+    // The good files load, with their one draw (the lines-only file has none).
+    for file in [
+        "quad.glb",
+        "quad_datauri.gltf",
+        "no_tangent.gltf",
+        "mode_strip.gltf",
+    ] {
+        let data = std::fs::read(dir.join(file)).unwrap();
+        let s = load_bytes(&data, Path::new(file), None, &opts)
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(s.mesh.draws.len(), 1, "{file}");
+    }
+}

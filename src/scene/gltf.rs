@@ -59,7 +59,7 @@
 //! outside its buffer, an out-of-range index or a bad KHR_materials_anisotropy or
 //! `extras` value is an [`Error::Gltf`] naming the file and the JSON path.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{DVec3, Mat3, Mat4, Vec3, Vec4};
 use gltf::mesh::Mode;
@@ -123,11 +123,23 @@ impl Ctx<'_> {
 
 /// Loads `path` (see the module documentation).
 pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
-    let mut cx = Ctx { path, textures: 0 };
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
+    load_bytes(&bytes, path, path.parent(), opts)
+}
+
+/// Loads a `.gltf` or `.glb` held in memory. `path` names the file in messages;
+/// external buffers and images are resolved against `base`, and with `base` `None`
+/// only embedded (`data:` URI or GLB chunk) ones can be read.
+pub fn load_bytes(
+    bytes: &[u8],
+    path: &Path,
+    base: Option<&Path>,
+    opts: &LoadOptions,
+) -> Result<GltfScene> {
+    let mut cx = Ctx { path, textures: 0 };
     let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
         .map_err(|e| cx.err("(file)", format!("not a valid glTF 2.0 file: {e}")))?;
     let root = gltf.document.as_json();
@@ -145,7 +157,7 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
     validate(&cx, root)?;
     cx.textures = root.textures.len();
     let cx = cx;
-    let base = path.parent().map(Path::to_path_buf);
+    let base = base.map(Path::to_path_buf);
     let doc = &gltf.document;
     let mut blob = gltf.blob.clone();
     let mut buffers = Vec::new();
@@ -212,7 +224,16 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
         .collect();
     let mut skipped_modes = Vec::new();
     let mut untangented_aniso = false;
+    // glTF nodes form disjoint strict trees; a node reached twice (shared child, or a
+    // cycle) is refused, which also bounds the walk by the node count.
+    let mut reached = vec![false; doc.nodes().len()];
     while let Some((node, parent, depth)) = stack.pop() {
+        if std::mem::replace(&mut reached[node.index()], true) {
+            return Err(cx.err(
+                format!("nodes[{}]", node.index()),
+                "node is reached twice in the scene (nodes must form strict trees)",
+            ));
+        }
         if depth > 1024 {
             return Err(cx.err(
                 format!("nodes[{}]", node.index()),
@@ -404,17 +425,21 @@ fn check_textures(
         let problem = match img.source() {
             gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
                 let decoded = urlencoding_decode(uri);
-                let p: PathBuf = base.map_or_else(|| PathBuf::from(&decoded), |b| b.join(&decoded));
-                image::ImageReader::open(&p)
-                    .map_err(|e| format!("'{uri}' cannot be opened ({e})"))
-                    .and_then(|r| {
-                        r.with_guessed_format()
-                            .map_err(|e| format!("'{uri}': {e}"))?
-                            .into_dimensions()
-                            .map(|_| ())
-                            .map_err(|e| format!("'{uri}' cannot be decoded ({e})"))
-                    })
-                    .err()
+                match base {
+                    None => Some(format!(
+                        "'{uri}' is external and the file was read from memory"
+                    )),
+                    Some(b) => image::ImageReader::open(b.join(&decoded))
+                        .map_err(|e| format!("'{uri}' cannot be opened ({e})"))
+                        .and_then(|r| {
+                            r.with_guessed_format()
+                                .map_err(|e| format!("'{uri}': {e}"))?
+                                .into_dimensions()
+                                .map(|_| ())
+                                .map_err(|e| format!("'{uri}' cannot be decoded ({e})"))
+                        })
+                        .err(),
+                }
             }
             gltf::image::Source::Uri { .. } => None,
             gltf::image::Source::View { view, .. } => {
