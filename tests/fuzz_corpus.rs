@@ -90,6 +90,9 @@ fn gltf_corpus_bad_files_name_their_problem() {
         ("bad_aniso.gltf", "anisotropyStrength"),
         ("bad_base_colour.gltf", "baseColorFactor"),
         ("bad_json.gltf", "(file)"),
+        // Found by the fuzzer: TEXCOORD_0 as unsigned ints made the gltf crate's reader
+        // panic (it assumes a validated component type).
+        ("crash_texcoord_type.gltf", "attributes.TEXCOORD_0"),
     ];
     let opts = LoadOptions::default();
     for (file, expected) in cases {

@@ -675,21 +675,36 @@ fn add_primitive(
     world: &Mat4,
     mesh: &mut Mesh,
 ) -> Result<bool> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
     use gltf::Semantic;
-    let accessor_ok = |sem: Option<gltf::Accessor>, what: &str| -> Result<()> {
+    let accessor_ok = |sem: Option<gltf::Accessor>, what: &str, format: Format| -> Result<()> {
         if let Some(a) = sem {
-            check_accessor(cx, &a, &format!("{where_}.{what}"), buffers)?;
+            check_accessor(cx, &a, &format!("{where_}.{what}"), buffers, format)?;
         }
         Ok(())
     };
     let pos_acc = p
         .get(&Semantic::Positions)
         .ok_or_else(|| cx.err(format!("{where_}.attributes"), "has no POSITION attribute"))?;
-    accessor_ok(Some(pos_acc.clone()), "attributes.POSITION")?;
-    accessor_ok(p.get(&Semantic::Normals), "attributes.NORMAL")?;
-    accessor_ok(p.get(&Semantic::Tangents), "attributes.TANGENT")?;
-    accessor_ok(p.get(&Semantic::TexCoords(0)), "attributes.TEXCOORD_0")?;
-    accessor_ok(p.indices(), "indices")?;
+    // The formats the glTF 2.0 specification allows (section 3.7.2.1, "Meshes").
+    let vec3 = (D::Vec3, &[T::F32][..]);
+    accessor_ok(Some(pos_acc.clone()), "attributes.POSITION", vec3)?;
+    accessor_ok(p.get(&Semantic::Normals), "attributes.NORMAL", vec3)?;
+    accessor_ok(
+        p.get(&Semantic::Tangents),
+        "attributes.TANGENT",
+        (D::Vec4, &[T::F32]),
+    )?;
+    accessor_ok(
+        p.get(&Semantic::TexCoords(0)),
+        "attributes.TEXCOORD_0",
+        (D::Vec2, &[T::F32, T::U8, T::U16]),
+    )?;
+    accessor_ok(
+        p.indices(),
+        "indices",
+        (D::Scalar, &[T::U8, T::U16, T::U32]),
+    )?;
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let unreadable = |what: &str| {
         cx.err(
@@ -862,15 +877,38 @@ fn add_primitive(
     Ok(no_tangent)
 }
 
-/// Checks that an accessor lies inside its buffer view and the view inside its buffer
-/// (the gltf crate's reader would otherwise return nothing or fewer items).
+/// An attribute's allowed element type and component types.
+type Format = (
+    gltf::accessor::Dimensions,
+    &'static [gltf::accessor::DataType],
+);
+
+/// Checks that an accessor has a format its attribute allows, lies inside its buffer
+/// view, and the view inside its buffer (the gltf crate's reader assumes a validated
+/// format and panics on another; on a short view it returns nothing or fewer items).
 fn check_accessor(
     cx: &Ctx,
     a: &gltf::Accessor,
     where_: &str,
     buffers: &[gltf::buffer::Data],
+    (dims, types): Format,
 ) -> Result<()> {
     let at = format!("{where_} (accessors[{}])", a.index());
+    if a.dimensions() != dims || !types.contains(&a.data_type()) {
+        return Err(cx.err(
+            at,
+            format!(
+                "accessor is {:?} of {:?}, but this attribute must be {dims:?} of {}",
+                a.dimensions(),
+                a.data_type(),
+                types
+                    .iter()
+                    .map(|t| format!("{t:?}"))
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ),
+        ));
+    }
     if a.count() == 0 {
         return Err(cx.err(at, "accessor count is 0"));
     }
