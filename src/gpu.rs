@@ -337,6 +337,27 @@ pub const TILE_HEADER_WORDS: u32 = 4 * TILE_BINS;
 /// (`maxComputeWorkGroupCount` is at least that in x and y).
 pub const TILE_GROUPS_X: u32 = 4096;
 
+/// Binding of the raster G-buffer pass's normal texture (`shaders/pass/gbuffer_raster.frag`).
+pub const RASTER_NORMAL_TEXTURE_BINDING: u32 = 0;
+/// Binding of the raster pass's anisotropy texture.
+pub const RASTER_ANISOTROPY_TEXTURE_BINDING: u32 = 1;
+/// Binding of the raster pass's texture sampler.
+pub const RASTER_SAMPLER_BINDING: u32 = 2;
+/// The raster pass's push constants pack the material id (the low
+/// `RASTER_MATERIAL_BITS` bits) with the `RASTER_*` flags above it: push constants are
+/// 128 bytes on lavapipe.
+pub const RASTER_MATERIAL_BITS: u32 = 24;
+/// Raster push-constant flag: back faces are drawn with flipped normals (else discarded).
+pub const RASTER_DOUBLE_SIDED: u32 = 1 << 24;
+/// Raster push-constant flag: a normal texture applies.
+pub const RASTER_NORMAL_MAP: u32 = 1 << 25;
+/// Raster push-constant flag: the normal texture reads UV set 1 (else 0).
+pub const RASTER_NORMAL_UV1: u32 = 1 << 26;
+/// Raster push-constant flag: an anisotropy texture applies.
+pub const RASTER_ANISOTROPY_MAP: u32 = 1 << 27;
+/// Raster push-constant flag: the anisotropy texture reads UV set 1 (else 0).
+pub const RASTER_ANISOTROPY_UV1: u32 = 1 << 28;
+
 gpu_struct! {
     /// Push constants of `shaders/pass/tile_compact.comp`.
     GpuTileParams {
@@ -380,6 +401,30 @@ pub fn glsl_layout() -> String {
         "const uint TILE_HEADER_WORDS = {TILE_HEADER_WORDS}u;\n"
     ));
     s.push_str(&format!("const uint TILE_GROUPS_X = {TILE_GROUPS_X}u;\n"));
+    // Macros, not constants: the bindings appear in layout qualifiers.
+    for (name, value) in [
+        (
+            "RASTER_NORMAL_TEXTURE_BINDING",
+            RASTER_NORMAL_TEXTURE_BINDING,
+        ),
+        (
+            "RASTER_ANISOTROPY_TEXTURE_BINDING",
+            RASTER_ANISOTROPY_TEXTURE_BINDING,
+        ),
+        ("RASTER_SAMPLER_BINDING", RASTER_SAMPLER_BINDING),
+    ] {
+        s.push_str(&format!("#define {name} {value}\n"));
+    }
+    for (name, value) in [
+        ("RASTER_MATERIAL_BITS", RASTER_MATERIAL_BITS),
+        ("RASTER_DOUBLE_SIDED", RASTER_DOUBLE_SIDED),
+        ("RASTER_NORMAL_MAP", RASTER_NORMAL_MAP),
+        ("RASTER_NORMAL_UV1", RASTER_NORMAL_UV1),
+        ("RASTER_ANISOTROPY_MAP", RASTER_ANISOTROPY_MAP),
+        ("RASTER_ANISOTROPY_UV1", RASTER_ANISOTROPY_UV1),
+    ] {
+        s.push_str(&format!("#define {name} {value}u\n"));
+    }
     s.push('\n');
     for decl in [
         GpuMaterial::GLSL,

@@ -2,27 +2,41 @@
 #extension GL_GOOGLE_include_directive : require
 // Raster G-buffer pass, fragment stage: writes the G-buffer of src/gbuffer/mod.rs
 // (position, normal, tangent with handedness, material id) for the nearest surface;
-// the render pass clears to the background (zero vectors, BACKGROUND_ID).
+// the render pass clears to the background (zero vectors, BACKGROUND_ID). The normal
+// texture and the anisotropy texture's direction are applied here, in the tangent
+// frame of the vertex tangent (its w the bitangent sign, so mirrored UVs come out right).
 
 #include "../include/layout.glsl"
 
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_tangent;
+layout(location = 3) in vec4 v_uv;
 
 layout(push_constant) uniform Push {
     mat4 view_proj;
-    vec4 rotation;
-    uint material;
-    uint double_sided;
-    uint pad0;
-    uint pad1;
+    vec4 normal_uv0;
+    vec4 normal_uv1;
+    vec4 aniso_uv0;
+    vec3 aniso_uv1;
+    uint packed;
 } pc;
+
+// Bindings and flag bits: RASTER_* in src/gpu.rs (layout.glsl).
+layout(set = 0, binding = RASTER_NORMAL_TEXTURE_BINDING) uniform texture2D t_normal;
+layout(set = 0, binding = RASTER_ANISOTROPY_TEXTURE_BINDING) uniform texture2D t_aniso;
+layout(set = 0, binding = RASTER_SAMPLER_BINDING) uniform sampler s_texture;
 
 layout(location = 0) out vec4 o_position;
 layout(location = 1) out vec4 o_normal;
 layout(location = 2) out vec4 o_tangent;
 layout(location = 3) out uint o_material;
+
+// KHR_texture_transform (offset, rotation, scale as one 2x3 matrix) of UV set 0 or 1.
+vec2 texture_uv(vec3 r0, vec3 r1, uint second_set) {
+    vec3 uv = vec3(second_set != 0u ? v_uv.zw : v_uv.xy, 1.0);
+    return vec2(dot(r0, uv), dot(r1, uv));
+}
 
 void main() {
     vec3 n = normalize(v_normal);
@@ -30,7 +44,7 @@ void main() {
     // glTF: w is the bitangent sign, bitangent = w * cross(n, t).
     float w = v_tangent.w < 0.0 ? -1.0 : 1.0;
     if (!gl_FrontFacing) {
-        if (pc.double_sided == 0u) {
+        if ((pc.packed & RASTER_DOUBLE_SIDED) == 0u) {
             discard;
         }
         // glTF double-sided: the back face is lit with its normal reversed; t flips with
@@ -38,8 +52,6 @@ void main() {
         n = -n;
         t = -t;
     }
-    // KHR_materials_anisotropy: the anisotropy direction is the tangent rotated by
-    // anisotropyRotation towards the bitangent, in the tangent-bitangent plane.
     t = t - n * dot(n, t);
     if (dot(t, t) < 1.0e-12) {
         // No usable tangent (parallel to n or absent): any one in the tangent plane,
@@ -48,9 +60,40 @@ void main() {
     }
     t = normalize(t);
     vec3 b = w * cross(n, t);
-    vec3 ta = pc.rotation.x * t + pc.rotation.y * b;
+    if ((pc.packed & RASTER_NORMAL_MAP) != 0u) {
+        // glTF 2.0 §3.9.3 normalTexture: n = normalize(TBN * ((2 tex - 1) * (scale, scale, 1))),
+        // in the frame (t, b, n) above; back faces use the flipped frame.
+        vec2 uv = texture_uv(pc.normal_uv0.xyz, pc.normal_uv1.xyz, pc.packed & RASTER_NORMAL_UV1);
+        vec3 tn = texture(sampler2D(t_normal, s_texture), uv).xyz * 2.0 - 1.0;
+        tn.xy *= pc.aniso_uv0.w;
+        vec3 mapped = tn.x * t + tn.y * b + tn.z * n;
+        if (dot(mapped, mapped) > 1.0e-12) {
+            n = normalize(mapped);
+            // The tangent frame follows the mapped normal (Gram-Schmidt), w unchanged.
+            vec3 tp = t - n * dot(n, t);
+            if (dot(tp, tp) > 1.0e-12) {
+                t = normalize(tp);
+            } else {
+                t = normalize(cross(b, n) * w);
+            }
+            b = w * cross(n, t);
+        }
+    }
+    // KHR_materials_anisotropy: the direction is (1, 0), or the anisotropy texture's
+    // RG * 2 - 1, rotated by anisotropyRotation, in the tangent-bitangent plane.
+    vec2 dir = vec2(1.0, 0.0);
+    if ((pc.packed & RASTER_ANISOTROPY_MAP) != 0u) {
+        vec2 uv = texture_uv(pc.aniso_uv0.xyz, pc.aniso_uv1, pc.packed & RASTER_ANISOTROPY_UV1);
+        vec2 d = texture(sampler2D(t_aniso, s_texture), uv).xy * 2.0 - 1.0;
+        // A zero direction has no orientation: keep the tangent's.
+        dir = dot(d, d) > 1.0e-8 ? normalize(d) : dir;
+    }
+    float c = pc.normal_uv0.w;
+    float s = pc.normal_uv1.w;
+    vec2 rd = vec2(c * dir.x - s * dir.y, s * dir.x + c * dir.y);
+    vec3 ta = rd.x * t + rd.y * b;
     o_position = vec4(v_position, 1.0);
     o_normal = vec4(n, 0.0);
     o_tangent = vec4(ta, w);
-    o_material = pc.material;
+    o_material = pc.packed & ((1u << RASTER_MATERIAL_BITS) - 1u);
 }

@@ -10,6 +10,12 @@
 //! colour attachments ([`RasterTargets`]) and copies them into the G-buffer images, so
 //! those stay plain storage images.
 //!
+//! Textures: a draw's normal texture (glTF `normalTexture`) and anisotropy texture
+//! (KHR_materials_anisotropy's direction, RG) are sampled here, with their
+//! KHR_texture_transform and UV set, and change the normal and tangent written; they
+//! are RGBA8 images with a box-filtered mip chain made on the host, sampled linearly
+//! with repeat (glTF's sampler objects are not read).
+//!
 //! Camera: the projection reproduces [`Camera::to_gpu`]'s rays exactly (pixel centres,
 //! row 0 at the top), so a mesh and the analytic primitive it approximates land on the
 //! same pixels. Depth runs over the scene's bounds (`depth_range`).
@@ -17,10 +23,16 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use super::GBuffer;
+use crate::gpu::{
+    RASTER_ANISOTROPY_MAP, RASTER_ANISOTROPY_TEXTURE_BINDING, RASTER_ANISOTROPY_UV1,
+    RASTER_DOUBLE_SIDED, RASTER_MATERIAL_BITS, RASTER_NORMAL_MAP, RASTER_NORMAL_TEXTURE_BINDING,
+    RASTER_NORMAL_UV1, RASTER_SAMPLER_BINDING,
+};
 use crate::scene::Camera;
 use crate::shader;
 use crate::vk::{
-    raw, Attachment, Buffer, Context, Framebuffer, GraphicsDesc, GraphicsPipeline, VertexAttribute,
+    raw, AddressMode, Attachment, Buffer, Context, Framebuffer, GraphicsDesc, GraphicsPipeline,
+    Image, Sampler, VertexAttribute,
 };
 use crate::{Error, Result};
 
@@ -43,6 +55,54 @@ pub struct Vertex {
     pub normal: [f32; 3],
     /// World tangent xyz, w = bitangent sign (glTF's TANGENT convention).
     pub tangent: [f32; 4],
+    /// TEXCOORD_0 in xy, TEXCOORD_1 in zw (0 where absent).
+    pub uv: [f32; 4],
+}
+
+/// A texture in host memory: RGBA8 texels, row 0 at the top (glTF's UV (0, 0)),
+/// read as linear values (normal and anisotropy data, not colours).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// `width × height × 4` bytes.
+    pub rgba: Vec<u8>,
+}
+
+/// A draw's use of a texture: which one, from which UV set, through which
+/// KHR_texture_transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`Mesh::textures`].
+    pub texture: u32,
+    /// UV set: 0 (TEXCOORD_0) or 1 (TEXCOORD_1).
+    pub tex_coord: u32,
+    /// KHR_texture_transform as a 2×3 matrix: uv' = (row 0 · (u, v, 1), row 1 · (u, v, 1)).
+    pub transform: [[f32; 3]; 2],
+}
+
+impl TextureRef {
+    /// KHR_texture_transform's matrix T·R·S (the extension's specification: translation
+    /// `offset`, rotation by `rotation` radians, `scale`) for `texture`.
+    pub fn new(
+        texture: u32,
+        tex_coord: u32,
+        offset: [f32; 2],
+        rotation: f32,
+        scale: [f32; 2],
+    ) -> Self {
+        let (s, c) = rotation.sin_cos();
+        TextureRef {
+            texture,
+            tex_coord,
+            transform: [
+                [c * scale[0], s * scale[1], offset[0]],
+                [-s * scale[0], c * scale[1], offset[1]],
+            ],
+        }
+    }
 }
 
 /// A range of the index buffer drawn with one material.
@@ -59,6 +119,12 @@ pub struct Draw {
     pub rotation: f32,
     /// Back faces drawn with reversed normals (glTF `doubleSided`) or discarded.
     pub double_sided: bool,
+    /// Normal texture (glTF `normalTexture`), if any.
+    pub normal: Option<TextureRef>,
+    /// The normal texture's `scale`.
+    pub normal_scale: f32,
+    /// Anisotropy texture (its RG is the direction), if any.
+    pub anisotropy: Option<TextureRef>,
 }
 
 /// Triangle meshes in world space, ready to upload.
@@ -70,6 +136,8 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     /// Draws over `indices`.
     pub draws: Vec<Draw>,
+    /// Textures the draws refer to.
+    pub textures: Vec<Texture>,
 }
 
 impl Mesh {
@@ -93,12 +161,41 @@ impl Mesh {
             )));
         }
         for (k, d) in self.draws.iter().enumerate() {
+            if d.material >= 1 << RASTER_MATERIAL_BITS {
+                return Err(Error::InvalidArgument(format!(
+                    "draw {k}: material id {} exceeds the raster pass's {RASTER_MATERIAL_BITS} bits",
+                    d.material
+                )));
+            }
             let end = u64::from(d.first_index) + u64::from(d.index_count);
             if end > self.indices.len() as u64 || !d.index_count.is_multiple_of(3) {
                 return Err(Error::InvalidArgument(format!(
                     "draw {k} covers indices {}..{end} of {} (must be whole triangles)",
                     d.first_index,
                     self.indices.len()
+                )));
+            }
+            for t in [d.normal, d.anisotropy].into_iter().flatten() {
+                if t.texture as usize >= self.textures.len() || t.tex_coord > 1 {
+                    return Err(Error::InvalidArgument(format!(
+                        "draw {k} uses texture {} of {} with UV set {} (0 or 1)",
+                        t.texture,
+                        self.textures.len(),
+                        t.tex_coord
+                    )));
+                }
+            }
+        }
+        for (k, t) in self.textures.iter().enumerate() {
+            if t.width == 0
+                || t.height == 0
+                || t.rgba.len() != 4 * t.width as usize * t.height as usize
+            {
+                return Err(Error::InvalidArgument(format!(
+                    "texture {k} is {}x{} with {} bytes (needs 4 per texel)",
+                    t.width,
+                    t.height,
+                    t.rgba.len()
                 )));
             }
         }
@@ -111,16 +208,54 @@ impl Mesh {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 struct RasterPush {
     view_proj: [[f32; 4]; 4],
-    rotation: [f32; 4],
-    material: u32,
-    double_sided: u32,
-    pad: [u32; 2],
+    /// Normal texture transform rows; w: cos and sin of the anisotropy rotation.
+    normal_uv: [[f32; 4]; 2],
+    /// Anisotropy texture transform row 0; w: the normal texture's scale.
+    aniso_uv0: [f32; 4],
+    aniso_uv1: [f32; 3],
+    /// Material id and `RASTER_*` flags.
+    packed: u32,
+}
+
+/// A texture's transform (identity when there is none).
+fn uv_matrix(t: Option<TextureRef>) -> [[f32; 3]; 2] {
+    t.map_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], |t| t.transform)
+}
+
+/// A box-filtered mip chain of `t` (level 0 first), down to 1×1; odd edges clamp.
+fn mip_chain(t: &Texture) -> Vec<Vec<u8>> {
+    let mut levels = vec![t.rgba.clone()];
+    let (mut w, mut h) = (t.width as usize, t.height as usize);
+    while w > 1 || h > 1 {
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        let prev = &levels[levels.len() - 1];
+        let mut next = vec![0u8; nw * nh * 4];
+        for y in 0..nh {
+            for x in 0..nw {
+                for c in 0..4 {
+                    let mut sum = 0u32;
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let sx = (2 * x + dx).min(w - 1);
+                        let sy = (2 * y + dy).min(h - 1);
+                        sum += u32::from(prev[(sy * w + sx) * 4 + c]);
+                    }
+                    next[(y * nw + x) * 4 + c] = ((sum + 2) / 4) as u8;
+                }
+            }
+        }
+        levels.push(next);
+        (w, h) = (nw, nh);
+    }
+    levels
 }
 
 /// A mesh uploaded for the pass.
 pub struct RasterGeometry {
     vertices: Buffer,
     indices: Buffer,
+    /// The mesh's textures, then a 1×1 placeholder bound where a draw has none.
+    textures: Vec<Image>,
+    sampler: Option<Sampler>,
     draws: Vec<Draw>,
     bounds: Option<(Vec3, Vec3)>,
 }
@@ -131,11 +266,7 @@ impl RasterGeometry {
         mesh.validate()?;
         // A buffer must not be empty: a mesh without triangles uploads one dummy entry.
         let vertices: &[Vertex] = if mesh.vertices.is_empty() {
-            &[Vertex {
-                position: [0.0; 3],
-                normal: [0.0; 3],
-                tangent: [0.0; 4],
-            }]
+            &[Vertex::default()]
         } else {
             &mesh.vertices
         };
@@ -162,12 +293,50 @@ impl RasterGeometry {
                 return Err(e);
             }
         };
-        Ok(RasterGeometry {
+        let mut geometry = RasterGeometry {
             vertices: vb,
             indices: ib,
+            textures: Vec::new(),
+            sampler: None,
             draws: mesh.draws.clone(),
             bounds: mesh.bounds(),
-        })
+        };
+        if let Err(e) = geometry.upload_textures(ctx, mesh) {
+            geometry.destroy(ctx);
+            return Err(e);
+        }
+        Ok(geometry)
+    }
+
+    fn upload_textures(&mut self, ctx: &Context, mesh: &Mesh) -> Result<()> {
+        let placeholder = Texture {
+            width: 1,
+            height: 1,
+            rgba: vec![128, 128, 255, 255],
+        };
+        for (k, t) in mesh.textures.iter().chain([&placeholder]).enumerate() {
+            let levels = mip_chain(t);
+            let image = Image::new_2d_mipped(
+                ctx,
+                t.width,
+                t.height,
+                raw::Format::R8G8B8A8_UNORM,
+                levels.len() as u32,
+                &format!("raster.texture{k}"),
+            )?;
+            let uploaded = (0u32..)
+                .zip(&levels)
+                .try_for_each(|(l, bytes)| image.upload_level(ctx, l, bytes));
+            self.textures.push(image);
+            uploaded?;
+        }
+        self.sampler = Some(Sampler::new(
+            ctx,
+            AddressMode::Repeat,
+            AddressMode::Repeat,
+            "raster.sampler",
+        )?);
+        Ok(())
     }
 
     /// Bounds of the drawn vertices.
@@ -177,6 +346,10 @@ impl RasterGeometry {
 
     /// Frees the buffers, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        if let Some(s) = self.sampler {
+            s.destroy(ctx);
+        }
+        self.textures.into_iter().rev().for_each(|t| t.destroy(ctx));
         self.indices.destroy(ctx);
         self.vertices.destroy(ctx);
     }
@@ -270,7 +443,17 @@ impl RasterGBufferPass {
                 format: RGBA,
                 offset: 24,
             },
+            VertexAttribute {
+                location: 3,
+                format: RGBA,
+                offset: 40,
+            },
         ];
+        // One entry per fragment binding, in binding order: true = sampled image.
+        let mut fragment_images = [false; 3];
+        fragment_images[RASTER_NORMAL_TEXTURE_BINDING as usize] = true;
+        fragment_images[RASTER_ANISOTROPY_TEXTURE_BINDING as usize] = true;
+        fragment_images[RASTER_SAMPLER_BINDING as usize] = false;
         let pipeline = GraphicsPipeline::new(
             ctx,
             &GraphicsDesc {
@@ -282,6 +465,7 @@ impl RasterGBufferPass {
                 color_formats: &COLOR_FORMATS,
                 depth_format: DEPTH_FORMAT,
                 push_constant_size: std::mem::size_of::<RasterPush>() as u32,
+                fragment_images: &fragment_images,
             },
         )?;
         Ok(RasterGBufferPass { pipeline })
@@ -361,14 +545,64 @@ impl RasterGBufferPass {
             device.cmd_set_scissor(cmd, 0, &[area]);
             device.cmd_bind_vertex_buffers(cmd, 0, &[geometry.vertices.raw()], &[0]);
             device.cmd_bind_index_buffer(cmd, geometry.indices.raw(), 0, raw::IndexType::UINT32);
-            for d in geometry.draws.iter().filter(|d| d.index_count > 0) {
-                let push = RasterPush {
-                    view_proj,
-                    rotation: [d.rotation.cos(), d.rotation.sin(), 0.0, 0.0],
-                    material: d.material,
-                    double_sided: d.double_sided as u32,
-                    pad: [0; 2],
-                };
+        }
+        let Some(sampler) = geometry.sampler.as_ref() else {
+            return Err(Error::InvalidArgument(
+                "raster geometry has no sampler".into(),
+            ));
+        };
+        let texture = |t: Option<TextureRef>| {
+            let last = geometry.textures.len().saturating_sub(1);
+            t.and_then(|t| geometry.textures.get(t.texture as usize))
+                .or_else(|| geometry.textures.get(last))
+        };
+        for d in geometry.draws.iter().filter(|d| d.index_count > 0) {
+            let (Some(normal), Some(aniso)) = (texture(d.normal), texture(d.anisotropy)) else {
+                return Err(Error::InvalidArgument(
+                    "raster geometry has no textures".into(),
+                ));
+            };
+            // Binding order is the pipeline's: the two images, then the sampler.
+            let mut images = [normal, aniso];
+            if RASTER_ANISOTROPY_TEXTURE_BINDING < RASTER_NORMAL_TEXTURE_BINDING {
+                images.swap(0, 1);
+            }
+            self.pipeline.push_textures(ctx, cmd, &images, &[sampler])?;
+            let mut flags = if d.double_sided {
+                RASTER_DOUBLE_SIDED
+            } else {
+                0
+            };
+            if let Some(t) = d.normal {
+                flags |= RASTER_NORMAL_MAP
+                    | if t.tex_coord == 1 {
+                        RASTER_NORMAL_UV1
+                    } else {
+                        0
+                    };
+            }
+            if let Some(t) = d.anisotropy {
+                flags |= RASTER_ANISOTROPY_MAP
+                    | if t.tex_coord == 1 {
+                        RASTER_ANISOTROPY_UV1
+                    } else {
+                        0
+                    };
+            }
+            let (n, a) = (uv_matrix(d.normal), uv_matrix(d.anisotropy));
+            let (sin, cos) = d.rotation.sin_cos();
+            let push = RasterPush {
+                view_proj,
+                normal_uv: [
+                    [n[0][0], n[0][1], n[0][2], cos],
+                    [n[1][0], n[1][1], n[1][2], sin],
+                ],
+                aniso_uv0: [a[0][0], a[0][1], a[0][2], d.normal_scale],
+                aniso_uv1: a[1],
+                packed: d.material | flags,
+            };
+            // SAFETY: as above; the pipeline is bound and the push range is both stages'.
+            unsafe {
                 device.cmd_push_constants(
                     cmd,
                     self.pipeline.layout(),
@@ -378,6 +612,9 @@ impl RasterGBufferPass {
                 );
                 device.cmd_draw_indexed(cmd, d.index_count, 1, d.first_index, 0, 0);
             }
+        }
+        // SAFETY: the render pass begun above is still open on `cmd`.
+        unsafe {
             device.cmd_end_render_pass(cmd);
         }
         // The G-buffer images go GENERAL → TRANSFER_DST_OPTIMAL for the copies (the

@@ -66,7 +66,7 @@ use gltf::mesh::Mode;
 
 use super::{Camera, Light, Scene};
 use crate::brdf::{BrdfKind, Material, ParamName};
-use crate::gbuffer::raster::{Draw, Mesh, Vertex};
+use crate::gbuffer::raster::{Draw, Mesh, Texture, TextureRef, Vertex};
 use crate::{Error, Result};
 
 /// Smallest α = roughness² used: roughness 0 (a mirror) would make GGX a delta
@@ -179,6 +179,23 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
     let mut warnings = Vec::new();
     check_textures(&cx, doc, base.as_deref(), &buffers, &mut warnings);
 
+    let mut mesh = Mesh::default();
+    let mut decoded: Vec<Option<Option<u32>>> = vec![None; doc.images().len()];
+    let mut material_maps = Vec::new();
+    for m in doc.materials() {
+        let idx = m.index().unwrap_or(0);
+        material_maps.push(material_textures(
+            &cx,
+            doc,
+            idx,
+            base.as_deref(),
+            &buffers,
+            &mut mesh.textures,
+            &mut decoded,
+            &mut warnings,
+        )?);
+    }
+
     let mut materials = Vec::new();
     let mut names = Vec::new();
     for m in doc.materials() {
@@ -202,7 +219,6 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
             doc.nodes().filter(|n| !child[n.index()]).collect()
         }
     };
-    let mut mesh = Mesh::default();
     let mut lights = Vec::new();
     let mut camera_nodes: Vec<Option<Mat4>> = vec![None; doc.cameras().len()];
     let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
@@ -260,6 +276,12 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
                     Some(_) => anisotropy(&cx, &p.material(), "")?.1 as f32,
                     None => 0.0,
                 };
+                let maps = p
+                    .material()
+                    .index()
+                    .and_then(|i| material_maps.get(i))
+                    .copied()
+                    .unwrap_or_default();
                 let no_tangent = add_primitive(&cx, &p, &where_, &buffers, &world, &mut mesh)?;
                 untangented_aniso |= no_tangent && kind_aniso;
                 let first = mesh
@@ -272,6 +294,9 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
                     material: mat,
                     rotation,
                     double_sided: p.material().double_sided(),
+                    normal: maps.normal,
+                    normal_scale: maps.normal_scale,
+                    anisotropy: maps.anisotropy,
                 });
             }
         }
@@ -389,9 +414,9 @@ fn check_textures(
         return;
     }
     warnings.push(format!(
-        "{file}: textures are not applied yet: materials use their factors alone \
-         (base colour, metallic, roughness, anisotropy strength and rotation); normal, \
-         occlusion, emissive and anisotropy textures are ignored"
+        "{file}: only normal textures and the anisotropy texture's direction are applied: \
+         base colour, metallic-roughness, occlusion and emissive textures and the \
+         anisotropy texture's strength (blue) are ignored (their factors alone are used)"
     ));
     let mut seen = vec![false; doc.images().len()];
     for (image, user) in used {
@@ -438,6 +463,220 @@ fn check_textures(
             ));
         }
     }
+}
+
+/// The textures the raster pass applies for one material.
+#[derive(Clone, Copy, Debug, Default)]
+struct MaterialMaps {
+    normal: Option<TextureRef>,
+    normal_scale: f32,
+    anisotropy: Option<TextureRef>,
+}
+
+/// The normal texture and the anisotropy texture of `materials[idx]`, their images
+/// decoded into `textures` once each (`decoded[image]`: `Some(None)` for an image that
+/// failed, with a warning; the material then goes without that texture).
+#[allow(clippy::too_many_arguments)]
+fn material_textures(
+    cx: &Ctx,
+    doc: &gltf::Document,
+    idx: usize,
+    base: Option<&Path>,
+    buffers: &[gltf::buffer::Data],
+    textures: &mut Vec<Texture>,
+    decoded: &mut [Option<Option<u32>>],
+    warnings: &mut Vec<String>,
+) -> Result<MaterialMaps> {
+    let root = doc.as_json();
+    let Some(m) = root.materials.get(idx) else {
+        return Ok(MaterialMaps::default());
+    };
+    let at = format!("materials[{idx}]");
+    let mut maps = MaterialMaps {
+        normal_scale: 1.0,
+        ..MaterialMaps::default()
+    };
+    let normal = m
+        .normal_texture
+        .as_ref()
+        .and_then(|t| serde_json::to_value(t).ok());
+    let aniso = doc
+        .materials()
+        .nth(idx)
+        .and_then(|m| m.extension_value("KHR_materials_anisotropy").cloned())
+        .and_then(|e| e.get("anisotropyTexture").cloned());
+    for (value, what) in [
+        (normal, format!("{at}.normalTexture")),
+        (
+            aniso,
+            format!("{at}.extensions.KHR_materials_anisotropy.anisotropyTexture"),
+        ),
+    ] {
+        let Some(v) = value else { continue };
+        let Some((texture, mut r, scale)) = texture_ref(cx, &v, &what)? else {
+            warnings.push(format!(
+                "{}: {what}: burnish reads TEXCOORD_0 and TEXCOORD_1 only; the texture is not applied",
+                cx.path.display()
+            ));
+            continue;
+        };
+        let Some(image) = doc.textures().nth(texture).map(|t| t.source()) else {
+            return Err(cx.err(format!("{what}.index"), "names no texture"));
+        };
+        let slot = match decoded.get(image.index()).copied().flatten() {
+            Some(slot) => slot,
+            None => {
+                let slot = match decode_image(&image, base, buffers) {
+                    Ok(t) => {
+                        textures.push(t);
+                        Some(textures.len() as u32 - 1)
+                    }
+                    Err(e) => {
+                        warnings.push(format!(
+                            "{}: images[{}] (used by {what}): {e}; the texture is not applied",
+                            cx.path.display(),
+                            image.index()
+                        ));
+                        None
+                    }
+                };
+                if let Some(d) = decoded.get_mut(image.index()) {
+                    *d = Some(slot);
+                }
+                slot
+            }
+        };
+        let Some(slot) = slot else { continue };
+        r.texture = slot;
+        if what.ends_with("normalTexture") {
+            maps.normal = Some(r);
+            maps.normal_scale = scale;
+        } else {
+            maps.anisotropy = Some(r);
+        }
+    }
+    Ok(maps)
+}
+
+/// A textureInfo object's texture index, its [`TextureRef`] (texture field left 0 for
+/// the caller) and `scale` (1 when absent), with KHR_texture_transform applied; `None`
+/// for a UV set other than 0 or 1.
+fn texture_ref(
+    cx: &Ctx,
+    v: &serde_json::Value,
+    at: &str,
+) -> Result<Option<(usize, TextureRef, f32)>> {
+    let number = |obj: &serde_json::Value, key: &str, path: &str| -> Result<Option<f64>> {
+        match obj.get(key) {
+            None => Ok(None),
+            Some(x) => x
+                .as_f64()
+                .filter(|x| x.is_finite())
+                .map(Some)
+                .ok_or_else(|| {
+                    cx.err(
+                        format!("{path}.{key}"),
+                        format!("must be a number, got {x}"),
+                    )
+                }),
+        }
+    };
+    let pair =
+        |obj: &serde_json::Value, key: &str, path: &str, default: [f32; 2]| -> Result<[f32; 2]> {
+            match obj.get(key) {
+                None => Ok(default),
+                Some(x) => match x
+                    .as_array()
+                    .map(|a| a.iter().map(|e| e.as_f64()).collect::<Vec<_>>())
+                {
+                    Some(a) if a.len() == 2 && a.iter().all(|e| e.is_some_and(f64::is_finite)) => {
+                        Ok([a[0].unwrap_or(0.0) as f32, a[1].unwrap_or(0.0) as f32])
+                    }
+                    _ => Err(cx.err(
+                        format!("{path}.{key}"),
+                        format!("must be an array of two numbers, got {x}"),
+                    )),
+                },
+            }
+        };
+    let index = v
+        .get("index")
+        .and_then(|i| i.as_u64())
+        .ok_or_else(|| cx.err(format!("{at}.index"), "must be a texture index"))?
+        as usize;
+    if index >= cx.textures {
+        return Err(cx.err(
+            format!("{at}.index"),
+            format!(
+                "texture {index} does not exist (the file has {})",
+                cx.textures
+            ),
+        ));
+    }
+    let mut tex_coord = number(v, "texCoord", at)?.unwrap_or(0.0);
+    let scale = number(v, "scale", at)?.unwrap_or(1.0) as f32;
+    let mut r = TextureRef::new(0, 0, [0.0; 2], 0.0, [1.0; 2]);
+    let tt_at = format!("{at}.extensions.KHR_texture_transform");
+    if let Some(tt) = v
+        .get("extensions")
+        .and_then(|e| e.get("KHR_texture_transform"))
+    {
+        let offset = pair(tt, "offset", &tt_at, [0.0; 2])?;
+        let scale = pair(tt, "scale", &tt_at, [1.0; 2])?;
+        let rotation = number(tt, "rotation", &tt_at)?.unwrap_or(0.0) as f32;
+        if let Some(t) = number(tt, "texCoord", &tt_at)? {
+            tex_coord = t;
+        }
+        r = TextureRef::new(0, 0, offset, rotation, scale);
+    }
+    if tex_coord != 0.0 && tex_coord != 1.0 {
+        return Ok(None);
+    }
+    r.tex_coord = tex_coord as u32;
+    Ok(Some((index, r, scale)))
+}
+
+/// Decodes a glTF image (an external file or a buffer view; PNG or any format the
+/// `image` features enable) to RGBA8.
+fn decode_image(
+    image: &gltf::Image,
+    base: Option<&Path>,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<Texture, String> {
+    let decoded = match image.source() {
+        gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+            let decoded = urlencoding_decode(uri);
+            let p: PathBuf = base.map_or_else(|| PathBuf::from(&decoded), |b| b.join(&decoded));
+            image::ImageReader::open(&p)
+                .map_err(|e| format!("'{uri}' cannot be opened ({e})"))?
+                .with_guessed_format()
+                .map_err(|e| format!("'{uri}': {e}"))?
+                .decode()
+                .map_err(|e| format!("'{uri}' cannot be decoded ({e})"))?
+        }
+        gltf::image::Source::Uri { .. } => {
+            return Err("images in data: URIs are not decoded yet".into());
+        }
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers
+                .get(view.buffer().index())
+                .and_then(|b| {
+                    b.0.get(view.offset()..view.offset().checked_add(view.length())?)
+                })
+                .ok_or("its bufferView lies outside its buffer")?;
+            image::ImageReader::new(std::io::Cursor::new(data))
+                .with_guessed_format()
+                .map_err(|e| e.to_string())?
+                .decode()
+                .map_err(|e| format!("embedded image cannot be decoded ({e})"))?
+        }
+    };
+    let rgba = decoded.to_rgba8();
+    Ok(Texture {
+        width: rgba.width(),
+        height: rgba.height(),
+        rgba: rgba.into_raw(),
+    })
 }
 
 /// Percent-decoding of a relative URI (glTF URIs are RFC 3986).
@@ -664,6 +903,7 @@ fn add_primitive(
     accessor_ok(p.get(&Semantic::Normals), "attributes.NORMAL")?;
     accessor_ok(p.get(&Semantic::Tangents), "attributes.TANGENT")?;
     accessor_ok(p.get(&Semantic::TexCoords(0)), "attributes.TEXCOORD_0")?;
+    accessor_ok(p.get(&Semantic::TexCoords(1)), "attributes.TEXCOORD_1")?;
     accessor_ok(p.indices(), "indices")?;
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let unreadable = |what: &str| {
@@ -725,6 +965,23 @@ fn add_primitive(
         }
         None => None,
     };
+    let uvs1: Option<Vec<[f32; 2]>> = match p.get(&Semantic::TexCoords(1)) {
+        Some(_) => {
+            let t: Vec<[f32; 2]> = reader
+                .read_tex_coords(1)
+                .ok_or_else(|| unreadable("attributes.TEXCOORD_1"))?
+                .into_f32()
+                .collect();
+            (t.len() == n).then_some(t)
+        }
+        None => None,
+    };
+    // TEXCOORD_0 in xy, TEXCOORD_1 in zw.
+    let uv_of = |i: usize| -> Vec4 {
+        let a = uvs.as_ref().map_or([0.0; 2], |u| u[i]);
+        let b = uvs1.as_ref().map_or([0.0; 2], |u| u[i]);
+        Vec4::new(a[0], a[1], b[0], b[1])
+    };
     let mut indices: Vec<u32> = match p.indices() {
         Some(_) => reader
             .read_indices()
@@ -772,7 +1029,7 @@ fn add_primitive(
 
     // Local-space corners: de-indexed when normals or tangents must be made per face.
     let deindex = normals.is_none() || (tangents.is_none() && uvs.is_some());
-    let (pos, nrm, tan): (Vec<Vec3>, Vec<Vec3>, Vec<Vec4>);
+    let (pos, nrm, tan, uv): (Vec<Vec3>, Vec<Vec3>, Vec<Vec4>, Vec<Vec4>);
     let tri_indices: Vec<u32>;
     if deindex {
         let corners: Vec<usize> = indices.iter().map(|&i| i as usize).collect();
@@ -795,6 +1052,7 @@ fn add_primitive(
             }
             (None, None) => vec![Vec4::ZERO; pos.len()],
         };
+        uv = corners.iter().map(|&i| uv_of(i)).collect();
         tri_indices = (0..pos.len() as u32).collect();
     } else {
         pos = positions.iter().map(|&p| Vec3::from(p)).collect();
@@ -806,6 +1064,7 @@ fn add_primitive(
             Some(tv) => tv.iter().map(|&v| Vec4::from(v)).collect(),
             None => vec![Vec4::ZERO; pos.len()],
         };
+        uv = (0..pos.len()).map(uv_of).collect();
         tri_indices = indices;
     }
     let no_tangent = tangents.is_none() && uvs.is_none();
@@ -814,7 +1073,7 @@ fn add_primitive(
     let linear = Mat3::from_mat4(*world);
     let mirrored = linear.determinant() < 0.0;
     let base = mesh.vertices.len() as u32;
-    for ((p, n), t) in pos.iter().zip(&nrm).zip(&tan) {
+    for (((p, n), t), uv) in pos.iter().zip(&nrm).zip(&tan).zip(&uv) {
         let wp = world.transform_point3(*p);
         let wn = (normal_matrix * *n).normalize_or_zero();
         let wt = linear * t.truncate();
@@ -823,6 +1082,7 @@ fn add_primitive(
             position: wp.to_array(),
             normal: wn.to_array(),
             tangent: [wt.x, wt.y, wt.z, w],
+            uv: uv.to_array(),
         });
     }
     for tri in tri_indices.chunks_exact(3) {

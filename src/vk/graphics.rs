@@ -4,8 +4,9 @@
 //! Unlike burnish's storage images ([`super::Image`], always in GENERAL), an
 //! [`Attachment`] is a render target: the render pass clears it, draws into it and
 //! leaves it in `TRANSFER_SRC_OPTIMAL` (colour) so that the caller copies it into the
-//! storage images the compute passes read. The pipeline has no descriptor sets: its
-//! inputs are vertex buffers and push constants (visible to both stages).
+//! storage images the compute passes read. Its inputs are vertex buffers, push
+//! constants (visible to both stages) and, for the fragment stage, sampled images and
+//! samplers in one push-descriptor set ([`GraphicsPipeline::push_textures`]).
 
 use std::ffi::CString;
 
@@ -13,7 +14,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
-use super::Context;
+use super::{Context, Image, Sampler};
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 
@@ -233,6 +234,9 @@ pub struct GraphicsDesc<'a> {
     pub depth_format: vk::Format,
     /// Push-constant bytes, visible to both stages.
     pub push_constant_size: u32,
+    /// Fragment-stage descriptors of set 0 (push descriptors), binding `i` = entry `i`:
+    /// `true` a sampled image (`texture2D`), `false` a sampler.
+    pub fragment_images: &'a [bool],
 }
 
 /// A triangle-list graphics pipeline with its render pass (clear, store, colour left in
@@ -242,9 +246,11 @@ pub struct GraphicsDesc<'a> {
 pub struct GraphicsPipeline {
     pipeline: vk::Pipeline,
     layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
     render_pass: vk::RenderPass,
     color_count: usize,
     push_constant_size: u32,
+    fragment_images: Vec<bool>,
 }
 
 impl GraphicsPipeline {
@@ -267,10 +273,19 @@ impl GraphicsPipeline {
         let mut gp = GraphicsPipeline {
             pipeline: vk::Pipeline::null(),
             layout: vk::PipelineLayout::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
             render_pass: vk::RenderPass::null(),
             color_count: desc.color_formats.len(),
             push_constant_size: desc.push_constant_size,
+            fragment_images: desc.fragment_images.to_vec(),
         };
+        if desc.fragment_images.len() > ctx.max_push_descriptors() as usize {
+            return Err(Error::InvalidArgument(format!(
+                "pipeline '{name}': {} descriptors exceed the device's maxPushDescriptors ({})",
+                desc.fragment_images.len(),
+                ctx.max_push_descriptors()
+            )));
+        }
         let result = gp.build(ctx, desc);
         if let Err(e) = result {
             gp.destroy_parts(ctx);
@@ -368,7 +383,26 @@ impl GraphicsPipeline {
         } else {
             &[]
         };
-        let layout_info = vk::PipelineLayoutCreateInfo::default().push_constant_ranges(push_ranges);
+        let layout_bindings: Vec<_> = (0u32..)
+            .zip(desc.fragment_images)
+            .map(|(i, &image)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i)
+                    .descriptor_type(descriptor_type(image))
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
+        let set_layout_info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&layout_bindings);
+        // SAFETY: valid device; VK_KHR_push_descriptor is enabled by `Context::new`.
+        self.set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
+            .vk("vkCreateDescriptorSetLayout")?;
+        let set_layouts = [self.set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(push_ranges);
         // SAFETY: valid device.
         self.layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .vk("vkCreatePipelineLayout")?;
@@ -506,15 +540,91 @@ impl GraphicsPipeline {
         self.push_constant_size
     }
 
+    /// Records the fragment stage's descriptors for the following draws: `images` for
+    /// the sampled-image bindings and `samplers` for the sampler bindings, each in
+    /// binding order (images in layout GENERAL, as every burnish [`Image`]).
+    pub fn push_textures(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        images: &[&Image],
+        samplers: &[&Sampler],
+    ) -> Result<()> {
+        let wanted = self.fragment_images.iter().filter(|&&i| i).count();
+        if images.len() != wanted || samplers.len() != self.fragment_images.len() - wanted {
+            return Err(Error::InvalidArgument(format!(
+                "graphics pipeline: {} images and {} samplers given, the layout has {wanted} and {}",
+                images.len(),
+                samplers.len(),
+                self.fragment_images.len() - wanted
+            )));
+        }
+        let (mut next_image, mut next_sampler) = (images.iter(), samplers.iter());
+        let infos: Vec<vk::DescriptorImageInfo> = self
+            .fragment_images
+            .iter()
+            .map(|&image| {
+                let (image_view, sampler) = if image {
+                    (
+                        next_image
+                            .next()
+                            .map_or_else(vk::ImageView::null, |i| i.view()),
+                        vk::Sampler::null(),
+                    )
+                } else {
+                    (
+                        vk::ImageView::null(),
+                        next_sampler
+                            .next()
+                            .map_or_else(vk::Sampler::null, |s| s.raw()),
+                    )
+                };
+                vk::DescriptorImageInfo {
+                    sampler,
+                    image_view,
+                    image_layout: vk::ImageLayout::GENERAL,
+                }
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet> = (0u32..)
+            .zip(&self.fragment_images)
+            .zip(&infos)
+            .map(|((i, &image), info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_binding(i)
+                    .descriptor_type(descriptor_type(image))
+                    .image_info(std::slice::from_ref(info))
+            })
+            .collect();
+        if writes.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: `cmd` is recording; the writes match the set layout (checked above) and
+        // reference live images and samplers.
+        unsafe {
+            ctx.push_descriptor().cmd_push_descriptor_set(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &writes,
+            );
+        }
+        Ok(())
+    }
+
     fn destroy_parts(&mut self, ctx: &Context) {
         let device = ctx.device();
-        // SAFETY: the GPU no longer uses the pipeline; pipeline, then layout and render pass.
+        // SAFETY: the GPU no longer uses the pipeline; pipeline, then layouts and render pass.
         unsafe {
             if self.pipeline != vk::Pipeline::null() {
                 device.destroy_pipeline(self.pipeline, None);
             }
             if self.layout != vk::PipelineLayout::null() {
                 device.destroy_pipeline_layout(self.layout, None);
+            }
+            if self.set_layout != vk::DescriptorSetLayout::null() {
+                device.destroy_descriptor_set_layout(self.set_layout, None);
             }
             if self.render_pass != vk::RenderPass::null() {
                 device.destroy_render_pass(self.render_pass, None);
@@ -526,6 +636,14 @@ impl GraphicsPipeline {
     pub fn destroy(mut self, ctx: &Context) {
         self.destroy_parts(ctx);
         ctx.resource_destroyed();
+    }
+}
+
+fn descriptor_type(image: bool) -> vk::DescriptorType {
+    if image {
+        vk::DescriptorType::SAMPLED_IMAGE
+    } else {
+        vk::DescriptorType::SAMPLER
     }
 }
 
