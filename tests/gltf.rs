@@ -857,3 +857,374 @@ fn cli_renders_a_gltf_file_and_explains_its_raster_pass() {
         "{stderr}"
     );
 }
+
+// ---------------------------------------------------------------- textures and anisotropy
+
+/// Second moments of the radiance `weight(pixel)` over the pixels `keep` accepts, in
+/// world-aligned image axes (x right, y up): (major-axis angle in radians in
+/// (−π/2, π/2], elongation sqrt(λmax/λmin), weighted pixel count).
+fn highlight_moments(
+    frame: &Frame,
+    keep: impl Fn(usize, usize) -> bool,
+    threshold: f64,
+) -> (f64, f64, f64) {
+    let w = frame.width as usize;
+    let lum = |p: &[f32; 4]| (p[0] + p[1] + p[2]) as f64 / 3.0;
+    let peak = frame
+        .pixels
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| keep(i % w, i / w))
+        .map(|(_, p)| lum(p))
+        .fold(0.0, f64::max);
+    // Only the highlight: radiance above `threshold` of the peak, weighted by radiance.
+    let pts: Vec<(f64, f64, f64)> = frame
+        .pixels
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| keep(i % w, i / w) && lum(p) > threshold * peak)
+        .map(|(i, p)| ((i % w) as f64, -((i / w) as f64), lum(p)))
+        .collect();
+    let total: f64 = pts.iter().map(|p| p.2).sum();
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 * p.2, b + p.1 * p.2));
+    let (mx, my) = (mx / total, my / total);
+    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
+    for &(x, y, l) in &pts {
+        cxx += l * (x - mx) * (x - mx);
+        cyy += l * (y - my) * (y - my);
+        cxy += l * (x - mx) * (y - my);
+    }
+    let angle = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    let mean = 0.5 * (cxx + cyy);
+    let d = (0.25 * (cxx - cyy).powi(2) + cxy * cxy).sqrt();
+    let elongation = ((mean + d) / (mean - d).max(1e-12)).sqrt();
+    (angle, elongation, pts.len() as f64)
+}
+
+/// A directional light along −Z (towards +Z) of irradiance 1, so that with an
+/// orthographic camera down −Z the half vector is +Z everywhere.
+fn head_on_light() -> burnish::scene::Light {
+    burnish::scene::Light::Directional {
+        direction: DVec3::Z,
+        irradiance: DVec3::ONE,
+    }
+}
+
+/// The angle between two axis directions (mod π), in degrees.
+fn axis_difference_deg(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::PI);
+    d.min(std::f64::consts::PI - d).to_degrees()
+}
+
+/// KHR_materials_anisotropy on a UV sphere written by the test (tangents along the
+/// latitude circles: +X at the sphere's front centre, bitangent +Y): the highlight of a
+/// head-on light is elongated along the anisotropy direction, rotated by
+/// anisotropyRotation, and more so for a larger anisotropyStrength. Measured on the
+/// image by the highlight's second moments.
+#[test]
+fn anisotropy_rotation_and_strength_follow_the_file_on_a_sphere() {
+    let dir = tempfile::tempdir().unwrap();
+    let geometry = uv_sphere(256, 128);
+    let (bin, mesh) = mesh_json(&geometry);
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let render = |roughness: f64, strength: f64, rotation: f64, threshold: f64| {
+        let mut doc = sphere_doc(&Material::new(BrdfKind::Lambert));
+        doc["materials"] = json!([{
+            "pbrMetallicRoughness": {"roughnessFactor": roughness, "metallicFactor": 1.0},
+            "extensions": {"KHR_materials_anisotropy": {
+                "anisotropyStrength": strength, "anisotropyRotation": rotation}}
+        }]);
+        doc["extensionsUsed"] = json!(["KHR_materials_anisotropy"]);
+        for key in ["bufferViews", "accessors", "meshes"] {
+            doc[key] = mesh[key].clone();
+        }
+        let path = write_gltf(dir.path(), "aniso", doc, &bin);
+        let loaded = load_sized(&path, 128);
+        let mut scene = loaded.scene.clone();
+        scene.lights = vec![head_on_light()];
+        let f = renderer
+            .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+            .unwrap();
+        highlight_moments(&f.rendered.frame, |_, _| true, threshold)
+    };
+    let mut failures = Vec::new();
+    // Rotation: the major axis follows anisotropyRotation (from the tangent, +X,
+    // towards the bitangent, +Y). The highlight's core (half its peak and up), kept
+    // short (αt = 0.24) so that the sphere's curving tangent field does not bend it.
+    for deg in [0.0f64, 30.0, 60.0, 90.0, 135.0] {
+        let (angle, elongation, n) = render(0.3, 0.4, deg.to_radians(), 0.5);
+        let off = axis_difference_deg(angle, deg.to_radians());
+        println!(
+            "rotation {deg:>5.1}°: highlight axis {:>6.1}° (off by {off:.2}°), elongation {elongation:.2}, {n} pixels",
+            angle.to_degrees()
+        );
+        if off > 3.0 || elongation < 1.8 {
+            failures.push(format!(
+                "rotation {deg}°: axis {:.1}°, elongation {elongation:.2}",
+                angle.to_degrees()
+            ));
+        }
+    }
+    // Strength: isotropic at 0, then longer with every step (α = 0.04; at strength 0.6
+    // αt = 0.39, the highlight still well inside the sphere).
+    let mut last = 0.0;
+    for strength in [0.0, 0.2, 0.4, 0.6] {
+        let (angle, elongation, _) = render(0.2, strength, 0.0, 0.1);
+        println!(
+            "strength {strength:.2}: elongation {elongation:.3}, axis {:.1}°",
+            angle.to_degrees()
+        );
+        if strength == 0.0 && elongation > 1.1 {
+            failures.push(format!(
+                "strength 0: elongation {elongation:.3} (isotropic: ≈ 1)"
+            ));
+        }
+        if strength > 0.0 && elongation < last * 1.1 {
+            failures.push(format!(
+                "strength {strength}: elongation {elongation:.3} does not grow from {last:.3}"
+            ));
+        }
+        last = elongation;
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The Khronos AnisotropyStrengthTest: spheres on a grid, roughness growing with x
+/// (column c: c/6) and anisotropyStrength with y (row r: r/6). Under a head-on light the
+/// highlight of each sphere of a column grows longer with the row's strength, from
+/// round at strength 0, up to strength 4/6; beyond, the longest highlights reach the
+/// sphere's outline (radius 0.4), which caps the measure.
+#[test]
+fn anisotropy_strength_test_highlights_lengthen_with_strength() {
+    let Some(path) = sample("AnisotropyStrengthTest/AnisotropyStrengthTest.glb") else {
+        return;
+    };
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let size = 448u32;
+    let loaded = load_sized(&path, size);
+    let mut scene = loaded.scene.clone();
+    // Sphere centres at (c − 3, r) for c, r in 0..7, radius 0.4.
+    let half = 3.5f32;
+    scene.camera = burnish::scene::Camera::Orthographic {
+        center: Vec3::new(0.0, 3.0, 10.0),
+        forward: Vec3::NEG_Z,
+        up: Vec3::Y,
+        half_width: half,
+        half_height: half,
+    };
+    scene.lights = vec![head_on_light()];
+    let f = renderer
+        .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+        .unwrap();
+    let px = size as f32 / (2.0 * half);
+    let mut failures = Vec::new();
+    // Columns of roughness 1/3, 1/2 and 2/3: their highlights are several pixels wide
+    // and smaller than the sphere (roughness 0 and 1/6 are a few pixels at most).
+    for c in 2..5 {
+        let mut elongations = Vec::new();
+        for r in 0..7 {
+            let (cx, cy) = ((c as f32 - 3.0 + half) * px, (half - (r as f32 - 3.0)) * px);
+            let keep = |x: usize, y: usize| {
+                let (dx, dy) = (x as f32 + 0.5 - cx, y as f32 + 0.5 - cy);
+                (dx * dx + dy * dy).sqrt() < 0.4 * px
+            };
+            let (_, e, n) = highlight_moments(&f.rendered.frame, keep, 0.1);
+            assert!(n > 4.0, "column {c} row {r}: {n} highlight pixels");
+            elongations.push(e);
+        }
+        println!(
+            "roughness {c}/6: elongation by strength 0..1 in sixths: {}",
+            elongations
+                .iter()
+                .map(|e| format!("{e:.2}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        if elongations[0] > 1.15 {
+            failures.push(format!(
+                "roughness {c}/6, strength 0: elongation {:.2}",
+                elongations[0]
+            ));
+        }
+        for r in 1..5 {
+            if elongations[r] < elongations[r - 1] * 1.02 {
+                failures.push(format!(
+                    "roughness {c}/6: elongation falls from {:.2} to {:.2} at strength {r}/6",
+                    elongations[r - 1],
+                    elongations[r]
+                ));
+            }
+        }
+        if elongations[6] < 1.4 * elongations[0] {
+            failures.push(format!(
+                "roughness {c}/6: strength 1 elongation {:.2} vs {:.2} at 0",
+                elongations[6], elongations[0]
+            ));
+        }
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Blobs of normal-mapped pixels (|n.xy| above a threshold, 4-connected) in a G-buffer,
+/// each as its pixel list.
+fn normal_map_blobs(g: &burnish::gbuffer::CpuGBuffer, min_pixels: usize) -> Vec<Vec<usize>> {
+    let (w, h) = (g.width as usize, g.height as usize);
+    let tilted = |i: usize| {
+        let n = g.normal[i];
+        g.material[i] != burnish::gbuffer::BACKGROUND_ID && n[0].hypot(n[1]) > 0.08
+    };
+    let mut seen = vec![false; w * h];
+    let mut blobs = Vec::new();
+    for start in 0..w * h {
+        if seen[start] || !tilted(start) {
+            continue;
+        }
+        let mut stack = vec![start];
+        seen[start] = true;
+        let mut blob = Vec::new();
+        while let Some(i) = stack.pop() {
+            blob.push(i);
+            let (x, y) = (i % w, i / w);
+            let mut push = |j: usize| {
+                if !seen[j] && tilted(j) {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                push(i - 1);
+            }
+            if x + 1 < w {
+                push(i + 1);
+            }
+            if y > 0 {
+                push(i - w);
+            }
+            if y + 1 < h {
+                push(i + w);
+            }
+        }
+        if blob.len() >= min_pixels {
+            blobs.push(blob);
+        }
+    }
+    blobs
+}
+
+/// The bump signature of a blob: the regression slopes of the mapped normal's world x on
+/// the pixel's x offset from the blob centre and of its world y on the y offset (image
+/// y up). An outward bump has both positive, a dent both negative; a wrong bitangent
+/// sign flips one of them alone.
+fn bump_signature(g: &burnish::gbuffer::CpuGBuffer, blob: &[usize]) -> (f64, f64) {
+    let w = g.width as usize;
+    let n = blob.len() as f64;
+    let (mx, my) = blob.iter().fold((0.0, 0.0), |(a, b), &i| {
+        (a + (i % w) as f64 / n, b - (i / w) as f64 / n)
+    });
+    let (mut sx, mut sxx, mut sy, mut syy) = (0.0, 0.0, 0.0, 0.0);
+    for &i in blob {
+        let (dx, dy) = ((i % w) as f64 - mx, -((i / w) as f64) - my);
+        let nn = g.normal[i];
+        sx += nn[0] as f64 * dx;
+        sxx += dx * dx;
+        sy += nn[1] as f64 * dy;
+        syy += dy * dy;
+    }
+    (sx / sxx, sy / syy)
+}
+
+/// NormalTangentTest (MikkTSpace tangents from its UVs) and NormalTangentMirrorTest
+/// (supplied TANGENTs, half of its tiles with mirrored UVs, w = −1): where the two
+/// files' geometry agrees (the same hemispherical bump or dent baked into each tile's
+/// normal map) the mapped normals agree: in every tile of both files the normal tilts
+/// along x and along y with the same sign and like magnitude, and the tiles' slopes of
+/// the two files match, the mirrored tiles included.
+#[test]
+fn normal_tangent_and_mirror_tests_shade_their_bumps_alike() {
+    let (Some(plain), Some(mirror)) = (
+        sample("NormalTangentTest/NormalTangentTest.glb"),
+        sample("NormalTangentMirrorTest/NormalTangentMirrorTest.glb"),
+    ) else {
+        return;
+    };
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let mut medians = Vec::new();
+    let mut failures = Vec::new();
+    for (path, mirrored) in [(plain, false), (mirror, true)] {
+        let loaded = load_sized(&path, 384);
+        let mut scene = loaded.scene.clone();
+        scene.lights = default_lights();
+        // One camera for both, so that a pixel is the same world size in each.
+        scene.camera = burnish::scene::Camera::Orthographic {
+            center: Vec3::new(0.0, -0.1, 10.0),
+            forward: Vec3::NEG_Z,
+            up: Vec3::Y,
+            half_width: 1.5,
+            half_height: 1.5,
+        };
+        let f = renderer
+            .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+            .unwrap();
+        let g = &f.rendered.gbuffer;
+        let blobs = normal_map_blobs(g, 60);
+        let mut slopes = Vec::new();
+        let (mut with_minus, mut with_plus) = (0, 0);
+        for blob in &blobs {
+            let (sx, sy) = bump_signature(g, blob);
+            let minus = blob.iter().filter(|&&i| g.tangent[i][3] < 0.0).count();
+            if minus * 2 > blob.len() {
+                with_minus += 1;
+            } else {
+                with_plus += 1;
+            }
+            let ratio = sx / sy;
+            if !(0.6..=1.0 / 0.6).contains(&ratio) {
+                failures.push(format!(
+                    "{}: tile at pixel {} (w {}): slopes x {sx:.4}, y {sy:.4}",
+                    path.display(),
+                    blob[0],
+                    if minus * 2 > blob.len() { -1 } else { 1 }
+                ));
+            }
+            slopes.push(0.5 * (sx.abs() + sy.abs()));
+        }
+        slopes.sort_by(f64::total_cmp);
+        let median = slopes.get(slopes.len() / 2).copied().unwrap_or(0.0);
+        println!(
+            "{}: {} tiles ({with_minus} with w = −1), median |slope| {median:.4} per pixel",
+            path.display(),
+            blobs.len()
+        );
+        assert!(
+            blobs.len() >= 20,
+            "{}: {} tiles found",
+            path.display(),
+            blobs.len()
+        );
+        if mirrored {
+            assert!(
+                with_minus >= 10 && with_plus >= 10,
+                "the mirror test has mirrored and plain tiles: {with_minus}, {with_plus}"
+            );
+        }
+        medians.push(median);
+    }
+    let rel = (medians[0] - medians[1]).abs() / medians[0];
+    println!("median slopes differ by {:.1}%", 100.0 * rel);
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:#?}");
+    assert!(rel < 0.25, "median slopes {medians:?}");
+}

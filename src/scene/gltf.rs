@@ -10,7 +10,7 @@
 //!   mirrors (negative determinant) has its triangles' winding and its tangents' w
 //!   flipped, so front faces and bitangents stay right.
 //! - **Tangents:** TANGENT is used as given, its w the bitangent sign (bitangent =
-//!   w·cross(n, t)). Without it, a primitive with TEXCOORD_0 gets MikkTSpace tangents
+//!   w·cross(n, t)). Without it, a primitive with TEXCOORD_0 gets MikkTSpace tangents (w negated: glTF's v runs down the image)
 //!   from the [`mikktspace`] crate (the algorithm the glTF specification names); one
 //!   without UVs gets none, and the raster pass picks any tangent in the tangent plane
 //!   (isotropic materials do not notice; an anisotropic one gets a warning).
@@ -1169,7 +1169,11 @@ impl mikktspace::Geometry for MikkInput<'_> {
         self.uv[face * 3 + vert]
     }
     fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
-        self.out[face * 3 + vert] = Vec4::from(tangent);
+        // MikkTSpace's sign makes the bitangent follow +∂p/∂v; glTF's v runs down the
+        // image while a normal texture's green (the bitangent) points up it, so glTF's
+        // w is the negated sign (three.js' computeMikkTSpaceTangents negates it too).
+        let [x, y, z, w] = tangent;
+        self.out[face * 3 + vert] = Vec4::new(x, y, z, -w);
     }
 }
 
