@@ -563,10 +563,12 @@ impl RasterGBufferPass {
                 ));
             };
             // Binding order is the pipeline's: the two images, then the sampler.
-            let mut images = [normal, aniso];
-            if RASTER_ANISOTROPY_TEXTURE_BINDING < RASTER_NORMAL_TEXTURE_BINDING {
-                images.swap(0, 1);
-            }
+            let mut bound = [
+                (RASTER_NORMAL_TEXTURE_BINDING, normal),
+                (RASTER_ANISOTROPY_TEXTURE_BINDING, aniso),
+            ];
+            bound.sort_by_key(|b| b.0);
+            let images = bound.map(|b| b.1);
             self.pipeline.push_textures(ctx, cmd, &images, &[sampler])?;
             let mut flags = if d.double_sided {
                 RASTER_DOUBLE_SIDED

@@ -45,14 +45,17 @@
 //!   parameters (numbers, or `[r, g, b]` for colour parameters; those not given keep
 //!   burnish's defaults), checked like `--param`.
 //!
-//! # Not applied yet: textures
-//! Materials are per-material constants (the per-pixel-parameter G-buffer attachments
-//! are not built): baseColorTexture, metallicRoughnessTexture, normalTexture,
-//! occlusionTexture, emissive, the anisotropy texture and KHR_texture_transform are
-//! ignored (the factors alone are used), and one warning says so per file. Every image
-//! a material uses is still opened and its header decoded, so that a missing or
-//! undecodable texture gets its own warning naming it (the Barn Lamp's missing base
-//! colour image included); the fallback is the same: the material's factors.
+//! # Textures
+//! Applied by the raster pass, per pixel, with the texture's `texCoord` (0 or 1) and
+//! KHR_texture_transform: `normalTexture` (with its `scale`, in the tangent frame of
+//! the vertex tangent and its w) and the anisotropy texture's direction (RG). Images
+//! are decoded to RGBA8 here. **Not applied yet** (per-pixel BRDF parameters, whose
+//! G-buffer attachments are not built): baseColorTexture, metallicRoughnessTexture,
+//! occlusionTexture, emissive and the anisotropy texture's strength (B); one warning
+//! per file says so and the factors are used. A missing or undecodable image gets a
+//! warning naming it (the Barn Lamp's missing base colour image included): a normal
+//! or anisotropy texture that cannot be decoded is not applied; the others fall back to
+//! the material's factors as before.
 //!
 //! # Errors
 //! A malformed file, an unsupported required extension, a missing buffer, an accessor
@@ -377,7 +380,7 @@ fn validate(cx: &Ctx, root: &gltf::json::Root) -> Result<()> {
 }
 
 /// Opens every image a material uses (header only) and warns about the ones that
-/// are missing or undecodable; textures are not applied yet (see the module docs).
+/// are missing or undecodable; normal and anisotropy textures are decoded separately (see the module docs).
 fn check_textures(
     cx: &Ctx,
     doc: &gltf::Document,
