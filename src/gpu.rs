@@ -84,14 +84,18 @@ gpu_struct! {
     /// Directional lights: `position.xyz` is the unit direction *towards* the light,
     /// `color` the irradiance in W/m² on a surface facing it.
     GpuLight {
-        /// xyz: position (point) or direction to the light (directional); w unused.
+        /// xyz: position (point, spot) or direction to the light (directional); w unused.
         position: [f32; 4] => "vec4",
-        /// rgb: intensity (point, W/sr) or irradiance (directional, W/m²); w unused.
+        /// rgb: intensity (point, spot: W/sr on the axis) or irradiance (directional,
+        /// W/m²); w unused.
         color: [f32; 4] => "vec4",
-        /// 0 = point, 1 = directional.
+        /// Spot lights: xyz the unit axis the light shines along, w the cone's
+        /// `scale` = 1 / max(0.001, cos inner − cos outer) (KHR_lights_punctual).
+        spot: [f32; 4] => "vec4",
+        /// 0 = point, 1 = directional, 2 = spot.
         kind: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// Spot lights: the cone's `offset` = −cos outer · scale.
+        spot_offset: f32 => "float",
         /// Padding.
         pad1: u32 => "uint",
         /// Padding.

@@ -467,6 +467,25 @@ fn photometric_lights_follow_the_documented_mapping() {
                    "extensions": {"KHR_lights_punctual": {"light": 0}}}),
             Box::new(move |_p: DVec3| kd * 60f64.to_radians().sin()),
         ),
+        (
+            "spot 1 cd",
+            // Inner 0.3 rad, outer 0.6 rad, pointing down: −Z rotated by −90° about X.
+            json!([{"type": "spot", "intensity": 1.0,
+                    "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.6}}]),
+            json!({"translation": [0.3, 1.5, -0.2],
+                   "rotation": [-(0.5f64.sqrt()), 0.0, 0.0, 0.5f64.sqrt()],
+                   "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+            Box::new(move |p: DVec3| {
+                // KHR_lights_punctual: angularAttenuation = saturate(cd · scale + offset)²,
+                // scale = 1 / max(0.001, cos inner − cos outer), offset = −cos outer · scale,
+                // cd = dot(spot direction, light → point).
+                let l = DVec3::new(0.3, 1.5, -0.2) - p;
+                let cd = (-l.normalize()).dot(DVec3::NEG_Y);
+                let scale = 1.0 / (0.3f64.cos() - 0.6f64.cos()).max(0.001);
+                let a = (cd * scale - 0.6f64.cos() * scale).clamp(0.0, 1.0);
+                kd * a * a * (l.y / l.length()) / l.length_squared()
+            }),
+        ),
     ];
     for (name, lights, node, expect) in cases {
         let (bin, doc) = plane_doc(lights, node);
@@ -484,18 +503,40 @@ fn photometric_lights_follow_the_documented_mapping() {
         };
         let mut worst = 0.0f64;
         let mut n = 0;
+        // Spot: pixels outside the cone, in its falloff and inside the inner cone.
+        let mut regions = [0usize; 3];
         for (px, pos) in frame.pixels.iter().zip(&gb.position) {
             if px[3] == 0.0 {
                 continue;
             }
             n += 1;
-            let want = expect(DVec3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64));
+            let p = DVec3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64);
+            let want = expect(p);
+            if name.starts_with("spot") {
+                let l = (DVec3::new(0.3, 1.5, -0.2) - p).normalize();
+                let angle = (-l).dot(DVec3::NEG_Y).clamp(-1.0, 1.0).acos();
+                regions[if angle >= 0.6 {
+                    0
+                } else if angle > 0.3 {
+                    1
+                } else {
+                    2
+                }] += 1;
+            }
             for c in 0..3 {
                 let w = want * color[c];
-                worst = worst.max((px[c] as f64 - w).abs() / w);
+                // Outside a spot's cone the radiance is 0: the error there is absolute,
+                // against 1e-3 of kd/π.
+                worst = worst.max((px[c] as f64 - w).abs() / w.max(1e-3 * kd));
             }
         }
-        println!("{name}: {n} pixels, worst relative error {worst:.2e}");
+        println!("{name}: {n} pixels, worst relative error {worst:.2e}, spot regions {regions:?}");
+        if name.starts_with("spot") {
+            assert!(
+                regions.iter().all(|&r| r > 100),
+                "{name}: the frame sees outside, falloff and inner cone: {regions:?}"
+            );
+        }
         assert_eq!(n, 64 * 64, "{name}: the plane fills the frame");
         assert!(worst < 1e-4, "{name}: worst relative error {worst}");
     }

@@ -45,8 +45,9 @@ struct GpuMaterial {
 struct GpuLight {
     vec4 position;
     vec4 color;
+    vec4 spot;
     uint kind;
-    uint pad0;
+    float spot_offset;
     uint pad1;
     uint pad2;
 };

@@ -25,7 +25,7 @@ vec3 shade(ShadingPoint s) {
         GpuLight light = lights[i];
         vec3 wi_world;
         vec3 e;
-        if (light.kind == 0u) {
+        if (light.kind != 1u) {
             vec3 d = light.position.xyz - s.pos;
             float r2 = dot(d, d);
             if (r2 < MIN_LIGHT_DIST2) {
@@ -33,6 +33,13 @@ vec3 shade(ShadingPoint s) {
             }
             wi_world = d * inversesqrt(r2);
             e = light.color.rgb / r2;
+            if (light.kind == 2u) {
+                // KHR_lights_punctual spot cone: a = clamp(cos(theta) * scale + offset,
+                // 0, 1), intensity * a^2, theta between the axis and the light-to-point
+                // direction.
+                float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
+                e *= a * a;
+            }
         } else {
             wi_world = light.position.xyz;
             e = light.color.rgb;

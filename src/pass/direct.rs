@@ -109,13 +109,24 @@ pub fn reference(
                     // Lights and materials are uploaded as f32: use exactly what the GPU sees.
                     let g = light.to_gpu();
                     let (wi_world, e) = match light {
-                        Light::Point { .. } => {
+                        Light::Point { .. } | Light::Spot { .. } => {
                             let d = v3(g.position) - pos;
                             let r2 = d.length_squared();
                             if r2 < 1e-12 {
                                 return None;
                             }
-                            (d / r2.sqrt(), v3(g.color) / r2)
+                            let wi = d / r2.sqrt();
+                            // KHR_lights_punctual's cone: a = clamp(cos θ · scale +
+                            // offset, 0, 1), intensity · a², θ from the axis to −wi.
+                            let cone = if g.kind == 2 {
+                                let cos = -wi.dot(v3(g.spot));
+                                let a =
+                                    (cos * g.spot[3] as f64 + g.spot_offset as f64).clamp(0.0, 1.0);
+                                a * a
+                            } else {
+                                1.0
+                            };
+                            (wi, v3(g.color) * cone / r2)
                         }
                         Light::Directional { .. } => (v3(g.position), v3(g.color)),
                     };

@@ -28,9 +28,10 @@
 //!   directional lights, times the light's linear `color` per channel (the scaling the
 //!   Khronos glTF Sample Viewer uses: no 683 lm/W factor, equivalently an exposure of
 //!   683). Point lights sit at their node's world origin; directional lights shine
-//!   along their node's −Z. `range` is ignored (no cut-off). **Spot lights are not
-//!   supported yet:** they are loaded as point lights of the same intensity, without
-//!   their cone, and get a warning.
+//!   along their node's −Z. `range` is ignored (no cut-off). Spot lights (candela on
+//!   their axis, the node's −Z) keep their cone: the extension's falloff
+//!   clamp((cos θ − cos outer) / max(0.001, cos inner − cos outer), 0, 1)², see
+//!   [`Light::Spot`].
 //! - **Materials** (metallic-roughness, one burnish material each; primitives without
 //!   a material get glTF's default material) map to `ggx_aniso`, as
 //!   KHR_materials_anisotropy defines it: α = roughness² (at least [`MIN_ALPHA`]),
@@ -252,7 +253,7 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
             }
         }
         if let Some(l) = node.light() {
-            lights.push(light(&l, &world, &mut warnings));
+            lights.push(light(&l, &world));
         }
         if let Some(m) = node.mesh() {
             for p in m.primitives() {
@@ -849,7 +850,7 @@ fn extras_material(cx: &Ctx, v: &serde_json::Value, at: &str) -> Result<Material
     Ok(m)
 }
 
-fn light(l: &gltf::khr_lights_punctual::Light, world: &Mat4, warnings: &mut Vec<String>) -> Light {
+fn light(l: &gltf::khr_lights_punctual::Light, world: &Mat4) -> Light {
     use gltf::khr_lights_punctual::Kind;
     let [r, g, b] = l.color();
     let power = DVec3::new(r as f64, g as f64, b as f64) * l.intensity() as f64;
@@ -868,15 +869,19 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: &Mat4, warnings: &mut Vec<
             position,
             intensity: power,
         },
-        Kind::Spot { .. } => {
-            warnings.push(format!(
-                "KHR_lights_punctual.lights[{}] is a spot light: burnish has no spot lights yet, \
-                 it is rendered as a point light without its cone",
-                l.index()
-            ));
-            Light::Point {
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => {
+            let along = world
+                .transform_vector3(Vec3::NEG_Z)
+                .normalize_or(Vec3::NEG_Z);
+            Light::Spot {
                 position,
+                direction: along.as_dvec3(),
                 intensity: power,
+                inner_cone: inner_cone_angle as f64,
+                outer_cone: outer_cone_angle as f64,
             }
         }
     }

@@ -35,6 +35,21 @@ pub enum Light {
         /// Radiant intensity, W/sr.
         intensity: DVec3,
     },
+    /// A spot light (KHR_lights_punctual): a point light whose intensity falls off with
+    /// the angle θ from its axis by a² with a = clamp((cos θ − cos outer) /
+    /// max(0.001, cos inner − cos outer), 0, 1), the extension's specification.
+    Spot {
+        /// World position.
+        position: DVec3,
+        /// Unit direction the light shines along (the cone's axis).
+        direction: DVec3,
+        /// Radiant intensity on the axis, W/sr.
+        intensity: DVec3,
+        /// Angle from the axis (radians) up to which the intensity is full.
+        inner_cone: f64,
+        /// Angle from the axis (radians) beyond which the light is dark.
+        outer_cone: f64,
+    },
     /// A directional light.
     Directional {
         /// Unit direction towards the light.
@@ -67,6 +82,24 @@ impl Light {
                 kind: 1,
                 ..Default::default()
             },
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                inner_cone,
+                outer_cone,
+            } => {
+                let scale = 1.0 / (inner_cone.cos() - outer_cone.cos()).max(0.001);
+                let axis = direction.normalize();
+                GpuLight {
+                    position: v4(position),
+                    color: v4(intensity),
+                    spot: [axis.x as f32, axis.y as f32, axis.z as f32, scale as f32],
+                    kind: 2,
+                    spot_offset: (-outer_cone.cos() * scale) as f32,
+                    ..Default::default()
+                }
+            }
         }
     }
 }
