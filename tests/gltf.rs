@@ -530,7 +530,25 @@ fn photometric_lights_follow_the_documented_mapping() {
                 worst = worst.max((px[c] as f64 - w).abs() / w.max(1e-3 * kd));
             }
         }
-        println!("{name}: {n} pixels, worst relative error {worst:.2e}, spot regions {regions:?}");
+        // burnish's own f64 reference of the direct pass agrees with the formula too.
+        let mut view = loaded.scene.view();
+        (view.width, view.height) = (frame.width, frame.height);
+        let reference = burnish::pass::direct::reference(
+            &loaded.scene.materials,
+            &loaded.scene.lights,
+            &view,
+            gb,
+        );
+        let mut worst_ref = 0.0f64;
+        for (r, pos) in reference.iter().zip(&gb.position) {
+            let want = expect(DVec3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64));
+            worst_ref =
+                worst_ref.max((r.x - want * color[0]).abs() / (want * color[0]).max(1e-3 * kd));
+        }
+        println!(
+            "{name}: {n} pixels, worst relative error {worst:.2e} (f64 reference {worst_ref:.2e}), spot regions {regions:?}"
+        );
+        assert!(worst_ref < 1e-4, "{name}: f64 reference off by {worst_ref}");
         if name.starts_with("spot") {
             assert!(
                 regions.iter().all(|&r| r > 100),
