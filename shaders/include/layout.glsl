@@ -19,6 +19,15 @@ const uint TILE_SIZE = 8u;
 const uint TILE_BINS = 8u;
 const uint TILE_HEADER_WORDS = 32u;
 const uint TILE_GROUPS_X = 4096u;
+#define RASTER_NORMAL_TEXTURE_BINDING 0
+#define RASTER_ANISOTROPY_TEXTURE_BINDING 1
+#define RASTER_SAMPLER_BINDING 2
+#define RASTER_MATERIAL_BITS 24u
+#define RASTER_DOUBLE_SIDED 16777216u
+#define RASTER_NORMAL_MAP 33554432u
+#define RASTER_NORMAL_UV1 67108864u
+#define RASTER_ANISOTROPY_MAP 134217728u
+#define RASTER_ANISOTROPY_UV1 268435456u
 
 struct GpuMaterial {
     vec4 diffuse;
@@ -36,8 +45,9 @@ struct GpuMaterial {
 struct GpuLight {
     vec4 position;
     vec4 color;
+    vec4 spot;
     uint kind;
-    uint pad0;
+    float spot_offset;
     uint pad1;
     uint pad2;
 };
