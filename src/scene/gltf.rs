@@ -63,7 +63,7 @@
 //! outside its buffer, an out-of-range index or a bad KHR_materials_anisotropy or
 //! `extras` value is an [`Error::Gltf`] naming the file and the JSON path.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Mat3, Mat4, Vec3, Vec4};
 use gltf::mesh::Mode;
