@@ -95,7 +95,7 @@ use crate::brdf::Material;
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::GBuffer;
-use crate::gpu::{GpuLight, GpuMaterial, GpuView};
+use crate::gpu::{GpuLight, GpuMaterial, GpuView, ToGpu};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
 use crate::pass::tiles::{self, TileBins};

@@ -319,6 +319,46 @@ gpu_struct! {
     }
 }
 
+/// The conversion of a CPU-side (f64) description into the table entry the GPU reads.
+///
+/// It lives here, with the layouts, so that `brdf/` stays a pure f64 library that
+/// knows nothing of the GPU.
+pub trait ToGpu {
+    /// The GPU layout of the entry.
+    type Gpu: Pod;
+    /// The entry, rounded to the f32 values the shaders see.
+    fn to_gpu(&self) -> Self::Gpu;
+}
+
+impl ToGpu for crate::brdf::Material {
+    type Gpu = GpuMaterial;
+
+    /// The material-table entry: the model's two colours (diffuse, specular; which
+    /// parameters those are depends on the model) and its scalars.
+    fn to_gpu(&self) -> GpuMaterial {
+        use crate::brdf::BrdfKind;
+        let p = &self.params;
+        let v4 = |c: glam::DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
+        let (diffuse, specular) = match self.kind {
+            BrdfKind::AshikhminShirley => (p.rd, p.rs),
+            BrdfKind::GgxAniso => (p.kd, p.f0),
+            _ => (p.kd, p.ks),
+        };
+        GpuMaterial {
+            diffuse: v4(diffuse),
+            specular: v4(specular),
+            n: p.n as f32,
+            alpha_x: p.alpha_x as f32,
+            alpha_y: p.alpha_y as f32,
+            nu: p.nu as f32,
+            nv: p.nv as f32,
+            kind: self.kind as u32,
+            pad0: 0,
+            pad1: 0,
+        }
+    }
+}
+
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 

@@ -4,6 +4,7 @@
 //! lights, no direct pass; no BRDF kind in a tile, no dispatch of that kind there.
 
 use crate::embed::{self, FrameInputs, Pipelines};
+use crate::env::reference::{ReferenceImage, ReferenceSum};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::raster::{Mesh, RasterGBufferPass, RasterGeometry, RasterTargets};
@@ -403,7 +404,7 @@ impl Renderer {
 
     /// The converged reference: `total` MIS sample pairs per pixel (≥ 65,536 for the
     /// benchmark's `reference`), run as batches of `batch` whose f32 sums the host adds
-    /// in f64, then the direct lights on top. The renderer must have been built with
+    /// in f64 ([`ReferenceSum`]), then the direct lights on top. The renderer must have been built with
     /// [`Strategy::Reference`].
     pub fn render_reference(
         &self,
@@ -439,14 +440,11 @@ impl Renderer {
                 ))
             }
         };
-        if batch == 0 || total == 0 || !total.is_multiple_of(batch) {
-            return Err(crate::Error::InvalidArgument(format!(
-                "reference: {total} samples must be a positive multiple of the batch size {batch}"
-            )));
-        }
+        let (w, h) = (scene.width, scene.height);
+        // The host's f64 sum of the batches (checks total and batch first).
+        let mut sum = ReferenceSum::new((w * h) as usize, total, batch)?;
         let settings = EnvSettings::new(Strategy::Reference, batch);
         settings.validate()?;
-        let (w, h) = (scene.width, scene.height);
         let plan = self.plan(scene, Some(&settings));
         check_device_limits(ctx, w, h)?;
         self.prepare(ctx, &plan)?;
@@ -520,25 +518,7 @@ impl Renderer {
             let env_pass = plan.environment().ok_or_else(|| {
                 crate::Error::InvalidArgument("the reference plan has no environment pass".into())
             })?;
-            let mut sum = vec![[0.0f64; 3]; (w * h) as usize];
-            // Σ over batches of the square of each batch's own estimate (sum / batch).
-            let mut squares = vec![[0.0f64; 3]; (w * h) as usize];
-            let mut alpha = vec![0.0f32; (w * h) as usize];
             let mut shading_ns = 0.0;
-            let mut add = |pixels: Vec<[f32; 4]>| {
-                for (((acc, sq), a), p) in sum
-                    .iter_mut()
-                    .zip(squares.iter_mut())
-                    .zip(alpha.iter_mut())
-                    .zip(pixels)
-                {
-                    for c in 0..3 {
-                        acc[c] += p[c] as f64 / total as f64;
-                        sq[c] += (p[c] as f64 / batch as f64).powi(2);
-                    }
-                    *a = p[3];
-                }
-            };
             for first in (0..total).step_by(batch as usize) {
                 ctx.one_shot("reference.batch", |cmd| {
                     self.timer.reset(ctx, cmd);
@@ -547,38 +527,21 @@ impl Renderer {
                     self.timer.write(ctx, cmd, 1)
                 })?;
                 shading_ns += self.timer.elapsed_ns(ctx, 0, 1)?;
-                add(bytemuck::pod_collect_to_vec(&output.download(ctx)?));
+                let pixels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
+                sum.add_batch(&pixels)?;
             }
-            // Standard error of the mean of k replicates: sqrt((Σx² − k·mean²) / (k(k − 1))),
-            // before the (noise-free) direct light is added.
-            let k = f64::from(total / batch);
-            let stderr = (k > 1.0).then(|| {
-                sum.iter()
-                    .zip(&squares)
-                    .map(|(m, sq)| {
-                        [0, 1, 2].map(|c| {
-                            ((sq[c] - k * m[c] * m[c]).max(0.0) / (k * (k - 1.0))).sqrt() as f32
-                        })
-                    })
-                    .collect()
-            });
-            if let Some(direct) = plan.direct() {
-                ctx.one_shot("reference.direct", |cmd| {
-                    embed::record_pass(ctx, cmd, direct, &pipes, &inputs, None)
-                })?;
-                let direct: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
-                for ((acc, a), p) in sum.iter_mut().zip(alpha.iter_mut()).zip(direct) {
-                    for c in 0..3 {
-                        acc[c] += p[c] as f64;
-                    }
-                    *a = p[3];
+            let direct = match plan.direct() {
+                Some(direct) => {
+                    ctx.one_shot("reference.direct", |cmd| {
+                        embed::record_pass(ctx, cmd, direct, &pipes, &inputs, None)
+                    })?;
+                    Some(bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(
+                        &output.download(ctx)?,
+                    ))
                 }
-            }
-            let pixels = sum
-                .iter()
-                .zip(&alpha)
-                .map(|(s, &a)| [s[0] as f32, s[1] as f32, s[2] as f32, a])
-                .collect();
+                None => None,
+            };
+            let ReferenceImage { pixels, stderr } = sum.finish(direct.as_deref())?;
             Ok((
                 Rendered {
                     frame: Frame {

@@ -39,7 +39,6 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::gpu::GpuMaterial;
 use crate::names::Named;
 use crate::{Error, Result};
 
@@ -427,29 +426,6 @@ impl Material {
             BrdfKind::AshikhminShirley => ashikhmin_shirley::pdf(p, wo, wi),
             BrdfKind::GgxAniso => ggx_aniso::pdf(p, wo, wi),
             BrdfKind::Factorized => factorized::pdf(wo, wi),
-        }
-    }
-
-    /// The material-table entry the GPU reads.
-    pub fn to_gpu(&self) -> GpuMaterial {
-        let p = &self.params;
-        let v4 = |c: DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
-        let (diffuse, specular) = match self.kind {
-            BrdfKind::AshikhminShirley => (p.rd, p.rs),
-            BrdfKind::GgxAniso => (p.kd, p.f0),
-            _ => (p.kd, p.ks),
-        };
-        GpuMaterial {
-            diffuse: v4(diffuse),
-            specular: v4(specular),
-            n: p.n as f32,
-            alpha_x: p.alpha_x as f32,
-            alpha_y: p.alpha_y as f32,
-            nu: p.nu as f32,
-            nv: p.nv as f32,
-            kind: self.kind as u32,
-            pad0: 0,
-            pad1: 0,
         }
     }
 }

@@ -24,6 +24,7 @@
 
 pub mod gpu;
 pub mod prefilter;
+pub mod reference;
 pub mod sampling;
 pub mod split;
 

@@ -10,7 +10,7 @@ pub mod prefiltered;
 pub mod tiles;
 
 use crate::brdf::{BrdfKind, Material};
-use crate::gpu::{GpuLight, GpuMaterial};
+use crate::gpu::{GpuLight, GpuMaterial, ToGpu};
 use crate::scene::Light;
 use crate::shader::{Variant, BRDF_CONSTANT_ID, TILED_CONSTANT_ID};
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
