@@ -88,8 +88,11 @@
 //!
 //! `record_plan` walks a [`FramePlan`]'s passes and dispatches in order and looks
 //! each pipeline up by the dispatch's (shader, variant); it is the one code path that
-//! records shading, used by the [`ShadingPass`] and by the standalone
-//! [`Renderer`](crate::render::Renderer) alike, so both produce the same image.
+//! records shading. The standalone [`Renderer`](crate::render::Renderer) is a thin
+//! wrapper over a [`ShadingPass`] of its own: it sets the pass up for each frame's
+//! scene, records it into its own command buffer over its own images (as targets in
+//! `GENERAL`, the analytic G-buffer pass first), submits and reads back, so both
+//! produce the same image.
 
 use crate::brdf::Material;
 use crate::env::GpuEnvironment;
@@ -166,6 +169,33 @@ pub struct FrameTargets {
     pub output: TargetImage,
 }
 
+/// The usage of the images [`Image::new_2d`] creates.
+const OWN_USAGE: raw::ImageUsageFlags = raw::ImageUsageFlags::from_raw(
+    raw::ImageUsageFlags::STORAGE.as_raw()
+        | raw::ImageUsageFlags::SAMPLED.as_raw()
+        | raw::ImageUsageFlags::TRANSFER_SRC.as_raw()
+        | raw::ImageUsageFlags::TRANSFER_DST.as_raw(),
+);
+
+impl TargetImage {
+    /// One of burnish's own images, made by [`Image::new_2d`] (which leaves it in
+    /// `GENERAL`), as a target that arrives in and is left in `GENERAL`.
+    pub fn of_image(img: &Image) -> TargetImage {
+        TargetImage {
+            image: img.raw(),
+            view: img.view(),
+            format: img.format(),
+            extent: raw::Extent2D {
+                width: img.width(),
+                height: img.height(),
+            },
+            usage: OWN_USAGE,
+            layout: raw::ImageLayout::GENERAL,
+            final_layout: raw::ImageLayout::GENERAL,
+        }
+    }
+}
+
 const TARGET_NAMES: [&str; 5] = [
     "caller.position",
     "caller.normal",
@@ -183,6 +213,18 @@ impl FrameTargets {
             &self.material,
             &self.output,
         ]
+    }
+
+    /// burnish's own G-buffer ([`GBuffer::new`]) and output image ([`Image::new_2d`])
+    /// as the targets ([`TargetImage::of_image`]).
+    pub fn of_images(gbuffer: &GBuffer, output: &Image) -> FrameTargets {
+        FrameTargets {
+            position: TargetImage::of_image(&gbuffer.position),
+            normal: TargetImage::of_image(&gbuffer.normal),
+            tangent: TargetImage::of_image(&gbuffer.tangent),
+            material: TargetImage::of_image(&gbuffer.material),
+            output: TargetImage::of_image(output),
+        }
     }
 
     /// Checks formats, extents, usage flags and layouts; names the first bad image.
@@ -464,6 +506,31 @@ pub(crate) fn record_pass(
     Ok(())
 }
 
+/// The plan of a frame of `scene` lit by an environment with `env` if given:
+/// [`FramePlan::with_mode`], with the direct pass's uber dispatches built as `uber`
+/// (the default variant unless a renderer's direct source says otherwise), so the
+/// executor looks every pipeline up by the plan alone.
+pub(crate) fn plan_frame(
+    scene: &Scene,
+    env: Option<&EnvSettings>,
+    mode: PlanMode,
+    uber: &Variant,
+) -> FramePlan {
+    let mut plan = FramePlan::with_mode(scene, env, mode);
+    if *uber != Variant::default() {
+        for p in plan
+            .passes
+            .iter_mut()
+            .filter(|p| p.kind == PassKind::Direct)
+        {
+            for d in p.dispatches.iter_mut().filter(|d| d.brdf.is_none()) {
+                d.variant = uber.clone();
+            }
+        }
+    }
+    plan
+}
+
 /// How a [`ShadingPass`] starts out.
 #[derive(Clone, Debug)]
 pub struct PassDesc<'a> {
@@ -495,18 +562,18 @@ impl<'a> PassDesc<'a> {
 }
 
 /// The resources of one frame slot.
-struct Slot {
-    tables: SceneTables,
+pub(crate) struct Slot {
+    pub(crate) tables: SceneTables,
     material_capacity: usize,
     light_capacity: usize,
-    tiles: TileBins,
+    pub(crate) tiles: TileBins,
     timer: Option<GpuTimer>,
     /// The [`ShadingPass::version`] its tables hold.
     version: u64,
 }
 
 impl Slot {
-    fn new(ctx: &Context, scene: &Scene, timestamps: bool) -> Result<Slot> {
+    pub(crate) fn new(ctx: &Context, scene: &Scene, timestamps: bool) -> Result<Slot> {
         let tables = SceneTables::new(ctx, &scene.materials, &scene.lights)?;
         let tiles = match TileBins::new(ctx, scene.width, scene.height) {
             Ok(t) => t,
@@ -537,7 +604,7 @@ impl Slot {
         })
     }
 
-    fn destroy(self, ctx: &Context) {
+    pub(crate) fn destroy(self, ctx: &Context) {
         if let Some(t) = self.timer {
             t.destroy(ctx);
         }
@@ -556,6 +623,8 @@ pub struct ShadingPass {
     scene: Scene,
     environment: Option<EnvSettings>,
     mode: PlanMode,
+    /// The variant of the direct pass's uber dispatch ([`plan_frame`]).
+    uber_variant: Variant,
     plan: FramePlan,
     gpu_materials: Vec<GpuMaterial>,
     gpu_lights: Vec<GpuLight>,
@@ -588,6 +657,7 @@ impl ShadingPass {
             scene,
             environment: None,
             mode: desc.mode,
+            uber_variant: Variant::default(),
             version: 1,
             slots: Vec::new(),
         };
@@ -633,13 +703,91 @@ impl ShadingPass {
     }
 
     fn replan(&mut self, ctx: &Context) -> Result<()> {
-        let plan = FramePlan::with_mode(&self.scene, self.environment.as_ref(), self.mode);
+        let plan = plan_frame(
+            &self.scene,
+            self.environment.as_ref(),
+            self.mode,
+            &self.uber_variant,
+        );
         prepare_plan(ctx, &plan, &self.pipelines())?;
         self.plan = plan;
         Ok(())
     }
 
-    fn pipelines(&self) -> Pipelines<'_> {
+    /// A pass with no frame slots and no pipelines yet, for the standalone
+    /// [`Renderer`](crate::render::Renderer): it records frames through
+    /// [`ShadingPass::record_slot`] with slots of its own, after
+    /// [`ShadingPass::configure`].
+    pub(crate) fn standalone(mode: PlanMode) -> Result<ShadingPass> {
+        let mut scene = Scene::builtin("default", None)?;
+        scene.primitives.clear();
+        scene.materials.clear();
+        scene.lights.clear();
+        Ok(ShadingPass {
+            cache: VariantCache::new(),
+            environments: Vec::new(),
+            plan: FramePlan::with_mode(&scene, None, mode),
+            gpu_materials: gpu_table(&scene.materials, Material::to_gpu),
+            gpu_lights: gpu_table(&scene.lights, Light::to_gpu),
+            scene,
+            environment: None,
+            mode,
+            uber_variant: Variant::default(),
+            version: 1,
+            slots: Vec::new(),
+        })
+    }
+
+    /// The pipeline cache of the G-buffer generator, binning and direct passes.
+    pub(crate) fn cache(&self) -> &VariantCache {
+        &self.cache
+    }
+
+    /// Sets how the direct pass is built and its uber variant (takes effect at the
+    /// next [`ShadingPass::configure`]).
+    pub(crate) fn set_build(&mut self, mode: PlanMode, uber: Variant) {
+        self.mode = mode;
+        self.uber_variant = uber;
+    }
+
+    /// The environment passes created so far.
+    pub(crate) fn environment_passes(&self) -> &[EnvironmentPass] {
+        &self.environments
+    }
+
+    /// Adds an environment pass built elsewhere (e.g. from given SPIR-V); the pass
+    /// destroys it.
+    pub(crate) fn add_environment_pass(&mut self, pass: EnvironmentPass) {
+        self.environments.push(pass);
+    }
+
+    /// Sets everything a frame depends on at once: `scene`'s extent, materials,
+    /// lights and camera, and `env` (any strategy with a pipeline, the reference's
+    /// too), then plans the frame (planned from the whole `scene`, primitives
+    /// included) and compiles what the plan needs. Slots are untouched: the caller
+    /// of [`ShadingPass::record_slot`] brings its own.
+    pub(crate) fn configure(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        env: Option<EnvSettings>,
+    ) -> Result<()> {
+        let plan = plan_frame(scene, env.as_ref(), self.mode, &self.uber_variant);
+        self.environment = env;
+        prepare_plan(ctx, &plan, &self.pipelines())?;
+        self.plan = plan;
+        self.scene.camera = scene.camera;
+        self.scene.width = scene.width;
+        self.scene.height = scene.height;
+        self.scene.materials.clone_from(&scene.materials);
+        self.scene.lights.clone_from(&scene.lights);
+        self.gpu_materials = gpu_table(&scene.materials, Material::to_gpu);
+        self.gpu_lights = gpu_table(&scene.lights, Light::to_gpu);
+        self.version += 1;
+        Ok(())
+    }
+
+    pub(crate) fn pipelines(&self) -> Pipelines<'_> {
         let strategy = self.environment.map(|e| e.strategy);
         Pipelines {
             cache: &self.cache,
@@ -749,8 +897,34 @@ impl ShadingPass {
             }
             (None, _) => None,
         };
+        if self.slots.is_empty() {
+            return Err(Error::InvalidArgument(
+                "this pass has no frame slots to record into".into(),
+            ));
+        }
         let slot_index = (frame % self.slots.len() as u64) as usize;
         self.sync_slot(ctx, slot_index)?;
+        let slot = &self.slots[slot_index];
+        self.record_slot(ctx, cmd, slot, targets, env, None, slot.timer.as_ref())
+    }
+
+    /// Records a frame into `cmd` with `slot`'s tables and tile bins (holding the
+    /// pass's materials and lights) and `timer` (4 queries, reset here); `targets` were
+    /// checked ([`FrameTargets::check`]) or made to match; with `geometry`, the analytic G-buffer pass first fills the G-buffer
+    /// targets. The one recording path of [`ShadingPass::record`] and the standalone
+    /// [`Renderer`](crate::render::Renderer).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record_slot(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        slot: &Slot,
+        targets: &FrameTargets,
+        env: Option<Environment>,
+        geometry: Option<&AnalyticGeometry>,
+        timer: Option<&GpuTimer>,
+    ) -> Result<()> {
+        let (w, h) = self.extent();
         let image = |t: &TargetImage, name: &'static str| {
             Image::borrowed(t.image, t.view, t.format, w, h, name)
         };
@@ -765,8 +939,7 @@ impl ShadingPass {
         view.accumulate = env.is_some() as u32;
 
         transition(ctx, cmd, targets, Direction::In);
-        let slot = &self.slots[slot_index];
-        if let Some(t) = &slot.timer {
+        if let Some(t) = timer {
             t.reset(ctx, cmd);
         }
         let inputs = FrameInputs {
@@ -776,16 +949,9 @@ impl ShadingPass {
             view: &view,
             output: &output,
             env,
-            geometry: None,
+            geometry,
         };
-        record_plan(
-            ctx,
-            cmd,
-            &self.plan,
-            &self.pipelines(),
-            &inputs,
-            slot.timer.as_ref(),
-        )?;
+        record_plan(ctx, cmd, &self.plan, &self.pipelines(), &inputs, timer)?;
         transition(ctx, cmd, targets, Direction::Out);
         Ok(())
     }

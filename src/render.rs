@@ -2,8 +2,15 @@
 //! direct lighting → image in host memory, as the frame's [`FramePlan`] says. A pass
 //! that contributes nothing is not run: no environment, no environment pass; no
 //! lights, no direct pass; no BRDF kind in a tile, no dispatch of that kind there.
+//!
+//! The [`Renderer`] is a thin standalone wrapper over the embedding API's
+//! [`ShadingPass`](crate::embed::ShadingPass): the same plan, pipelines, barriers and
+//! recording, with its own images, one submission per frame and a read-back.
 
-use crate::embed::{self, FrameInputs, Pipelines};
+use std::borrow::Cow;
+use std::cell::RefCell;
+
+use crate::embed::{self, FrameInputs, FrameTargets, ShadingPass, Slot};
 use crate::env::reference::{ReferenceImage, ReferenceSum};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
@@ -11,9 +18,9 @@ use crate::gbuffer::raster::{Mesh, RasterGBufferPass, RasterGeometry, RasterTarg
 use crate::gbuffer::{CpuGBuffer, GBuffer};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
-use crate::pass::tiles::{TileBins, TileCounts};
-use crate::pass::{SceneTables, ShaderSource};
-use crate::plan::{FramePlan, PassKind, PlanMode, VariantCache};
+use crate::pass::tiles::TileCounts;
+use crate::pass::ShaderSource;
+use crate::plan::{FramePlan, PassKind, PlanMode};
 use crate::scene::Scene;
 use crate::shader::Variant;
 use crate::vk::{raw, Context, GpuTimer, Image};
@@ -49,16 +56,19 @@ pub struct Rendered {
 
 /// The pipelines of a frame, created once and reused for every frame.
 ///
-/// Each frame runs the passes of its [`FramePlan`]. The G-buffer generator, the tile
-/// binning passes and the direct pass's variants live in a [`VariantCache`], the
-/// environment pass's in its own: a variant is compiled the first time a frame needs
-/// it, and never again ([`Renderer::compilations`]).
+/// Each frame runs the passes of its [`FramePlan`] through the renderer's
+/// [`ShadingPass`]: a variant is compiled the first time a frame needs it, and never
+/// again ([`Renderer::compilations`]). A frame allocates its G-buffer, output, tables
+/// and tile bins and frees them when it is read back, so between frames the renderer
+/// holds only its pipelines and timer.
 pub struct Renderer {
-    cache: VariantCache,
+    /// Plan, pipelines and recording; configured for each frame.
+    pass: RefCell<ShadingPass>,
     mode: PlanMode,
     /// The variant the uber direct dispatch uses (the default, unless a source said otherwise).
     uber_variant: Variant,
-    environment: Option<EnvironmentPass>,
+    /// The strategy of the environment pass the renderer was built with.
+    strategy: Option<Strategy>,
     timer: GpuTimer,
 }
 
@@ -92,7 +102,7 @@ impl Renderer {
                 r.uber_variant = variant.clone();
                 r.ensure_direct(ctx, variant)
             }
-            ShaderSource::Spirv(words) => r.cache.insert_spirv(
+            ShaderSource::Spirv(words) => r.pass.borrow().cache().insert_spirv(
                 ctx,
                 direct::SHADER,
                 &r.uber_variant,
@@ -109,29 +119,29 @@ impl Renderer {
     }
 
     fn bare(ctx: &Context, mode: PlanMode) -> Result<Renderer> {
-        let cache = VariantCache::new();
-        if let Err(e) = cache.ensure(
+        let pass = ShadingPass::standalone(mode)?;
+        if let Err(e) = pass.cache().ensure(
             ctx,
             analytic::SHADER,
             &Variant::default(),
             &analytic::BINDINGS,
             analytic::PUSH_SIZE,
         ) {
-            cache.destroy(ctx);
+            pass.destroy(ctx);
             return Err(e);
         }
         let timer = match GpuTimer::new(ctx, 4, "renderer.timer") {
             Ok(t) => t,
             Err(e) => {
-                cache.destroy(ctx);
+                pass.destroy(ctx);
                 return Err(e);
             }
         };
         Ok(Renderer {
-            cache,
+            pass: RefCell::new(pass),
             mode,
             uber_variant: Variant::default(),
-            environment: None,
+            strategy: None,
             timer,
         })
     }
@@ -148,35 +158,23 @@ impl Renderer {
 
     /// The plan of a frame of `scene` (lit by an environment with `env` if given).
     pub fn plan(&self, scene: &Scene, env: Option<&EnvSettings>) -> FramePlan {
-        let mut plan = FramePlan::with_mode(scene, env, self.mode);
-        // A direct source given as a naga variant is this renderer's uber variant: the
-        // plan carries it, so the executor looks every pipeline up by the plan alone.
-        for p in plan
-            .passes
-            .iter_mut()
-            .filter(|p| p.kind == PassKind::Direct)
-        {
-            for d in p.dispatches.iter_mut().filter(|d| d.brdf.is_none()) {
-                d.variant = self.uber_variant.clone();
-            }
-        }
-        plan
+        embed::plan_frame(scene, env, self.mode, &self.uber_variant)
     }
 
     /// Pipelines compiled so far: the G-buffer generator, the tile binning passes, and
     /// the direct and environment passes' variants.
     pub fn compilations(&self) -> usize {
-        self.cache.compilations() + self.environment.as_ref().map_or(0, |e| e.compilations())
+        self.pass.borrow().compilations()
     }
 
     /// The (shader, variant) pipelines of the renderer's own cache (all but the
     /// environment pass's) compiled so far, sorted.
     pub fn compiled_variants(&self) -> Vec<(String, Variant)> {
-        self.cache.keys()
+        self.pass.borrow().cache().keys()
     }
 
     fn ensure_direct(&self, ctx: &Context, variant: &Variant) -> Result<()> {
-        self.cache.ensure(
+        self.pass.borrow().cache().ensure(
             ctx,
             direct::SHADER,
             variant,
@@ -185,16 +183,17 @@ impl Renderer {
         )
     }
 
-    fn pipelines(&self) -> Pipelines<'_> {
-        Pipelines {
-            cache: &self.cache,
-            environment: self.environment.as_ref(),
-        }
-    }
-
-    /// Compiles the pipelines `plan` needs that are not compiled yet.
-    fn prepare(&self, ctx: &Context, plan: &FramePlan) -> Result<()> {
-        embed::prepare_plan(ctx, plan, &self.pipelines())
+    /// Sets the pass up for a frame of `scene` with `env`: plan, and the pipelines
+    /// the plan needs compiled.
+    fn configure(
+        &self,
+        ctx: &Context,
+        pass: &mut ShadingPass,
+        scene: &Scene,
+        env: Option<EnvSettings>,
+    ) -> Result<()> {
+        pass.set_build(self.mode, self.uber_variant.clone());
+        pass.configure(ctx, scene, env)
     }
 
     /// Like [`Renderer::new`], able to light frames with the environment by `strategy`.
@@ -214,7 +213,10 @@ impl Renderer {
             r.mode = PlanMode::Uber;
         }
         match EnvironmentPass::from_source(ctx, strategy, source) {
-            Ok(p) => r.environment = Some(p),
+            Ok(p) => {
+                r.strategy = Some(p.strategy());
+                r.pass.get_mut().add_environment_pass(p);
+            }
             Err(e) => {
                 r.destroy(ctx);
                 return Err(e);
@@ -296,21 +298,20 @@ impl Renderer {
         env: Option<Environment>,
     ) -> Result<Rendered> {
         let (w, h) = (gbuffer.width(), gbuffer.height());
-        let mut view = scene.view();
-        view.width = w;
-        view.height = h;
-        view.accumulate = env.is_some() as u32;
-        let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
-        check_device_limits(ctx, w, h)?;
-        self.prepare(ctx, &plan)?;
-        let tiles = TileBins::new(ctx, w, h)?;
-        let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
-            Ok(t) => t,
-            Err(e) => {
-                tiles.destroy(ctx);
-                return Err(e);
-            }
+        // The frame is the G-buffer's size.
+        let sized = if (scene.width, scene.height) == (w, h) {
+            Cow::Borrowed(scene)
+        } else {
+            Cow::Owned(Scene {
+                width: w,
+                height: h,
+                ..scene.clone()
+            })
         };
+        check_device_limits(ctx, w, h)?;
+        let mut pass = self.pass.borrow_mut();
+        self.configure(ctx, &mut pass, &sized, env.map(|e| e.settings))?;
+        let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
             .then(|| AnalyticGeometry::new(ctx, scene))
@@ -318,8 +319,7 @@ impl Renderer {
         {
             Ok(g) => g,
             Err(e) => {
-                tables.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -335,29 +335,20 @@ impl Renderer {
                 if let Some(g) = geometry {
                     g.destroy(ctx);
                 }
-                tables.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
         let result = (|| {
+            let targets = FrameTargets::of_images(gbuffer, &output);
             ctx.one_shot("frame", |cmd| {
-                self.timer.reset(ctx, cmd);
-                let inputs = FrameInputs {
-                    gbuffer,
-                    tables: &tables,
-                    tiles: &tiles,
-                    view: &view,
-                    output: &output,
-                    env,
-                    geometry: geometry.as_ref(),
-                };
-                embed::record_plan(
+                pass.record_slot(
                     ctx,
                     cmd,
-                    &plan,
-                    &self.pipelines(),
-                    &inputs,
+                    &slot,
+                    &targets,
+                    env,
+                    geometry.as_ref(),
                     Some(&self.timer),
                 )?;
                 // The tile counts are read back on the host after the frame.
@@ -376,8 +367,8 @@ impl Renderer {
             } else {
                 CpuGBuffer::background(0, 0)
             };
-            let tiles = if plan.binned() {
-                Some(tiles.counts()?)
+            let tiles = if pass.plan().binned() {
+                Some(slot.tiles.counts()?)
             } else {
                 None
             };
@@ -397,8 +388,7 @@ impl Renderer {
         if let Some(g) = geometry {
             g.destroy(ctx);
         }
-        tables.destroy(ctx);
-        tiles.destroy(ctx);
+        slot.destroy(ctx);
         result
     }
 
@@ -432,8 +422,8 @@ impl Renderer {
         batch: u32,
     ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
         scene.validate()?;
-        match &self.environment {
-            Some(p) if p.strategy() == Strategy::Reference => {}
+        match self.strategy {
+            Some(Strategy::Reference) => {}
             _ => {
                 return Err(crate::Error::InvalidArgument(
                     "render_reference needs a renderer built with Strategy::Reference".into(),
@@ -445,31 +435,23 @@ impl Renderer {
         let mut sum = ReferenceSum::new((w * h) as usize, total, batch)?;
         let settings = EnvSettings::new(Strategy::Reference, batch);
         settings.validate()?;
-        let plan = self.plan(scene, Some(&settings));
         check_device_limits(ctx, w, h)?;
-        self.prepare(ctx, &plan)?;
-        let tiles = TileBins::new(ctx, w, h)?;
+        let mut pass = self.pass.borrow_mut();
+        self.configure(ctx, &mut pass, scene, Some(settings))?;
+        let plan = pass.plan();
+        let slot = Slot::new(ctx, scene, false)?;
         let gbuffer = match GBuffer::new(ctx, w, h) {
             Ok(g) => g,
             Err(e) => {
-                tiles.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
-            Ok(t) => t,
-            Err(e) => {
-                gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
         let geometry = match AnalyticGeometry::new(ctx, scene) {
             Ok(g) => g,
             Err(e) => {
-                tables.destroy(ctx);
                 gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -483,9 +465,8 @@ impl Renderer {
             Ok(i) => i,
             Err(e) => {
                 geometry.destroy(ctx);
-                tables.destroy(ctx);
                 gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -496,14 +477,14 @@ impl Renderer {
             // batches leave them as they are.
             let inputs = FrameInputs {
                 gbuffer: &gbuffer,
-                tables: &tables,
-                tiles: &tiles,
+                tables: &slot.tables,
+                tiles: &slot.tiles,
                 view: &view,
                 output: &output,
                 env: Some(environment),
                 geometry: Some(&geometry),
             };
-            let pipes = self.pipelines();
+            let pipes = pass.pipelines();
             ctx.one_shot("reference.gbuffer", |cmd| {
                 for p in plan
                     .passes
@@ -552,7 +533,7 @@ impl Renderer {
                     },
                     gbuffer: gbuffer.download(ctx)?,
                     tiles: if plan.binned() {
-                        Some(tiles.counts()?)
+                        Some(slot.tiles.counts()?)
                     } else {
                         None
                     },
@@ -566,34 +547,44 @@ impl Renderer {
         })();
         output.destroy(ctx);
         geometry.destroy(ctx);
-        tables.destroy(ctx);
         gbuffer.destroy(ctx);
-        tiles.destroy(ctx);
+        slot.destroy(ctx);
         result
+    }
+
+    /// The renderer's environment pass, if it has one.
+    fn environment_pass<'a>(&self, pass: &'a ShadingPass) -> Option<&'a EnvironmentPass> {
+        let strategy = self.strategy?;
+        pass.environment_passes()
+            .iter()
+            .find(|p| p.strategy() == strategy)
     }
 
     /// Time spent so far making this renderer's pipelines: (naga's GLSL → SPIR-V
     /// compiles, the driver's pipeline creation).
     pub fn pipeline_times(&self) -> (std::time::Duration, std::time::Duration) {
-        let env = self.environment.as_ref();
+        let pass = self.pass.borrow();
+        let env = self.environment_pass(&pass);
+        let cache = pass.cache();
         (
-            self.cache.compile_time() + env.map_or_else(Default::default, |e| e.compile_time()),
-            self.cache.creation_time() + env.map_or_else(Default::default, |e| e.creation_time()),
+            cache.compile_time() + env.map_or_else(Default::default, |e| e.compile_time()),
+            cache.creation_time() + env.map_or_else(Default::default, |e| e.creation_time()),
         )
     }
 
     /// Pipeline creation time of the environment pass, if the renderer has one.
     pub fn environment_creation_time(&self) -> Option<std::time::Duration> {
-        self.environment.as_ref().map(|p| p.creation_time())
+        let pass = self.pass.borrow();
+        self.environment_pass(&pass).map(|p| p.creation_time())
     }
 
     fn check_environment(&self, env: &Environment) -> Result<()> {
         env.settings.validate()?;
-        match &self.environment {
-            Some(p) if p.strategy() == Strategy::Reference => Err(crate::Error::InvalidArgument(
+        match self.strategy {
+            Some(Strategy::Reference) => Err(crate::Error::InvalidArgument(
                 "the reference strategy renders through Renderer::render_reference".into(),
             )),
-            Some(p) if p.strategy() == env.settings.strategy => Ok(()),
+            Some(s) if s == env.settings.strategy => Ok(()),
             _ => Err(crate::Error::InvalidArgument(format!(
                 "this renderer was not built for the '{}' strategy (use Renderer::with_environment)",
                 env.settings.strategy.name()
@@ -601,16 +592,12 @@ impl Renderer {
         }
     }
 
-    /// Destroys the pipelines, in reverse creation order.
+    /// Destroys the timer and the pass's pipelines, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
-        if let Some(p) = self.environment {
-            p.destroy(ctx);
-        }
         self.timer.destroy(ctx);
-        self.cache.destroy(ctx);
+        self.pass.into_inner().destroy(ctx);
     }
 }
-
 /// Refuses a `width`×`height` frame that `plan` cannot run on this device, naming the
 /// limit, before anything is allocated or recorded: the image size
 /// (`maxImageDimension2D`) and the whole-image dispatches of one workgroup per tile
