@@ -1,7 +1,8 @@
 //! burnish embedded in a host's frame (`burnish::embed`), through the host program of
 //! `examples/embed.rs`: the image equals the standalone renderer's, the layouts and
 //! usage checks, frames in flight with nothing allocated per frame, the caller's
-//! allocator, and a device without what burnish needs.
+//! allocator, a device without what burnish needs, and `set_materials` / `resize`
+//! between frames (the next frames equal the renderer's at the new state).
 //!
 //! Validation: the host enables the Khronos layer with synchronization validation when
 //! it is installed (mandatory when `CI` is set); every message fails the test.
@@ -497,24 +498,24 @@ fn a_device_without_push_descriptors_is_refused() {
     host.destroy();
 }
 
-/// burnish's own images as a caller's targets (they have storage, sampled and transfer
-/// usage and live in GENERAL).
-fn own_target(img: &burnish::vk::Image) -> burnish::embed::TargetImage {
-    burnish::embed::TargetImage {
-        image: img.raw(),
-        view: img.view(),
-        format: img.format(),
-        extent: vk::Extent2D {
-            width: img.width(),
-            height: img.height(),
-        },
-        usage: vk::ImageUsageFlags::STORAGE
-            | vk::ImageUsageFlags::SAMPLED
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::TRANSFER_DST,
-        layout: vk::ImageLayout::GENERAL,
-        final_layout: vk::ImageLayout::GENERAL,
+/// burnish's own context (validation as [`ContextOptions::for_tests`]), or `None`
+/// (printing SKIPPED) without Vulkan off CI.
+fn own_context() -> Option<Context> {
+    match Context::new(&test_options()) {
+        Ok(c) => Some(c),
+        Err(e @ (Error::NoVulkanLoader(_) | Error::NoDevice(_))) if !on_ci() => {
+            eprintln!("SKIPPED: {e}");
+            None
+        }
+        Err(e) => panic!("context: {e}"),
     }
+}
+
+/// Fails on a live burnish object or a validation message.
+fn nothing_left(ctx: &Context) {
+    assert_eq!(ctx.live_resources(), 0);
+    let messages = ctx.take_validation_messages();
+    assert!(messages.is_empty(), "validation:\n{}", messages.join("\n"));
 }
 
 #[test]
@@ -523,14 +524,8 @@ fn environment_frames_equal_the_renderer_and_strategies_switch_between_frames() 
     use burnish::pass::environment::{EnvSettings, Strategy};
     use burnish::render::Environment;
 
-    let opts = test_options();
-    let ctx = match Context::new(&opts) {
-        Ok(c) => c,
-        Err(e @ (Error::NoVulkanLoader(_) | Error::NoDevice(_))) if !on_ci() => {
-            eprintln!("SKIPPED: {e}");
-            return;
-        }
-        Err(e) => panic!("context: {e}"),
+    let Some(ctx) = own_context() else {
+        return;
     };
     let sun = EnvMap::sun(
         64,
@@ -549,13 +544,7 @@ fn environment_frames_equal_the_renderer_and_strategies_switch_between_frames() 
     let output =
         burnish::vk::Image::new_2d(&ctx, w, h, vk::Format::R32G32B32A32_SFLOAT, "test.output")
             .unwrap();
-    let targets = FrameTargets {
-        position: own_target(&gbuffer.position),
-        normal: own_target(&gbuffer.normal),
-        tangent: own_target(&gbuffer.tangent),
-        material: own_target(&gbuffer.material),
-        output: own_target(&output),
-    };
+    let targets = FrameTargets::of_images(&gbuffer, &output);
     let mut desc = PassDesc::new(&scene);
     desc.environment = Some(EnvSettings::new(Strategy::Mis, 8));
     desc.timestamps = true;
@@ -605,7 +594,102 @@ fn environment_frames_equal_the_renderer_and_strategies_switch_between_frames() 
     output.destroy(&ctx);
     gbuffer.destroy(&ctx);
     map.destroy(&ctx);
-    assert_eq!(ctx.live_resources(), 0);
-    let messages = ctx.take_validation_messages();
-    assert!(messages.is_empty(), "validation:\n{}", messages.join("\n"));
+    nothing_left(&ctx);
+}
+
+/// Records frame `f` of `pass` over `targets` alone and reads `output` back.
+fn embedded_frame(
+    ctx: &Context,
+    pass: &mut ShadingPass,
+    f: u64,
+    targets: &FrameTargets,
+    output: &burnish::vk::Image,
+) -> Vec<[f32; 4]> {
+    ctx.one_shot("test.embed", |cmd| pass.record(ctx, cmd, f, targets, None))
+        .unwrap();
+    bytemuck::pod_collect_to_vec(&output.download(ctx).unwrap())
+}
+
+fn worst_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    assert_eq!(a.len(), b.len(), "frames of different sizes");
+    a.iter()
+        .zip(b)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0f32, f32::max)
+}
+
+#[test]
+fn set_materials_and_resize_between_frames_give_the_frame_of_the_new_state() {
+    let Some(ctx) = own_context() else {
+        return;
+    };
+    // Starts with one GGX material; then the default scene's geometry and its
+    // materials of every kind (more than the slots' tables hold, so they regrow and
+    // new variants compile); then those reversed (same count: written in place);
+    // then a smaller extent.
+    let mut first = burnish::scene::Scene::builtin("sphere", None).unwrap();
+    (first.width, first.height) = (48, 32);
+    let default = burnish::scene::Scene::builtin("default", None).unwrap();
+    let every_kind = burnish::scene::Scene {
+        primitives: default.primitives.clone(),
+        materials: default.materials.clone(),
+        ..first.clone()
+    };
+    assert!(every_kind.materials.len() > first.materials.len());
+    let mut reversed = every_kind.clone();
+    reversed.materials.reverse();
+    let smaller = burnish::scene::Scene {
+        width: 40,
+        height: 24,
+        ..reversed.clone()
+    };
+    let renderer = Renderer::new(&ctx).unwrap();
+    let mut desc = PassDesc::new(&first);
+    desc.frames_in_flight = 2;
+    let mut pass = ShadingPass::new(&ctx, &desc).unwrap();
+    let mut frame = 0u64;
+    for (step, scene) in [&first, &every_kind, &reversed, &smaller]
+        .into_iter()
+        .enumerate()
+    {
+        match step {
+            0 => {}
+            1 | 2 => pass.set_materials(&ctx, &scene.materials).unwrap(),
+            _ => pass.resize(&ctx, scene.width, scene.height).unwrap(),
+        }
+        assert_eq!(pass.extent(), (scene.width, scene.height));
+        let want = renderer.render(&ctx, scene).unwrap();
+        let (w, h) = (scene.width, scene.height);
+        let gbuffer = burnish::gbuffer::GBuffer::new(&ctx, w, h).unwrap();
+        gbuffer.upload(&ctx, &want.gbuffer).unwrap();
+        let output =
+            burnish::vk::Image::new_2d(&ctx, w, h, vk::Format::R32G32B32A32_SFLOAT, "test.output")
+                .unwrap();
+        let targets = FrameTargets::of_images(&gbuffer, &output);
+        // Both slots: each brings its own tables up to the new state.
+        for _ in 0..2 {
+            let got = embedded_frame(&ctx, &mut pass, frame, &targets, &output);
+            let worst = worst_difference(&got, &want.frame.pixels);
+            eprintln!("step {step}, frame {frame}: max |difference| {worst:e}");
+            assert!(
+                worst <= 1e-5,
+                "step {step}, frame {frame}: the embedded frame differs by {worst}"
+            );
+            frame += 1;
+        }
+        // The new materials changed what the frame shows (so the comparison can fail).
+        if step == 1 || step == 2 {
+            let before = [&first, &every_kind][step - 1];
+            let stale = renderer.render(&ctx, before).unwrap();
+            assert!(
+                worst_difference(&stale.frame.pixels, &want.frame.pixels) > 1e-3,
+                "step {step} changed nothing visible"
+            );
+        }
+        output.destroy(&ctx);
+        gbuffer.destroy(&ctx);
+    }
+    pass.destroy(&ctx);
+    renderer.destroy(&ctx);
+    nothing_left(&ctx);
 }
