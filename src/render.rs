@@ -4,8 +4,8 @@
 //! lights, no direct pass; no BRDF kind in a tile, no dispatch of that kind there.
 //!
 //! The [`Renderer`] is a thin standalone wrapper over the embedding API's
-//! [`ShadingPass`](crate::embed::ShadingPass): the same plan, pipelines, barriers and
-//! recording, with its own images, one submission per frame and a read-back.
+//! [`ShadingPass`]: the same plan, pipelines, barriers and recording, with its own
+//! images, one submission per frame and a read-back.
 
 use std::borrow::Cow;
 use std::cell::RefCell;
