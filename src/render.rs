@@ -2,17 +2,25 @@
 //! direct lighting → image in host memory, as the frame's [`FramePlan`] says. A pass
 //! that contributes nothing is not run: no environment, no environment pass; no
 //! lights, no direct pass; no BRDF kind in a tile, no dispatch of that kind there.
+//!
+//! The [`Renderer`] is a thin standalone wrapper over the embedding API's
+//! [`ShadingPass`]: the same plan, pipelines, barriers and recording, with its own
+//! images, one submission per frame and a read-back.
 
-use crate::embed::{self, FrameInputs, Pipelines};
+use std::borrow::Cow;
+use std::cell::RefCell;
+
+use crate::embed::{self, FrameInputs, FrameTargets, ShadingPass, Slot};
+use crate::env::reference::{ReferenceImage, ReferenceSum};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::raster::{Mesh, RasterGBufferPass, RasterGeometry, RasterTargets};
 use crate::gbuffer::{CpuGBuffer, GBuffer};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
-use crate::pass::tiles::{TileBins, TileCounts};
-use crate::pass::{SceneTables, ShaderSource};
-use crate::plan::{FramePlan, PassKind, PlanMode, VariantCache};
+use crate::pass::tiles::TileCounts;
+use crate::pass::ShaderSource;
+use crate::plan::{FramePlan, PassKind, PlanMode};
 use crate::scene::Scene;
 use crate::shader::Variant;
 use crate::vk::{raw, Context, GpuTimer, Image};
@@ -48,16 +56,19 @@ pub struct Rendered {
 
 /// The pipelines of a frame, created once and reused for every frame.
 ///
-/// Each frame runs the passes of its [`FramePlan`]. The G-buffer generator, the tile
-/// binning passes and the direct pass's variants live in a [`VariantCache`], the
-/// environment pass's in its own: a variant is compiled the first time a frame needs
-/// it, and never again ([`Renderer::compilations`]).
+/// Each frame runs the passes of its [`FramePlan`] through the renderer's
+/// [`ShadingPass`]: a variant is compiled the first time a frame needs it, and never
+/// again ([`Renderer::compilations`]). A frame allocates its G-buffer, output, tables
+/// and tile bins and frees them when it is read back, so between frames the renderer
+/// holds only its pipelines and timer.
 pub struct Renderer {
-    cache: VariantCache,
+    /// Plan, pipelines and recording; configured for each frame.
+    pass: RefCell<ShadingPass>,
     mode: PlanMode,
     /// The variant the uber direct dispatch uses (the default, unless a source said otherwise).
     uber_variant: Variant,
-    environment: Option<EnvironmentPass>,
+    /// The strategy of the environment pass the renderer was built with.
+    strategy: Option<Strategy>,
     timer: GpuTimer,
 }
 
@@ -91,7 +102,7 @@ impl Renderer {
                 r.uber_variant = variant.clone();
                 r.ensure_direct(ctx, variant)
             }
-            ShaderSource::Spirv(words) => r.cache.insert_spirv(
+            ShaderSource::Spirv(words) => r.pass.borrow().cache().insert_spirv(
                 ctx,
                 direct::SHADER,
                 &r.uber_variant,
@@ -108,29 +119,29 @@ impl Renderer {
     }
 
     fn bare(ctx: &Context, mode: PlanMode) -> Result<Renderer> {
-        let cache = VariantCache::new();
-        if let Err(e) = cache.ensure(
+        let pass = ShadingPass::standalone(mode)?;
+        if let Err(e) = pass.cache().ensure(
             ctx,
             analytic::SHADER,
             &Variant::default(),
             &analytic::BINDINGS,
             analytic::PUSH_SIZE,
         ) {
-            cache.destroy(ctx);
+            pass.destroy(ctx);
             return Err(e);
         }
         let timer = match GpuTimer::new(ctx, 4, "renderer.timer") {
             Ok(t) => t,
             Err(e) => {
-                cache.destroy(ctx);
+                pass.destroy(ctx);
                 return Err(e);
             }
         };
         Ok(Renderer {
-            cache,
+            pass: RefCell::new(pass),
             mode,
             uber_variant: Variant::default(),
-            environment: None,
+            strategy: None,
             timer,
         })
     }
@@ -147,35 +158,23 @@ impl Renderer {
 
     /// The plan of a frame of `scene` (lit by an environment with `env` if given).
     pub fn plan(&self, scene: &Scene, env: Option<&EnvSettings>) -> FramePlan {
-        let mut plan = FramePlan::with_mode(scene, env, self.mode);
-        // A direct source given as a naga variant is this renderer's uber variant: the
-        // plan carries it, so the executor looks every pipeline up by the plan alone.
-        for p in plan
-            .passes
-            .iter_mut()
-            .filter(|p| p.kind == PassKind::Direct)
-        {
-            for d in p.dispatches.iter_mut().filter(|d| d.brdf.is_none()) {
-                d.variant = self.uber_variant.clone();
-            }
-        }
-        plan
+        embed::plan_frame(scene, env, self.mode, &self.uber_variant)
     }
 
     /// Pipelines compiled so far: the G-buffer generator, the tile binning passes, and
     /// the direct and environment passes' variants.
     pub fn compilations(&self) -> usize {
-        self.cache.compilations() + self.environment.as_ref().map_or(0, |e| e.compilations())
+        self.pass.borrow().compilations()
     }
 
     /// The (shader, variant) pipelines of the renderer's own cache (all but the
     /// environment pass's) compiled so far, sorted.
     pub fn compiled_variants(&self) -> Vec<(String, Variant)> {
-        self.cache.keys()
+        self.pass.borrow().cache().keys()
     }
 
     fn ensure_direct(&self, ctx: &Context, variant: &Variant) -> Result<()> {
-        self.cache.ensure(
+        self.pass.borrow().cache().ensure(
             ctx,
             direct::SHADER,
             variant,
@@ -184,16 +183,17 @@ impl Renderer {
         )
     }
 
-    fn pipelines(&self) -> Pipelines<'_> {
-        Pipelines {
-            cache: &self.cache,
-            environment: self.environment.as_ref(),
-        }
-    }
-
-    /// Compiles the pipelines `plan` needs that are not compiled yet.
-    fn prepare(&self, ctx: &Context, plan: &FramePlan) -> Result<()> {
-        embed::prepare_plan(ctx, plan, &self.pipelines())
+    /// Sets the pass up for a frame of `scene` with `env`: plan, and the pipelines
+    /// the plan needs compiled.
+    fn configure(
+        &self,
+        ctx: &Context,
+        pass: &mut ShadingPass,
+        scene: &Scene,
+        env: Option<EnvSettings>,
+    ) -> Result<()> {
+        pass.set_build(self.mode, self.uber_variant.clone());
+        pass.configure(ctx, scene, env)
     }
 
     /// Like [`Renderer::new`], able to light frames with the environment by `strategy`.
@@ -213,7 +213,10 @@ impl Renderer {
             r.mode = PlanMode::Uber;
         }
         match EnvironmentPass::from_source(ctx, strategy, source) {
-            Ok(p) => r.environment = Some(p),
+            Ok(p) => {
+                r.strategy = Some(p.strategy());
+                r.pass.get_mut().add_environment_pass(p);
+            }
             Err(e) => {
                 r.destroy(ctx);
                 return Err(e);
@@ -295,21 +298,20 @@ impl Renderer {
         env: Option<Environment>,
     ) -> Result<Rendered> {
         let (w, h) = (gbuffer.width(), gbuffer.height());
-        let mut view = scene.view();
-        view.width = w;
-        view.height = h;
-        view.accumulate = env.is_some() as u32;
-        let plan = self.plan(scene, env.as_ref().map(|e| &e.settings));
-        check_device_limits(ctx, w, h)?;
-        self.prepare(ctx, &plan)?;
-        let tiles = TileBins::new(ctx, w, h)?;
-        let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
-            Ok(t) => t,
-            Err(e) => {
-                tiles.destroy(ctx);
-                return Err(e);
-            }
+        // The frame is the G-buffer's size.
+        let sized = if (scene.width, scene.height) == (w, h) {
+            Cow::Borrowed(scene)
+        } else {
+            Cow::Owned(Scene {
+                width: w,
+                height: h,
+                ..scene.clone()
+            })
         };
+        check_device_limits(ctx, w, h)?;
+        let mut pass = self.pass.borrow_mut();
+        self.configure(ctx, &mut pass, &sized, env.map(|e| e.settings))?;
+        let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
             .then(|| AnalyticGeometry::new(ctx, scene))
@@ -317,8 +319,7 @@ impl Renderer {
         {
             Ok(g) => g,
             Err(e) => {
-                tables.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -334,29 +335,20 @@ impl Renderer {
                 if let Some(g) = geometry {
                     g.destroy(ctx);
                 }
-                tables.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
         let result = (|| {
+            let targets = FrameTargets::of_images(gbuffer, &output);
             ctx.one_shot("frame", |cmd| {
-                self.timer.reset(ctx, cmd);
-                let inputs = FrameInputs {
-                    gbuffer,
-                    tables: &tables,
-                    tiles: &tiles,
-                    view: &view,
-                    output: &output,
-                    env,
-                    geometry: geometry.as_ref(),
-                };
-                embed::record_plan(
+                pass.record_slot(
                     ctx,
                     cmd,
-                    &plan,
-                    &self.pipelines(),
-                    &inputs,
+                    &slot,
+                    &targets,
+                    env,
+                    geometry.as_ref(),
                     Some(&self.timer),
                 )?;
                 // The tile counts are read back on the host after the frame.
@@ -375,8 +367,8 @@ impl Renderer {
             } else {
                 CpuGBuffer::background(0, 0)
             };
-            let tiles = if plan.binned() {
-                Some(tiles.counts()?)
+            let tiles = if pass.plan().binned() {
+                Some(slot.tiles.counts()?)
             } else {
                 None
             };
@@ -396,14 +388,13 @@ impl Renderer {
         if let Some(g) = geometry {
             g.destroy(ctx);
         }
-        tables.destroy(ctx);
-        tiles.destroy(ctx);
+        slot.destroy(ctx);
         result
     }
 
     /// The converged reference: `total` MIS sample pairs per pixel (≥ 65,536 for the
     /// benchmark's `reference`), run as batches of `batch` whose f32 sums the host adds
-    /// in f64, then the direct lights on top. The renderer must have been built with
+    /// in f64 ([`ReferenceSum`]), then the direct lights on top. The renderer must have been built with
     /// [`Strategy::Reference`].
     pub fn render_reference(
         &self,
@@ -431,47 +422,36 @@ impl Renderer {
         batch: u32,
     ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
         scene.validate()?;
-        match &self.environment {
-            Some(p) if p.strategy() == Strategy::Reference => {}
+        match self.strategy {
+            Some(Strategy::Reference) => {}
             _ => {
                 return Err(crate::Error::InvalidArgument(
                     "render_reference needs a renderer built with Strategy::Reference".into(),
                 ))
             }
         };
-        if batch == 0 || total == 0 || !total.is_multiple_of(batch) {
-            return Err(crate::Error::InvalidArgument(format!(
-                "reference: {total} samples must be a positive multiple of the batch size {batch}"
-            )));
-        }
+        let (w, h) = (scene.width, scene.height);
+        // The host's f64 sum of the batches (checks total and batch first).
+        let mut sum = ReferenceSum::new((w * h) as usize, total, batch)?;
         let settings = EnvSettings::new(Strategy::Reference, batch);
         settings.validate()?;
-        let (w, h) = (scene.width, scene.height);
-        let plan = self.plan(scene, Some(&settings));
         check_device_limits(ctx, w, h)?;
-        self.prepare(ctx, &plan)?;
-        let tiles = TileBins::new(ctx, w, h)?;
+        let mut pass = self.pass.borrow_mut();
+        self.configure(ctx, &mut pass, scene, Some(settings))?;
+        let plan = pass.plan();
+        let slot = Slot::new(ctx, scene, false)?;
         let gbuffer = match GBuffer::new(ctx, w, h) {
             Ok(g) => g,
             Err(e) => {
-                tiles.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let tables = match SceneTables::new(ctx, &scene.materials, &scene.lights) {
-            Ok(t) => t,
-            Err(e) => {
-                gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
         let geometry = match AnalyticGeometry::new(ctx, scene) {
             Ok(g) => g,
             Err(e) => {
-                tables.destroy(ctx);
                 gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -485,9 +465,8 @@ impl Renderer {
             Ok(i) => i,
             Err(e) => {
                 geometry.destroy(ctx);
-                tables.destroy(ctx);
                 gbuffer.destroy(ctx);
-                tiles.destroy(ctx);
+                slot.destroy(ctx);
                 return Err(e);
             }
         };
@@ -498,14 +477,14 @@ impl Renderer {
             // batches leave them as they are.
             let inputs = FrameInputs {
                 gbuffer: &gbuffer,
-                tables: &tables,
-                tiles: &tiles,
+                tables: &slot.tables,
+                tiles: &slot.tiles,
                 view: &view,
                 output: &output,
                 env: Some(environment),
                 geometry: Some(&geometry),
             };
-            let pipes = self.pipelines();
+            let pipes = pass.pipelines();
             ctx.one_shot("reference.gbuffer", |cmd| {
                 for p in plan
                     .passes
@@ -520,25 +499,7 @@ impl Renderer {
             let env_pass = plan.environment().ok_or_else(|| {
                 crate::Error::InvalidArgument("the reference plan has no environment pass".into())
             })?;
-            let mut sum = vec![[0.0f64; 3]; (w * h) as usize];
-            // Σ over batches of the square of each batch's own estimate (sum / batch).
-            let mut squares = vec![[0.0f64; 3]; (w * h) as usize];
-            let mut alpha = vec![0.0f32; (w * h) as usize];
             let mut shading_ns = 0.0;
-            let mut add = |pixels: Vec<[f32; 4]>| {
-                for (((acc, sq), a), p) in sum
-                    .iter_mut()
-                    .zip(squares.iter_mut())
-                    .zip(alpha.iter_mut())
-                    .zip(pixels)
-                {
-                    for c in 0..3 {
-                        acc[c] += p[c] as f64 / total as f64;
-                        sq[c] += (p[c] as f64 / batch as f64).powi(2);
-                    }
-                    *a = p[3];
-                }
-            };
             for first in (0..total).step_by(batch as usize) {
                 ctx.one_shot("reference.batch", |cmd| {
                     self.timer.reset(ctx, cmd);
@@ -547,38 +508,21 @@ impl Renderer {
                     self.timer.write(ctx, cmd, 1)
                 })?;
                 shading_ns += self.timer.elapsed_ns(ctx, 0, 1)?;
-                add(bytemuck::pod_collect_to_vec(&output.download(ctx)?));
+                let pixels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
+                sum.add_batch(&pixels)?;
             }
-            // Standard error of the mean of k replicates: sqrt((Σx² − k·mean²) / (k(k − 1))),
-            // before the (noise-free) direct light is added.
-            let k = f64::from(total / batch);
-            let stderr = (k > 1.0).then(|| {
-                sum.iter()
-                    .zip(&squares)
-                    .map(|(m, sq)| {
-                        [0, 1, 2].map(|c| {
-                            ((sq[c] - k * m[c] * m[c]).max(0.0) / (k * (k - 1.0))).sqrt() as f32
-                        })
-                    })
-                    .collect()
-            });
-            if let Some(direct) = plan.direct() {
-                ctx.one_shot("reference.direct", |cmd| {
-                    embed::record_pass(ctx, cmd, direct, &pipes, &inputs, None)
-                })?;
-                let direct: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
-                for ((acc, a), p) in sum.iter_mut().zip(alpha.iter_mut()).zip(direct) {
-                    for c in 0..3 {
-                        acc[c] += p[c] as f64;
-                    }
-                    *a = p[3];
+            let direct = match plan.direct() {
+                Some(direct) => {
+                    ctx.one_shot("reference.direct", |cmd| {
+                        embed::record_pass(ctx, cmd, direct, &pipes, &inputs, None)
+                    })?;
+                    Some(bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(
+                        &output.download(ctx)?,
+                    ))
                 }
-            }
-            let pixels = sum
-                .iter()
-                .zip(&alpha)
-                .map(|(s, &a)| [s[0] as f32, s[1] as f32, s[2] as f32, a])
-                .collect();
+                None => None,
+            };
+            let ReferenceImage { pixels, stderr } = sum.finish(direct.as_deref())?;
             Ok((
                 Rendered {
                     frame: Frame {
@@ -589,7 +533,7 @@ impl Renderer {
                     },
                     gbuffer: gbuffer.download(ctx)?,
                     tiles: if plan.binned() {
-                        Some(tiles.counts()?)
+                        Some(slot.tiles.counts()?)
                     } else {
                         None
                     },
@@ -603,34 +547,44 @@ impl Renderer {
         })();
         output.destroy(ctx);
         geometry.destroy(ctx);
-        tables.destroy(ctx);
         gbuffer.destroy(ctx);
-        tiles.destroy(ctx);
+        slot.destroy(ctx);
         result
+    }
+
+    /// The renderer's environment pass, if it has one.
+    fn environment_pass<'a>(&self, pass: &'a ShadingPass) -> Option<&'a EnvironmentPass> {
+        let strategy = self.strategy?;
+        pass.environment_passes()
+            .iter()
+            .find(|p| p.strategy() == strategy)
     }
 
     /// Time spent so far making this renderer's pipelines: (naga's GLSL → SPIR-V
     /// compiles, the driver's pipeline creation).
     pub fn pipeline_times(&self) -> (std::time::Duration, std::time::Duration) {
-        let env = self.environment.as_ref();
+        let pass = self.pass.borrow();
+        let env = self.environment_pass(&pass);
+        let cache = pass.cache();
         (
-            self.cache.compile_time() + env.map_or_else(Default::default, |e| e.compile_time()),
-            self.cache.creation_time() + env.map_or_else(Default::default, |e| e.creation_time()),
+            cache.compile_time() + env.map_or_else(Default::default, |e| e.compile_time()),
+            cache.creation_time() + env.map_or_else(Default::default, |e| e.creation_time()),
         )
     }
 
     /// Pipeline creation time of the environment pass, if the renderer has one.
     pub fn environment_creation_time(&self) -> Option<std::time::Duration> {
-        self.environment.as_ref().map(|p| p.creation_time())
+        let pass = self.pass.borrow();
+        self.environment_pass(&pass).map(|p| p.creation_time())
     }
 
     fn check_environment(&self, env: &Environment) -> Result<()> {
         env.settings.validate()?;
-        match &self.environment {
-            Some(p) if p.strategy() == Strategy::Reference => Err(crate::Error::InvalidArgument(
+        match self.strategy {
+            Some(Strategy::Reference) => Err(crate::Error::InvalidArgument(
                 "the reference strategy renders through Renderer::render_reference".into(),
             )),
-            Some(p) if p.strategy() == env.settings.strategy => Ok(()),
+            Some(s) if s == env.settings.strategy => Ok(()),
             _ => Err(crate::Error::InvalidArgument(format!(
                 "this renderer was not built for the '{}' strategy (use Renderer::with_environment)",
                 env.settings.strategy.name()
@@ -638,16 +592,12 @@ impl Renderer {
         }
     }
 
-    /// Destroys the pipelines, in reverse creation order.
+    /// Destroys the timer and the pass's pipelines, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
-        if let Some(p) = self.environment {
-            p.destroy(ctx);
-        }
         self.timer.destroy(ctx);
-        self.cache.destroy(ctx);
+        self.pass.into_inner().destroy(ctx);
     }
 }
-
 /// Refuses a `width`×`height` frame that `plan` cannot run on this device, naming the
 /// limit, before anything is allocated or recorded: the image size
 /// (`maxImageDimension2D`) and the whole-image dispatches of one workgroup per tile
