@@ -115,6 +115,30 @@ fn a_tiny_suite_writes_every_output() {
     }
     let roofline = &json["roofline"];
     assert!(roofline["gflops"].as_f64().unwrap() > 0.0, "{roofline}");
+    // The lookup ceilings beside it, and every case (the direct pass included) with
+    // the ceiling that binds it, its fraction of it and the predicted time.
+    for k in [
+        "gflops",
+        "transcendental_g",
+        "texture_g",
+        "texture0_g",
+        "memory_g",
+        "calibration",
+    ] {
+        let v = roofline["ceilings"][k].as_f64().unwrap();
+        assert!(v.is_finite() && v > 0.0, "{k} in {roofline}");
+    }
+    for c in cases {
+        let bind = c["binding_ceiling"].as_str().unwrap();
+        assert!(
+            ["fma", "transcendental", "texture", "texture_lod0", "memory"].contains(&bind),
+            "{c}"
+        );
+        let f = c["fraction_of_ceiling"].as_f64().unwrap();
+        let p = c["predicted_ms"].as_f64().unwrap();
+        assert!(f.is_finite() && f > 0.0 && p.is_finite() && p > 0.0, "{c}");
+        assert!(c["ops_per_pixel"]["arith"].as_f64().unwrap() > 0.0, "{c}");
+    }
     // The direct pass against its f64 CPU evaluation: f32 rounding only.
     let lights = cases.iter().find(|c| c["strategy"] == "lights").unwrap();
     assert!(

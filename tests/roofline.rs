@@ -153,3 +153,223 @@ fn op_count_of_lambert_matches_a_hand_count() {
     let uber = roofline::pass_ops("pass/brdf_eval.comp", &Variant::default()).unwrap();
     assert!(uber.fixed.flops() > 5.0 * ops.fixed.flops(), "{uber:?}");
 }
+
+#[test]
+fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
+    let gpu = Gpu::new();
+    let r = roofline::measure(&gpu).unwrap();
+    // Each benchmark checks its own output (a skipped read or call fails measure).
+    let l = roofline::measure_lookups(&gpu, &r).unwrap();
+    for (x, what, per_iteration) in [
+        (
+            &l.texture,
+            "texture",
+            l.texture.per_iteration.texture_samples,
+        ),
+        (
+            &l.texture_lod0,
+            "texture_lod0",
+            l.texture_lod0.per_iteration.texture_samples,
+        ),
+        (&l.memory, "memory", l.memory.per_iteration.loads),
+        (
+            &l.transcendental,
+            "transcendental",
+            l.transcendental.per_iteration.transcendental,
+        ),
+    ] {
+        assert_eq!(x.run_ms.len(), roofline::RUNS, "{what}");
+        assert!(x.g_per_s.is_finite() && x.g_per_s > 0.0, "{what}: {x:?}");
+        // The rate is at least what the raw median time gives (the loop's own
+        // arithmetic comes off the time, never onto it).
+        let median = burnish::bench::metrics::Stats::of(&x.run_ms).median;
+        let raw = f64::from(roofline::LOOKUP_INVOCATIONS)
+            * roofline::LOOKUP_ITERATIONS as f64
+            * per_iteration
+            / (median * 1e-3)
+            * 1e-9;
+        assert!(
+            x.g_per_s >= raw * (1.0 - 1e-9),
+            "{what}: {} < {raw}",
+            x.g_per_s
+        );
+        eprintln!("{what}: {:.4} G/s (raw {raw:.4})", x.g_per_s);
+    }
+    // What one iteration of each loop does, by hand from the GLSL: one textureLod;
+    // one table read; atan2, sqrt, inversesqrt, exp2, log2, sin, cos, acos.
+    assert_eq!(l.texture.per_iteration.texture_samples, 1.0);
+    assert_eq!(l.texture.per_iteration.loads, 0.0);
+    assert_eq!(l.memory.per_iteration.loads, 1.0);
+    assert_eq!(l.memory.per_iteration.texture_samples, 0.0);
+    assert_eq!(l.transcendental.per_iteration.transcendental, 8.0);
+    let c = l.ceilings(&r, gpu.device_name());
+    c.validate().unwrap();
+    assert_eq!(c.gflops, r.gflops);
+}
+
+#[test]
+fn transcendental_reference_is_the_closed_form_at_one_point() {
+    // Invocation 0, first term alone would be atan2(0.1, 0.9) + …; check the sum of
+    // the x channel against a direct evaluation of its 64 terms.
+    let want: f64 = (0..64)
+        .map(|k| {
+            let x = 0.1f32 as f64 + k as f64 * (0.005f32 as f64);
+            x.atan2(1.0 - x)
+        })
+        .sum();
+    let got = roofline::transcendental_expected(0)[0];
+    assert!((got - want).abs() < 1e-9, "{got} {want}");
+}
+
+#[test]
+fn nested_constant_loops_count_every_trip() {
+    use burnish::plan::shading_variant;
+    // MIS draws an environment sample per N: two 24-step bisections of the CDF
+    // tables (env_sampling.glsl), each step one table read, so at least 48 reads per
+    // sample; MC reads no table.
+    let v = |s: Strategy| s.specialize(shading_variant(Some(BrdfKind::GgxAniso), false));
+    let mis = roofline::pass_ops(Strategy::Mis.shader(), &v(Strategy::Mis)).unwrap();
+    let mc = roofline::pass_ops(Strategy::Mc.shader(), &v(Strategy::Mc)).unwrap();
+    assert!(mis.in_loops.loads >= 48.0, "{mis:?}");
+    assert!(mc.in_loops.loads < 48.0, "{mc:?}");
+    // One texture read per MC sample, at level 0; at least two per MIS sample pair.
+    assert_eq!(mc.in_loops.texture_samples, 1.0, "{mc:?}");
+    assert_eq!(mc.in_loops.texture_lod0, 1.0, "{mc:?}");
+    let fis = roofline::pass_ops(Strategy::Fis.shader(), &v(Strategy::Fis)).unwrap();
+    assert_eq!(fis.in_loops.texture_samples, 1.0, "{fis:?}");
+    assert_eq!(
+        fis.in_loops.texture_lod0, 0.0,
+        "FIS reads at its own level: {fis:?}"
+    );
+    assert!(mis.in_loops.texture_samples >= 2.0, "{mis:?}");
+    // The FMA benchmark's own loop is top level, counted once (its test above).
+}
+
+mod cost {
+    use burnish::brdf::{BrdfKind, Material};
+    use burnish::pass::environment::{EnvSettings, Strategy};
+    use burnish::plan::cost::{Ceiling, Ceilings};
+    use burnish::plan::FramePlan;
+    use burnish::scene::Scene;
+    use burnish::shader::ops::OpCounts;
+
+    fn ceilings() -> Ceilings {
+        Ceilings {
+            device: "test".into(),
+            date: "2026-12-16".into(),
+            gflops: 50.0,
+            transcendental_g: 1.0,
+            texture_g: 0.1,
+            memory_g: 0.5,
+            texture0_g: 0.2,
+            calibration: 1.0,
+        }
+    }
+
+    #[test]
+    fn terms_add_and_the_largest_binds() {
+        let ops = OpCounts {
+            arith: 100.0,
+            transcendental: 10.0,
+            texture_samples: 2.0,
+            loads: 4.0,
+            int_ops: 0.0,
+            texture_lod0: 0.0,
+        };
+        // 100 / 50 + 10 / 1 + 2 / 0.1 + 4 / 0.5 = 2 + 10 + 20 + 8 ns.
+        let c = ceilings();
+        assert!((c.predict_ns(&ops) - 40.0).abs() < 1e-9);
+        // An integer op is an FMA issue slot: 25 of them, 50 FLOPs, 1 ns more.
+        let with_int = OpCounts {
+            int_ops: 25.0,
+            ..ops
+        };
+        assert!((c.predict_ns(&with_int) - 41.0).abs() < 1e-9);
+        // One of the two reads at level 0: 10 ns at 0.1 G/s becomes 5 at 0.2 G/s.
+        let lod0 = OpCounts {
+            texture_lod0: 1.0,
+            ..ops
+        };
+        assert!((c.predict_ns(&lod0) - 35.0).abs() < 1e-9);
+        let (bind, ns) = c.binding(&ops);
+        assert_eq!(bind, Ceiling::Texture);
+        assert!((ns - 20.0).abs() < 1e-9);
+        let arith_only = OpCounts {
+            arith: 1000.0,
+            ..OpCounts::default()
+        };
+        assert_eq!(c.binding(&arith_only).0, Ceiling::Fma);
+    }
+
+    #[test]
+    fn plan_predicts_environment_and_direct_passes_only() {
+        let mut scene = Scene::builtin("sphere", Some(Material::new(BrdfKind::GgxAniso))).unwrap();
+        let env = EnvSettings::new(Strategy::Fis, 40);
+        let plan = FramePlan::new(&scene, Some(&env));
+        let ms = plan
+            .predict_ms(&ceilings(), 1000, scene.lights.len())
+            .unwrap();
+        assert_eq!(ms.len(), plan.passes.len());
+        assert!(ms[0].is_none(), "the G-buffer pass has no op model");
+        // The environment pass's prediction.
+        let env_ms = |plan: &FramePlan, pixels: u64| -> f64 {
+            let ms = plan.predict_ms(&ceilings(), pixels, 0).unwrap();
+            ms.iter()
+                .zip(&plan.passes)
+                .find(|(_, p)| matches!(p.kind, burnish::plan::PassKind::Environment(_)))
+                .and_then(|(m, _)| *m)
+                .unwrap()
+        };
+        let ms40 = env_ms(&plan, 1000);
+        assert!(ms40 > 0.0);
+        // Twice the samples cost more, less than twice (the fixed part).
+        let plan80 = FramePlan::new(&scene, Some(&EnvSettings::new(Strategy::Fis, 80)));
+        let ms80 = env_ms(&plan80, 1000);
+        assert!(ms40 < ms80 && ms80 < 2.0 * ms40, "{ms40} {ms80}");
+        // Twice the pixels cost twice.
+        let ms2 = env_ms(&plan, 2000);
+        assert!((ms2 - 2.0 * ms40).abs() < 1e-9 * ms2);
+        // The direct pass: no environment; it loops over the lights.
+        scene.lights.truncate(1);
+        let direct = FramePlan::new(&scene, None);
+        let d = direct.direct().unwrap().pixel_ops(1).unwrap().unwrap();
+        let d3 = direct.direct().unwrap().pixel_ops(3).unwrap().unwrap();
+        assert!(d.arith > 0.0 && d3.arith > d.arith, "{d:?} {d3:?}");
+    }
+
+    #[test]
+    fn ceilings_round_trip_and_bad_files_are_named() {
+        let dir = std::env::temp_dir().join(format!("burnish-ceilings-{}", std::process::id()));
+        assert_eq!(Ceilings::load(&dir).unwrap(), None);
+        ceilings().store(&dir).unwrap();
+        assert_eq!(Ceilings::load(&dir).unwrap(), Some(ceilings()));
+        std::fs::write(Ceilings::path(&dir), "{\"device\": 1}").unwrap();
+        let e = Ceilings::load(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("ceilings.json") && e.contains("not a ceilings file"),
+            "{e}"
+        );
+        let mut bad = ceilings();
+        bad.texture_g = 0.0;
+        bad.store(&dir).unwrap();
+        let e = Ceilings::load(&dir).unwrap_err().to_string();
+        assert!(e.contains("texture_g"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn gpu_bench_script_parses() {
+    // scripts/gpu-bench.sh is run by hand on a machine with a GPU (and at its small
+    // size on lavapipe, docs/roofline.md); here it must at least be valid bash.
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/gpu-bench.sh");
+    let out = std::process::Command::new("bash")
+        .args(["-n", script])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

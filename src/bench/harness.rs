@@ -197,6 +197,22 @@ pub struct CaseResult {
     /// Attained fraction of that peak: covered pixels × FLOPs per pixel / median GPU
     /// time / roofline.
     pub fraction_of_peak: Option<f64>,
+    /// Operations per covered pixel of the pass as the frame plan runs it
+    /// ([`crate::plan::PlannedPass::pixel_ops`]): arithmetic, transcendentals, texture
+    /// samples, memory reads.
+    #[serde(default)]
+    pub ops_per_pixel: Option<crate::shader::ops::OpCounts>,
+    /// The ceiling that binds the pass (the largest term of the cost model,
+    /// [`crate::plan::cost`]): `fma`, `transcendental`, `texture` or `memory`.
+    #[serde(default)]
+    pub binding_ceiling: Option<crate::plan::cost::Ceiling>,
+    /// Fraction of the binding ceiling attained: the time that ceiling's work takes at
+    /// the measured rate / the median GPU time.
+    #[serde(default)]
+    pub fraction_of_ceiling: Option<f64>,
+    /// GPU time the cost model predicts for the covered pixels, ms.
+    #[serde(default)]
+    pub predicted_ms: Option<f64>,
 }
 
 /// What `strategy` holds for a point-light case in `results.json` and the reports.
@@ -394,6 +410,8 @@ struct State {
     roofline: super::roofline::Roofline,
     /// Op counts of each (strategy, BRDF) pass variant, counted once.
     ops: HashMap<(Strategy, BrdfKind), super::roofline::PassOps>,
+    /// The device's ceilings, measured beside the roofline.
+    ceilings: crate::plan::cost::Ceilings,
 }
 
 impl State {
@@ -444,12 +462,20 @@ pub fn run_suite(
     };
     // The same-run roofline: attainable FLOP/s of this device, now, under the same load.
     let roofline = super::roofline::measure(ctx)?;
+    let lookups = super::roofline::measure_lookups(ctx, &roofline)?;
+    let ceilings = lookups.ceilings(&roofline, ctx.device_name());
     results.roofline = Some(serde_json::json!({
         "gflops": roofline.gflops,
         "runs_gflops": roofline.runs,
         "flops_per_dispatch": roofline.flops_per_dispatch,
         "shader": super::roofline::SHADER,
+        "ceilings": ceilings,
+        "lookups": lookups.to_json(),
     }));
+    // The plan's cost model reads the last measurement (`render --explain`).
+    if let Some(dir) = crate::cache::cache_dir() {
+        ceilings.store(&dir)?;
+    }
     write_json_atomic(&json, &results)?;
     let grid_n = grid_samples(suite);
     let costs = estimated_cost(suite);
@@ -461,6 +487,7 @@ pub fn run_suite(
         noise: HashMap::new(),
         roofline,
         ops: HashMap::new(),
+        ceilings,
     };
     let mut outcome = Ok(());
     for (index, case) in suite.cases.iter().enumerate() {
@@ -492,6 +519,22 @@ pub fn run_suite(
                 )));
                 break;
             }
+        }
+    }
+    // The cost model's calibration on this device: the median of measured / predicted.
+    let ratios: Vec<f64> = results
+        .cases
+        .iter()
+        .filter_map(|c| c.predicted_ms.map(|p| c.gpu_ms.median / p))
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .collect();
+    if !ratios.is_empty() {
+        state.ceilings.calibration = super::metrics::Stats::of(&ratios).median;
+        if let Some(r) = results.roofline.as_mut() {
+            r["ceilings"]["calibration"] = state.ceilings.calibration.into();
+        }
+        if let Some(dir) = crate::cache::cache_dir() {
+            state.ceilings.store(&dir)?;
         }
     }
     state.destroy(ctx);
@@ -693,6 +736,30 @@ fn run_case(
         }
         _ => (None, None),
     };
+    // The cost model: the pass as the frame plan runs it, over the covered pixels.
+    let pixels = covered.iter().filter(|&&c| c).count() as u64;
+    let plan = crate::plan::FramePlan::new(&scene, lit.as_ref().map(|l| &l.settings));
+    let pass = if point {
+        plan.direct()
+    } else {
+        plan.environment()
+    };
+    let ops_per_pixel = match pass {
+        Some(p) => p.pixel_ops(scene.lights.len())?,
+        None => None,
+    };
+    let (binding_ceiling, fraction_of_ceiling, predicted_ms) = match ops_per_pixel {
+        Some(ops) if gpu_stats.median > 0.0 => {
+            let (c, ns) = state.ceilings.binding(&ops);
+            let ms = |ns: f64| ns * pixels as f64 * 1e-6;
+            (
+                Some(c),
+                Some(ms(ns) / gpu_stats.median),
+                Some(ms(state.ceilings.predict_ns(&ops))),
+            )
+        }
+        _ => (None, None, None),
+    };
     // Keep the frames the image grid shows.
     let key = key_of(case, suite);
     let shown = case.strategy == Some(Strategy::Prefiltered)
@@ -746,6 +813,10 @@ fn run_case(
         roofline_gflops: Some(state.roofline.gflops),
         flops_per_pixel,
         fraction_of_peak,
+        ops_per_pixel,
+        binding_ceiling,
+        fraction_of_ceiling,
+        predicted_ms,
     })
 }
 

@@ -28,8 +28,10 @@ pub const HANDWRITTEN_SHADER: &str = "bench/direct_blinn_phong.comp";
 /// What `burnish bench plan` runs.
 #[derive(Clone, Debug)]
 pub struct PlanBenchConfig {
-    /// Frame size (square), 1024 in the measurement.
+    /// Frame width, 1024 in the measurement.
     pub size: u32,
+    /// Frame height (`size` for a square frame; scripts/gpu-bench.sh runs 1920×1080).
+    pub height: u32,
     /// Environment strategy and samples of the mixed case (fis, 40).
     pub env: EnvSettings,
     /// The environment map of the mixed case.
@@ -331,9 +333,13 @@ fn time_handwritten(
 }
 
 /// A one-BRDF isotropic scene: planned against the hand-written shader.
-fn one_brdf_vs_handwritten(ctx: &Context, size: u32, runs: usize) -> Result<Comparison> {
+fn one_brdf_vs_handwritten(
+    ctx: &Context,
+    (size, height): (u32, u32),
+    runs: usize,
+) -> Result<Comparison> {
     let mut scene = Scene::builtin("sphere", Some(Material::new(BrdfKind::BlinnPhong)))?;
-    (scene.width, scene.height) = (size, size);
+    (scene.width, scene.height) = (size, height);
     let renderer = Renderer::new(ctx)?;
     let result = (|| {
         let cpu = renderer.render(ctx, &scene)?.gbuffer;
@@ -350,7 +356,7 @@ fn one_brdf_vs_handwritten(ctx: &Context, size: u32, runs: usize) -> Result<Comp
         })?;
         let hand = handwritten(ctx, &scene, &cpu, runs)?;
         Ok(Comparison {
-            title: format!("sphere, blinn_phong only, {size}×{size}, point lights"),
+            title: format!("sphere, blinn_phong only, {size}×{height}, point lights"),
             worst_relative_difference: worst_relative(&planned.0, &hand.0),
             candidate: planned.1,
             baseline: hand.1,
@@ -413,14 +419,14 @@ pub fn run_plan(
     cfg: &PlanBenchConfig,
     mut progress: impl FnMut(&str),
 ) -> Result<PlanBenchReport> {
-    if cfg.runs == 0 || cfg.size == 0 {
+    if cfg.runs == 0 || cfg.size == 0 || cfg.height == 0 {
         return Err(Error::InvalidArgument(
-            "bench plan needs size ≥ 1 and runs ≥ 1".into(),
+            "bench plan needs size ≥ 1, height ≥ 1 and runs ≥ 1".into(),
         ));
     }
     cfg.env.validate()?;
     let mut scene = Scene::builtin("default", None)?;
-    (scene.width, scene.height) = (cfg.size, cfg.size);
+    (scene.width, scene.height) = (cfg.size, cfg.height);
     let env = if cfg.env.strategy == Strategy::Prefiltered {
         GpuEnvironment::upload_with_prefiltered(ctx, &cfg.map)?
     } else {
@@ -432,11 +438,12 @@ pub fn run_plan(
         comparisons.push(planned_vs_uber(
             ctx,
             &format!(
-                "default scene (8 BRDFs + background), {0}×{0}, point lights + {1} N={2} ({3})",
+                "default scene (8 BRDFs + background), {0}×{4}, point lights + {1} N={2} ({3})",
                 cfg.size,
                 cfg.env.strategy.name(),
                 cfg.env.samples,
-                cfg.map_name
+                cfg.map_name,
+                cfg.height
             ),
             "planned ≥ 2× faster (speedup ≥ 2)",
             &scene,
@@ -449,14 +456,21 @@ pub fn run_plan(
         progress("default scene: point lights only, planned and uber");
         comparisons.push(planned_vs_uber(
             ctx,
-            &format!("default scene, {0}×{0}, point lights only", cfg.size),
+            &format!(
+                "default scene, {}×{}, point lights only",
+                cfg.size, cfg.height
+            ),
             "(no target; for reference)",
             &scene,
             None,
             cfg.runs,
         )?);
         progress("one isotropic BRDF: planned and hand-written");
-        comparisons.push(one_brdf_vs_handwritten(ctx, cfg.size, cfg.runs)?);
+        comparisons.push(one_brdf_vs_handwritten(
+            ctx,
+            (cfg.size, cfg.height),
+            cfg.runs,
+        )?);
         Ok::<(), Error>(())
     })();
     env.destroy(ctx);

@@ -7,15 +7,16 @@
 //! specialized variant of a pass (the module that is written as SPIR-V) and counts
 //! its floating-point arithmetic, see [`OpCounts`] for the rules.
 
-use std::cell::RefCell;
-use std::collections::{HashMap, HashSet};
-
 use crate::brdf::BrdfKind;
 use crate::pass::environment::Strategy;
 use crate::shader::{self, Variant};
 use crate::vk::MemoryLocation;
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, GpuTimer};
 use crate::{Error, Result};
+
+pub use crate::shader::ops::{
+    pass_ops, OpCounts, PassOps, TEXTURE_SAMPLE_FLOPS, TRANSCENDENTAL_FLOPS,
+};
 
 /// The shader file of the microbenchmark.
 pub const SHADER: &str = "pass/roofline_fma.comp";
@@ -205,98 +206,334 @@ pub fn fraction_of_peak(
 }
 
 // ---------------------------------------------------------------------------------
-// Op counts from the naga IR.
+// The lookup ceilings, beside the FMA one.
 
-/// FLOPs credited to one transcendental (sqrt, inversesqrt, exp, exp2, log, log2, pow,
-/// sin, cos, tan, asin, acos, atan, atan2, …) per component: 1, the usual GPU
-/// convention of one special-function instruction. On lavapipe these are polynomial
-/// expansions costing more, so [`OpCounts::transcendental`] is kept apart to re-weight.
-pub const TRANSCENDENTAL_FLOPS: f64 = 1.0;
+/// The texture microbenchmark: trilinear `textureLod` on an RGBA32F mip chain.
+pub const TEXTURE_SHADER: &str = "bench/roofline_texture.comp";
+/// The memory microbenchmark: dependent storage-buffer reads at random addresses.
+pub const MEMORY_SHADER: &str = "bench/roofline_memory.comp";
+/// The transcendental microbenchmark: atan2, sqrt, inversesqrt, exp2, log2, sin, cos,
+/// acos.
+pub const TRANSCENDENTAL_SHADER: &str = "bench/roofline_transcendental.comp";
+/// Trip count of each lookup microbenchmark's loop (`LOOKUPS`, `READS`,
+/// `ITERATIONS` in the shaders; a test checks them against the IR).
+pub const LOOKUP_ITERATIONS: u64 = 64;
+/// Invocations per lookup dispatch.
+pub const LOOKUP_INVOCATIONS: u32 = 16_384;
+/// The texture benchmark's constant map (level 0; the chain down to 1×1 on the GPU):
+/// the size of the shipped 1k maps.
+pub const TEXTURE_SIZE: (u32, u32) = (1024, 512);
+/// Its radiance: every trilinear read of a constant chain returns it.
+const TEXTURE_RADIANCE: [f32; 3] = [1.0, 2.0, 4.0];
+/// Floats in the memory benchmark's table: 2^19 = 2 MiB, about a 1k map's CDFs.
+pub const MEMORY_TABLE_LEN: u32 = 1 << 19;
+/// The transcendental benchmark's first argument and step per iteration: arguments
+/// stay in (0, 1), where every function of the mix is defined.
+const TRANSCENDENTAL_X0: f32 = 0.1;
+const TRANSCENDENTAL_STEP: f32 = 0.005;
 
-/// FLOPs credited to one filtered texture read (`textureLod`): 24 = bilinear
-/// filtering of 4 channels, 3 lerps per channel, 2 FLOPs per lerp. Trilinear reads
-/// (fractional lod) do twice that and more; this is a lower bound.
-pub const TEXTURE_SAMPLE_FLOPS: f64 = 24.0;
-
-/// Floating-point operations, counted statically from the naga IR.
-///
-/// Rules, per component of the result (f32 scalars and vectors only; integer and
-/// boolean operations, comparisons, selects, loads and stores count 0):
-/// `+ - * /` 1; unary minus 0; `fma` 2; `mix` 3; `min max abs floor ceil fract
-/// round trunc sign step saturate` 1; `clamp` 2; `dot` over n components 2n − 1;
-/// `length` 2n − 1 plus a sqrt; `distance` 3n − 1 plus a sqrt; `normalize` 3n − 1
-/// plus an inversesqrt; `cross` 9; matrix × vector r(2c − 1). Every expression is
-/// counted once where it is emitted; a call adds the callee's counts; both arms of an
-/// `if` whose condition is not a constant are counted (an upper bound), as is the
-/// largest case of a non-constant `switch`; a branch or switch on a constant (a
-/// specialization constant, after naga resolves the variant) counts only the taken
-/// path, so a specialized BRDF counts one model.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct OpCounts {
-    /// Adds, multiplies etc. by the rules above (FMA = 2).
-    pub arith: f64,
-    /// Transcendental operations (component count).
-    pub transcendental: f64,
-    /// Texture reads.
-    pub texture_samples: f64,
+/// One lookup microbenchmark's result.
+#[derive(Clone, Debug)]
+pub struct LookupRate {
+    /// Its shader.
+    pub shader: &'static str,
+    /// Median rate, G operations/s, with the loop's own counted arithmetic taken out
+    /// at the FMA rate (so the cost model's terms add up).
+    pub g_per_s: f64,
+    /// GPU time of each timed run, ms.
+    pub run_ms: Vec<f64>,
+    /// Operations of one loop iteration, counted from the IR.
+    pub per_iteration: OpCounts,
 }
 
-impl OpCounts {
-    /// FLOPs with transcendentals at [`TRANSCENDENTAL_FLOPS`] and texture reads at
-    /// [`TEXTURE_SAMPLE_FLOPS`].
-    pub fn flops(&self) -> f64 {
-        self.arith
-            + TRANSCENDENTAL_FLOPS * self.transcendental
-            + TEXTURE_SAMPLE_FLOPS * self.texture_samples
-    }
+/// The device's ceilings: the FMA roofline and the three lookup rates.
+#[derive(Clone, Debug)]
+pub struct Lookups {
+    /// Trilinear texture reads at FIS's levels.
+    pub texture: LookupRate,
+    /// Texture reads at level 0.
+    pub texture_lod0: LookupRate,
+    /// Dependent buffer reads.
+    pub memory: LookupRate,
+    /// Transcendental calls.
+    pub transcendental: LookupRate,
+}
 
-    fn add(&mut self, o: OpCounts) {
-        self.arith += o.arith;
-        self.transcendental += o.transcendental;
-        self.texture_samples += o.texture_samples;
-    }
-
-    fn max(self, o: OpCounts) -> OpCounts {
-        if o.flops() > self.flops() {
-            o
-        } else {
-            self
+impl Lookups {
+    /// The ceilings the frame plan's cost model uses ([`crate::plan::cost`]).
+    pub fn ceilings(&self, roofline: &Roofline, device: &str) -> crate::plan::cost::Ceilings {
+        crate::plan::cost::Ceilings {
+            device: device.to_string(),
+            date: super::harness::utc_now(),
+            gflops: roofline.gflops,
+            transcendental_g: self.transcendental.g_per_s,
+            texture_g: self.texture.g_per_s,
+            texture0_g: self.texture_lod0.g_per_s,
+            memory_g: self.memory.g_per_s,
+            calibration: 1.0,
         }
     }
+
+    /// As `results.json` stores them.
+    pub fn to_json(&self) -> serde_json::Value {
+        let one = |r: &LookupRate| {
+            serde_json::json!({
+                "shader": r.shader,
+                "g_per_s": r.g_per_s,
+                "runs_ms": r.run_ms,
+                "per_iteration": r.per_iteration,
+            })
+        };
+        serde_json::json!({
+            "texture": one(&self.texture),
+            "texture_lod0": one(&self.texture_lod0),
+            "memory": one(&self.memory),
+            "transcendental": one(&self.transcendental),
+        })
+    }
 }
 
-/// The counts of a pass split by where they run: once per pixel, or inside a loop.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PassOps {
-    /// Operations outside every loop (executed once per invocation).
-    pub fixed: OpCounts,
-    /// Operations inside loops, each counted once: per sample for the environment
-    /// passes, whose loops run once per sample. Loops nested in the sample loop (the
-    /// 24-step integer bisections of `sequence.glsl` and `env_sampling.glsl`, the row
-    /// loop of `grid`) are counted once per sample, not per trip.
-    pub in_loops: OpCounts,
+/// Measures the three lookup ceilings (one warm-up, then the median of [`RUNS`]
+/// timed dispatches each), with `roofline` (the same run's) to take each loop's own
+/// arithmetic out. Fails when a benchmark's output shows it skipped work.
+pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
+    Ok(Lookups {
+        texture: measure_texture(ctx, roofline, 2.5, 1.0)?,
+        texture_lod0: measure_texture(ctx, roofline, 0.0, 0.0)?,
+        memory: measure_memory(ctx, roofline)?,
+        transcendental: measure_transcendental(ctx, roofline)?,
+    })
 }
 
-/// Counts the operations of a pass's entry point, for the given variant.
-pub fn pass_ops(pass: &str, variant: &Variant) -> Result<PassOps> {
-    let (module, info) = shader::compile::module(pass, variant)?;
-    let ep = module
-        .entry_points
-        .iter()
-        .position(|e| e.name == shader::compile::ENTRY)
-        .ok_or_else(|| Error::Shader {
-            file: pass.into(),
-            message: "no entry point `main`".into(),
-        })?;
-    let counter = Counter {
-        module: &module,
-        info: &info,
+/// Runs `shader` over [`LOOKUP_INVOCATIONS`] with `slots` after slot 0 (the
+/// results), checks the results with `check`, and turns the median time into a rate
+/// of `what` per second (the counted in-loop operation `count` picks).
+fn lookup_rate(
+    ctx: &Context,
+    roofline: &Roofline,
+    shader: &'static str,
+    slots: &[(BindingKind, Binding)],
+    push: &[u8],
+    count: fn(&OpCounts) -> f64,
+    check: &dyn Fn(&[[f32; 4]]) -> Result<()>,
+) -> Result<LookupRate> {
+    let ops = pass_ops(shader, &Variant::default())?;
+    let per_iteration = ops.in_loops;
+    let mut all_kinds = vec![BindingKind::StorageBuffer];
+    all_kinds.extend(slots.iter().map(|(k, _)| *k));
+    let pipeline = ComputePipeline::new(
+        ctx,
+        shader,
+        &shader::compile(shader, &Variant::default())?,
+        shader::compile::ENTRY,
+        &all_kinds,
+        push.len() as u32,
+        &[],
+    )?;
+    let out = match Buffer::new(
+        ctx,
+        u64::from(LOOKUP_INVOCATIONS) * 16,
+        raw::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuToCpu,
+        "roofline.lookup_results",
+    ) {
+        Ok(b) => b,
+        Err(e) => {
+            pipeline.destroy(ctx);
+            return Err(e);
+        }
     };
-    let f = &module.entry_points[ep].function;
-    let frame = Frame::new(f, info.get_entry_point(ep), Vec::new());
-    let mut ops = PassOps::default();
-    counter.block(&frame, &f.body, false, &mut ops, 0);
-    Ok(ops)
+    let result = (|| {
+        let mut all = vec![Binding::Buffer(&out)];
+        all.extend(slots.iter().map(|(_, b)| *b));
+        let run_ms = time_dispatches(ctx, &pipeline, &all, push, LOOKUP_INVOCATIONS)?;
+        let mut output = out.read::<[f32; 4]>()?;
+        output.truncate(LOOKUP_INVOCATIONS as usize);
+        check(&output)?;
+        let median_s = super::metrics::Stats::of(&run_ms).median * 1e-3;
+        let iterations = f64::from(LOOKUP_INVOCATIONS) * LOOKUP_ITERATIONS as f64;
+        // The loop's counted arithmetic at the FMA rate comes off the time, floored
+        // at a tenth of it so a benchmark dominated by its overhead cannot divide by
+        // zero.
+        let overhead_s = iterations
+            * (per_iteration.arith + crate::plan::cost::INT_OP_FLOPS * per_iteration.int_ops)
+            / (roofline.gflops * 1e9);
+        let own_s = (median_s - overhead_s).max(0.1 * median_s);
+        Ok(LookupRate {
+            shader,
+            g_per_s: iterations * count(&per_iteration) / own_s * 1e-9,
+            run_ms,
+            per_iteration,
+        })
+    })();
+    out.destroy(ctx);
+    pipeline.destroy(ctx);
+    result
+}
+
+/// One warm-up and [`RUNS`] timed dispatches of `invocations` (groups of 64); the
+/// GPU time of each timed one, ms.
+fn time_dispatches(
+    ctx: &Context,
+    pipeline: &ComputePipeline,
+    bindings: &[Binding],
+    push: &[u8],
+    invocations: u32,
+) -> Result<Vec<f64>> {
+    let timer = GpuTimer::new(ctx, 2, "roofline.lookup_timer")?;
+    let groups = [invocations.div_ceil(64), 1, 1];
+    let result = (|| {
+        let mut run_ms = Vec::with_capacity(RUNS);
+        for run in 0..=RUNS {
+            ctx.one_shot("roofline.lookup", |cmd| {
+                timer.reset(ctx, cmd);
+                timer.write(ctx, cmd, 0)?;
+                pipeline.dispatch(ctx, cmd, bindings, push, groups)?;
+                timer.write(ctx, cmd, 1)?;
+                ctx.transfer_to_host_barrier(cmd);
+                Ok(())
+            })?;
+            let ns = timer.elapsed_ns(ctx, 0, 1)?;
+            if run > 0 {
+                run_ms.push(ns * 1e-6);
+            }
+        }
+        Ok(run_ms)
+    })();
+    timer.destroy(ctx);
+    result
+}
+
+fn skipped(shader: &str, i: usize, got: [f32; 4], want: [f32; 4]) -> Error {
+    Error::InvalidArgument(format!(
+        "roofline: {shader} invocation {i} wrote {got:?}, expected {want:?}: \
+         the dispatch did not do the work it is credited with"
+    ))
+}
+
+/// Reads at levels `lod0 + lod_step · (k mod 4)`.
+fn measure_texture(
+    ctx: &Context,
+    roofline: &Roofline,
+    lod0: f32,
+    lod_step: f32,
+) -> Result<LookupRate> {
+    let map = crate::env::EnvMap::constant(TEXTURE_RADIANCE, TEXTURE_SIZE.0, TEXTURE_SIZE.1)?;
+    let gpu = crate::env::GpuEnvMap::upload(ctx, &map)?;
+    let mut push = Vec::with_capacity(20);
+    // Irrational steps scatter the reads; levels 2.5..5.5 are FIS's range at N = 40.
+    for v in [0.381_966_f32, 0.245_122, lod0, lod_step] {
+        push.extend_from_slice(&v.to_le_bytes());
+    }
+    push.extend_from_slice(&LOOKUP_INVOCATIONS.to_le_bytes());
+    let n = LOOKUP_ITERATIONS as f32;
+    let want = [
+        n * TEXTURE_RADIANCE[0],
+        n * TEXTURE_RADIANCE[1],
+        n * TEXTURE_RADIANCE[2],
+        n,
+    ];
+    let check = |out: &[[f32; 4]]| {
+        for (i, got) in out.iter().enumerate() {
+            // The GPU-built chain of a constant map is constant to f32 rounding.
+            if (0..4).any(|c| (got[c] - want[c]).abs() > 1e-4 * want[c]) {
+                return Err(skipped(TEXTURE_SHADER, i, *got, want));
+            }
+        }
+        Ok(())
+    };
+    let r = lookup_rate(
+        ctx,
+        roofline,
+        TEXTURE_SHADER,
+        &[
+            (BindingKind::SampledImage, Binding::SampledImage(&gpu.image)),
+            (BindingKind::Sampler, Binding::Sampler(&gpu.sampler)),
+        ],
+        &push,
+        |o| o.texture_samples,
+        &check,
+    );
+    gpu.destroy(ctx);
+    r
+}
+
+fn measure_memory(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+    let table = Buffer::from_slice(
+        ctx,
+        &vec![1.0f32; MEMORY_TABLE_LEN as usize],
+        raw::BufferUsageFlags::STORAGE_BUFFER,
+        "roofline.memory_table",
+    )?;
+    let mut push = Vec::with_capacity(8);
+    push.extend_from_slice(&(MEMORY_TABLE_LEN - 1).to_le_bytes());
+    push.extend_from_slice(&LOOKUP_INVOCATIONS.to_le_bytes());
+    let want = [LOOKUP_ITERATIONS as f32, 0.0, 0.0, 0.0];
+    let check = |out: &[[f32; 4]]| {
+        for (i, got) in out.iter().enumerate() {
+            if *got != want {
+                return Err(skipped(MEMORY_SHADER, i, *got, want));
+            }
+        }
+        Ok(())
+    };
+    let r = lookup_rate(
+        ctx,
+        roofline,
+        MEMORY_SHADER,
+        &[(BindingKind::StorageBuffer, Binding::Buffer(&table))],
+        &push,
+        |o| o.loads,
+        &check,
+    );
+    table.destroy(ctx);
+    r
+}
+
+/// What invocation `i` of the transcendental benchmark must write, in f64.
+pub fn transcendental_expected(i: u32) -> [f64; 4] {
+    let mut x = f64::from(TRANSCENDENTAL_X0) + f64::from(i & 255) / 512.0;
+    let mut acc = [0.0; 4];
+    for _ in 0..LOOKUP_ITERATIONS {
+        acc[0] += x.atan2(1.0 - x);
+        acc[1] += x.sqrt() + 1.0 / x.sqrt();
+        acc[2] += x.exp2() + x.log2();
+        acc[3] += x.sin() + x.cos() + x.acos();
+        x += f64::from(TRANSCENDENTAL_STEP);
+    }
+    acc
+}
+
+fn measure_transcendental(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+    let mut push = Vec::with_capacity(12);
+    push.extend_from_slice(&TRANSCENDENTAL_X0.to_le_bytes());
+    push.extend_from_slice(&TRANSCENDENTAL_STEP.to_le_bytes());
+    push.extend_from_slice(&LOOKUP_INVOCATIONS.to_le_bytes());
+    let check = |out: &[[f32; 4]]| {
+        for (i, got) in out.iter().enumerate() {
+            let want = transcendental_expected(i as u32);
+            // 64 terms of f32 functions (a few ulp each, acos worse on lavapipe):
+            // far below the size of one term, which a skipped call would remove.
+            if (0..4).any(|c| (f64::from(got[c]) - want[c]).abs() > 1e-3 * want[c].abs().max(1.0)) {
+                return Err(skipped(
+                    TRANSCENDENTAL_SHADER,
+                    i,
+                    *got,
+                    want.map(|v| v as f32),
+                ));
+            }
+        }
+        Ok(())
+    };
+    lookup_rate(
+        ctx,
+        roofline,
+        TRANSCENDENTAL_SHADER,
+        &[],
+        &push,
+        |o| o.transcendental,
+        &check,
+    )
 }
 
 /// Modelled FLOPs per pixel of an environment strategy with `samples` samples and
@@ -309,449 +546,4 @@ pub fn flops_per_pixel(strategy: Strategy, samples: u32, brdf: BrdfKind) -> Resu
         strategy.specialize(Variant::default().with(shader::BRDF_CONSTANT_ID, brdf as u32));
     let ops = pass_ops(strategy.shader(), &variant)?;
     Ok(ops.fixed.flops() + f64::from(samples) * ops.in_loops.flops())
-}
-
-/// Calls deeper than this are refused (GLSL has no recursion; this guards the walk).
-const MAX_CALL_DEPTH: usize = 64;
-
-struct Counter<'a> {
-    module: &'a naga::Module,
-    info: &'a naga::valid::ModuleInfo,
-}
-
-/// One function being walked, with the arguments of the call that reached it where
-/// they are constants (so `sum_brdf_samples(…, filtered = false)` skips the FIS arm).
-struct Frame<'a> {
-    f: &'a naga::Function,
-    fi: &'a naga::valid::FunctionInfo,
-    args: Vec<Option<u64>>,
-    /// Evaluated expressions and locals of this frame: without them, every `if`
-    /// condition met while looking for a local's stores is evaluated again, which
-    /// grows exponentially with the nesting of ternaries.
-    memo: RefCell<HashMap<naga::Handle<naga::Expression>, Option<u64>>>,
-    locals: RefCell<HashMap<naga::Handle<naga::LocalVariable>, Option<u64>>>,
-    /// Locals being worked out now, and those of them that the current evaluation read
-    /// (its result is then provisional and not memoized).
-    pending: RefCell<HashSet<naga::Handle<naga::LocalVariable>>>,
-    cycles: RefCell<HashSet<naga::Handle<naga::LocalVariable>>>,
-}
-
-impl<'a> Frame<'a> {
-    fn new(
-        f: &'a naga::Function,
-        fi: &'a naga::valid::FunctionInfo,
-        args: Vec<Option<u64>>,
-    ) -> Frame<'a> {
-        Frame {
-            f,
-            fi,
-            args,
-            memo: RefCell::default(),
-            locals: RefCell::default(),
-            pending: RefCell::default(),
-            cycles: RefCell::default(),
-        }
-    }
-}
-
-/// Expression evaluations deeper than this give up (not a constant).
-const MAX_EVAL_DEPTH: usize = 32;
-
-impl Counter<'_> {
-    fn block(
-        &self,
-        fr: &Frame,
-        block: &naga::Block,
-        in_loop: bool,
-        ops: &mut PassOps,
-        depth: usize,
-    ) -> bool {
-        use naga::Statement as S;
-        for stmt in block.iter() {
-            match stmt {
-                // The rest of the function does not run after a return reached on
-                // every path (`if (constant) { return …; }` in a specialized variant).
-                S::Return { .. } | S::Kill => return true,
-                S::Emit(range) => {
-                    let mut c = OpCounts::default();
-                    for h in range.clone() {
-                        c.add(self.expression(fr.f, fr.fi, h));
-                    }
-                    add(ops, c, in_loop);
-                }
-                S::Block(b) => {
-                    let ended = self.block(fr, b, in_loop, ops, depth);
-                    if ended {
-                        return true;
-                    }
-                }
-                S::If {
-                    condition,
-                    accept,
-                    reject,
-                } => match self.eval(fr, *condition, 0) {
-                    Some(v) => {
-                        let taken = if v != 0 { accept } else { reject };
-                        if self.block(fr, taken, in_loop, ops, depth) {
-                            return true;
-                        }
-                    }
-                    None => {
-                        self.block(fr, accept, in_loop, ops, depth);
-                        self.block(fr, reject, in_loop, ops, depth);
-                    }
-                },
-                S::Switch { selector, cases } => {
-                    // From a case, fall-through continues into the following ones.
-                    let run_from = |start: usize, ops: &mut PassOps| {
-                        for c in &cases[start..] {
-                            self.block(fr, &c.body, in_loop, ops, depth);
-                            // naga marks a case that ends in `return` as falling
-                            // through; it does not.
-                            let ends = matches!(
-                                c.body.last(),
-                                Some(S::Return { .. } | S::Break | S::Continue | S::Kill)
-                            );
-                            if !c.fall_through || ends {
-                                break;
-                            }
-                        }
-                    };
-                    match self.eval(fr, *selector, 0).map(|v| taken_case(cases, v)) {
-                        Some(Some(i)) => run_from(i, ops),
-                        Some(None) => {}
-                        None => {
-                            let mut worst = PassOps::default();
-                            for i in 0..cases.len() {
-                                let mut o = PassOps::default();
-                                run_from(i, &mut o);
-                                worst.fixed = worst.fixed.max(o.fixed);
-                                worst.in_loops = worst.in_loops.max(o.in_loops);
-                            }
-                            ops.fixed.add(worst.fixed);
-                            ops.in_loops.add(worst.in_loops);
-                        }
-                    }
-                }
-                S::Loop {
-                    body, continuing, ..
-                } => {
-                    self.block(fr, body, true, ops, depth);
-                    self.block(fr, continuing, true, ops, depth);
-                }
-                S::Call {
-                    function,
-                    arguments,
-                    ..
-                } if depth < MAX_CALL_DEPTH => {
-                    let callee = Frame::new(
-                        &self.module.functions[*function],
-                        &self.info[*function],
-                        arguments.iter().map(|a| self.eval(fr, *a, 0)).collect(),
-                    );
-                    let mut inner = PassOps::default();
-                    self.block(&callee, &callee.f.body, false, &mut inner, depth + 1);
-                    // A callee's fixed part runs wherever the call is.
-                    add(ops, inner.fixed, in_loop);
-                    ops.in_loops.add(inner.in_loops);
-                }
-                _ => {}
-            }
-        }
-        false
-    }
-
-    /// The value of an expression that is constant in this variant and call (bools as
-    /// 0/1), if it is one.
-    fn eval(&self, fr: &Frame, h: naga::Handle<naga::Expression>, depth: usize) -> Option<u64> {
-        if let Some(v) = fr.memo.borrow().get(&h) {
-            return *v;
-        }
-        let outer = std::mem::take(&mut *fr.cycles.borrow_mut());
-        let v = self.eval_uncached(fr, h, depth);
-        let mut cycles = fr.cycles.borrow_mut();
-        // A value that read a local still being worked out is provisional (`None`
-        // breaks the cycle): kept, it would hide `if (filtered)` once `filtered` is
-        // known.
-        if cycles.is_empty() {
-            fr.memo.borrow_mut().insert(h, v);
-        }
-        cycles.extend(outer);
-        v
-    }
-
-    fn eval_uncached(
-        &self,
-        fr: &Frame,
-        h: naga::Handle<naga::Expression>,
-        depth: usize,
-    ) -> Option<u64> {
-        use naga::Expression as E;
-        if depth > MAX_EVAL_DEPTH {
-            return None;
-        }
-        let d = depth + 1;
-        match &fr.f.expressions[h] {
-            E::Constant(c) => self.eval_global(self.module.constants[*c].init, d),
-            E::FunctionArgument(i) => fr.args.get(*i as usize).copied().flatten(),
-            E::Unary {
-                op: naga::UnaryOperator::LogicalNot,
-                expr,
-            } => self.eval(fr, *expr, d).map(|v| u64::from(v == 0)),
-            E::Binary { op, left, right } => {
-                binary(*op, self.eval(fr, *left, d)?, self.eval(fr, *right, d)?)
-            }
-            E::Select {
-                condition,
-                accept,
-                reject,
-            } => {
-                let c = self.eval(fr, *condition, d)?;
-                self.eval(fr, if c != 0 { *accept } else { *reject }, d)
-            }
-            // A local with one reaching store of a constant: the GLSL front end keeps
-            // `uint kind = c ? a : b;` as locals written in the arms of an `if`, and
-            // copies arguments into locals.
-            E::Load { pointer } => {
-                let E::LocalVariable(lv) = fr.f.expressions[*pointer] else {
-                    return None;
-                };
-                if let Some(v) = fr.locals.borrow().get(&lv) {
-                    if v.is_none() && fr.pending.borrow().contains(&lv) {
-                        fr.cycles.borrow_mut().insert(lv);
-                    }
-                    return *v;
-                }
-                // Not a constant while being worked out: breaks cycles through
-                // conditions that read the same local.
-                fr.locals.borrow_mut().insert(lv, None);
-                fr.pending.borrow_mut().insert(lv);
-                let mut stores = Vec::new();
-                self.collect_stores(fr, &fr.f.body, lv, &mut stores, d);
-                if let Some(init) = fr.f.local_variables[lv].init {
-                    stores.push(init);
-                }
-                let v = match stores.as_slice() {
-                    [only] => self.eval(fr, *only, d),
-                    _ => None,
-                };
-                fr.pending.borrow_mut().remove(&lv);
-                let mut cycles = fr.cycles.borrow_mut();
-                cycles.remove(&lv);
-                if cycles.is_empty() {
-                    fr.locals.borrow_mut().insert(lv, v);
-                } else {
-                    fr.locals.borrow_mut().remove(&lv);
-                }
-                v
-            }
-            e => literal(e),
-        }
-    }
-
-    fn eval_global(&self, h: naga::Handle<naga::Expression>, depth: usize) -> Option<u64> {
-        use naga::Expression as E;
-        if depth > MAX_EVAL_DEPTH {
-            return None;
-        }
-        match &self.module.global_expressions[h] {
-            E::Constant(c) => self.eval_global(self.module.constants[*c].init, depth + 1),
-            E::Binary { op, left, right } => binary(
-                *op,
-                self.eval_global(*left, depth + 1)?,
-                self.eval_global(*right, depth + 1)?,
-            ),
-            e => literal(e),
-        }
-    }
-
-    /// Values stored to local `lv` in `block`, skipping arms of `if`s and `switch`es
-    /// that are constant and not taken.
-    fn collect_stores(
-        &self,
-        fr: &Frame,
-        block: &naga::Block,
-        lv: naga::Handle<naga::LocalVariable>,
-        out: &mut Vec<naga::Handle<naga::Expression>>,
-        depth: usize,
-    ) {
-        use naga::Statement as S;
-        for stmt in block.iter() {
-            match stmt {
-                S::Store { pointer, value } => {
-                    if matches!(fr.f.expressions[*pointer], naga::Expression::LocalVariable(l) if l == lv)
-                    {
-                        out.push(*value);
-                    }
-                }
-                S::Block(b) => self.collect_stores(fr, b, lv, out, depth),
-                S::If {
-                    condition,
-                    accept,
-                    reject,
-                } => match self.eval(fr, *condition, depth) {
-                    Some(0) => self.collect_stores(fr, reject, lv, out, depth),
-                    Some(_) => self.collect_stores(fr, accept, lv, out, depth),
-                    None => {
-                        self.collect_stores(fr, accept, lv, out, depth);
-                        self.collect_stores(fr, reject, lv, out, depth);
-                    }
-                },
-                S::Switch { cases, .. } => {
-                    for c in cases {
-                        self.collect_stores(fr, &c.body, lv, out, depth);
-                    }
-                }
-                S::Loop {
-                    body, continuing, ..
-                } => {
-                    self.collect_stores(fr, body, lv, out, depth);
-                    self.collect_stores(fr, continuing, lv, out, depth);
-                }
-                _ => {}
-            }
-        }
-    }
-
-    fn expression(
-        &self,
-        f: &naga::Function,
-        fi: &naga::valid::FunctionInfo,
-        h: naga::Handle<naga::Expression>,
-    ) -> OpCounts {
-        use naga::{BinaryOperator as B, Expression as E, MathFunction as M};
-        let types = &self.module.types;
-        let shape = |h: naga::Handle<naga::Expression>| -> Option<(u32, u32)> {
-            // (columns, rows) of a float value: scalars (1, 1), vectors (1, n).
-            match fi[h].ty.inner_with(types) {
-                naga::TypeInner::Scalar(s) if s.kind == naga::ScalarKind::Float => Some((1, 1)),
-                naga::TypeInner::Vector { size, scalar }
-                    if scalar.kind == naga::ScalarKind::Float =>
-                {
-                    Some((1, *size as u32))
-                }
-                naga::TypeInner::Matrix { columns, rows, .. } => {
-                    Some((*columns as u32, *rows as u32))
-                }
-                _ => None,
-            }
-        };
-        let Some((_, n)) = shape(h) else {
-            return OpCounts::default();
-        };
-        let n = f64::from(n);
-        let arith = |a: f64| OpCounts {
-            arith: a,
-            ..OpCounts::default()
-        };
-        let trans = |a: f64, t: f64| OpCounts {
-            arith: a,
-            transcendental: t,
-            ..OpCounts::default()
-        };
-        match &f.expressions[h] {
-            E::Binary { op, left, right } => match op {
-                B::Add | B::Subtract | B::Divide | B::Modulo => arith(n),
-                B::Multiply => match (shape(*left), shape(*right)) {
-                    // matrix (c columns, r rows) × vector: r dot products of length c.
-                    (Some((c, r)), Some((1, _))) if c > 1 => {
-                        arith(f64::from(r) * (2.0 * f64::from(c) - 1.0))
-                    }
-                    _ => arith(n),
-                },
-                _ => OpCounts::default(),
-            },
-            E::Math { fun, arg, .. } => {
-                let m = shape(*arg).map_or(n, |(_, r)| f64::from(r));
-                match fun {
-                    M::Fma => arith(2.0 * n),
-                    M::Mix => arith(3.0 * n),
-                    M::Clamp => arith(2.0 * n),
-                    M::Min
-                    | M::Max
-                    | M::Abs
-                    | M::Floor
-                    | M::Ceil
-                    | M::Fract
-                    | M::Round
-                    | M::Trunc
-                    | M::Sign
-                    | M::Step
-                    | M::Saturate => arith(n),
-                    M::Dot => arith(2.0 * m - 1.0),
-                    M::Length => trans(2.0 * m - 1.0, 1.0),
-                    M::Distance => trans(3.0 * m - 1.0, 1.0),
-                    M::Normalize => trans(3.0 * m - 1.0, 1.0),
-                    M::Cross => arith(9.0),
-                    M::Sqrt
-                    | M::InverseSqrt
-                    | M::Exp
-                    | M::Exp2
-                    | M::Log
-                    | M::Log2
-                    | M::Pow
-                    | M::Sin
-                    | M::Cos
-                    | M::Tan
-                    | M::Asin
-                    | M::Acos
-                    | M::Atan
-                    | M::Atan2
-                    | M::Sinh
-                    | M::Cosh
-                    | M::Tanh => trans(0.0, n),
-                    _ => OpCounts::default(),
-                }
-            }
-            E::ImageSample { .. } => OpCounts {
-                texture_samples: 1.0,
-                ..OpCounts::default()
-            },
-            _ => OpCounts::default(),
-        }
-    }
-}
-
-fn add(ops: &mut PassOps, c: OpCounts, in_loop: bool) {
-    if in_loop {
-        ops.in_loops.add(c);
-    } else {
-        ops.fixed.add(c);
-    }
-}
-
-/// The case a switch on the constant `v` enters, if any.
-fn taken_case(cases: &[naga::SwitchCase], v: u64) -> Option<usize> {
-    cases
-        .iter()
-        .position(|c| match c.value {
-            naga::SwitchValue::U32(x) => u64::from(x) == v,
-            naga::SwitchValue::I32(x) => x as u64 == v,
-            naga::SwitchValue::Default => false,
-        })
-        .or_else(|| {
-            cases
-                .iter()
-                .position(|c| c.value == naga::SwitchValue::Default)
-        })
-}
-
-fn literal(e: &naga::Expression) -> Option<u64> {
-    match e {
-        naga::Expression::Literal(naga::Literal::U32(v)) => Some(u64::from(*v)),
-        naga::Expression::Literal(naga::Literal::I32(v)) => Some(*v as u64),
-        naga::Expression::Literal(naga::Literal::Bool(b)) => Some(u64::from(*b)),
-        _ => None,
-    }
-}
-
-fn binary(op: naga::BinaryOperator, l: u64, r: u64) -> Option<u64> {
-    use naga::BinaryOperator as B;
-    match op {
-        B::Equal => Some(u64::from(l == r)),
-        B::NotEqual => Some(u64::from(l != r)),
-        B::LogicalAnd => Some(u64::from(l != 0 && r != 0)),
-        B::LogicalOr => Some(u64::from(l != 0 || r != 0)),
-        _ => None,
-    }
 }

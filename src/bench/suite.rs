@@ -24,6 +24,10 @@ pub const FULL: &str = include_str!("suites/full.toml");
 /// the sphere under the two maps, GGX and Ward.
 pub const ENV: &str = include_str!("suites/env.toml");
 
+/// The built-in `roofline` suite: every strategy at N = 40 and the direct pass at
+/// 1024×1024, for the cost model and the ceilings (docs/roofline.md).
+pub const ROOFLINE: &str = include_str!("suites/roofline.toml");
+
 /// Scenes a suite may use (the single-object built-ins).
 pub const SUITE_SCENES: [&str; 3] = ["sphere", "plane", "disc"];
 
@@ -230,6 +234,7 @@ impl Suite {
             "quick" => Self::parse(QUICK, "builtin:quick", None),
             "full" => Self::parse(FULL, "builtin:full", None),
             "env" => Self::parse(ENV, "builtin:env", None),
+            "roofline" => Self::parse(ROOFLINE, "builtin:roofline", None),
             path => {
                 let path = Path::new(path);
                 let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -754,7 +759,7 @@ lod_bias = [0.0, 1.0]
 
     #[test]
     fn builtin_suites_parse() {
-        for name in ["quick", "full", "env"] {
+        for name in ["quick", "full", "env", "roofline"] {
             // `full` needs the data files; without them it must fail naming one.
             match Suite::load(name) {
                 Ok(s) => assert!(!s.cases.is_empty()),

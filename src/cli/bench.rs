@@ -73,9 +73,12 @@ pub enum BenchCommand {
 
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
-    /// Frame size (square).
+    /// Frame size (square), or its width with --height.
     #[arg(long, default_value_t = 1024)]
     size: u32,
+    /// Frame height (default: --size, a square frame).
+    #[arg(long)]
+    height: Option<u32>,
     /// Environment strategy of the mixed case.
     #[arg(long, default_value = "fis")]
     strategy: String,
@@ -160,6 +163,7 @@ fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
     };
     let cfg = bench::plan::PlanBenchConfig {
         size: args.size,
+        height: args.height.unwrap_or(args.size),
         env,
         map,
         map_name,
@@ -423,6 +427,34 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
                 r.runs.len(),
                 r.flops_per_dispatch as f64 * 1e-9,
                 r.runs
+            );
+            let l = bench::roofline::measure_lookups(&ctx, &r)?;
+            for (what, x) in [
+                ("transcendental calls", &l.transcendental),
+                ("trilinear texture samples (levels 2.5-5.5)", &l.texture),
+                ("texture samples at level 0", &l.texture_lod0),
+                ("dependent memory reads", &l.memory),
+            ] {
+                println!(
+                    "{:.3} G {what}/s ({}, median of {} dispatches, runs {:.2?} ms)",
+                    x.g_per_s,
+                    x.shader,
+                    x.run_ms.len(),
+                    x.run_ms
+                );
+            }
+            let dir = crate::cli::cache_dir();
+            let mut c = l.ceilings(&r, ctx.device_name());
+            // A suite run's calibration on this device stays (only a suite measures it).
+            if let Ok(Some(old)) = crate::plan::cost::Ceilings::load(&dir) {
+                if old.device == c.device {
+                    c.calibration = old.calibration;
+                }
+            }
+            c.store(&dir)?;
+            println!(
+                "ceilings stored in {} (read by `burnish render --explain`)",
+                crate::plan::cost::Ceilings::path(&dir).display()
             );
             Ok(())
         }

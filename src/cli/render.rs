@@ -185,6 +185,12 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             plan.note_environment(note);
         }
         print!("{plan}");
+        let pixels = u64::from(scene.width) * u64::from(scene.height);
+        let dir = crate::cli::cache_dir();
+        print!(
+            "{}",
+            crate::plan::cost::explain(&plan, &dir, pixels, scene.lights.len())?
+        );
     }
     let ctx = Context::new(&crate::cli::context_options())?;
     let frame = match &env_map {

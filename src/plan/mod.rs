@@ -24,6 +24,8 @@
 //! with an empty material table falls back to the uber variants. In [`PlanMode::Uber`] every shading pass is its single uber
 //! shader (`BRDF_ONLY = BRDF_ALL`) over the whole image, the baseline.
 
+pub mod cost;
+
 use std::fmt;
 
 use crate::brdf::BrdfKind;
@@ -123,6 +125,37 @@ pub struct FramePlan {
 }
 
 pub use crate::pass::shading_variant;
+
+impl PlannedPass {
+    /// How many times a pixel runs the pass's loop: the samples of an environment
+    /// pass (none for `prefiltered`), the lights of the direct pass; `None` for the
+    /// passes without an op model (G-buffer, binning).
+    fn loop_count(&self, lights: usize) -> Option<f64> {
+        use crate::pass::environment::Strategy;
+        match self.kind {
+            PassKind::Environment(e) if e.strategy == Strategy::Prefiltered => Some(0.0),
+            PassKind::Environment(e) => Some(f64::from(e.samples)),
+            PassKind::Direct => Some(lights as f64),
+            PassKind::AnalyticGBuffer | PassKind::TileBinning => None,
+        }
+    }
+
+    /// Operations per shaded pixel ([`crate::shader::ops`]: fixed + loop count ×
+    /// in-loop counts of each dispatch's variant, averaged over the dispatches, as if
+    /// each BRDF kind covered an equal share); `None` for the G-buffer and binning
+    /// passes. `lights`: the scene's lights (the direct pass loops over them).
+    pub fn pixel_ops(&self, lights: usize) -> crate::Result<Option<crate::shader::ops::OpCounts>> {
+        let Some(n) = self.loop_count(lights) else {
+            return Ok(None);
+        };
+        let mut sum = crate::shader::ops::OpCounts::default();
+        for d in &self.dispatches {
+            let ops = crate::shader::ops::pass_ops(d.shader, &d.variant)?;
+            sum = sum.plus_times(1.0, ops.fixed.plus_times(n, ops.in_loops));
+        }
+        Ok(Some(sum.scaled(1.0 / self.dispatches.len().max(1) as f64)))
+    }
+}
 
 /// The BRDF kinds of a scene's material table, in [`BrdfKind::ALL`] order.
 pub fn brdfs_used(scene: &Scene) -> Vec<BrdfKind> {
@@ -287,6 +320,24 @@ impl FramePlan {
     /// The direct pass, if the plan has one.
     pub fn direct(&self) -> Option<&PlannedPass> {
         self.passes.iter().find(|p| p.kind == PassKind::Direct)
+    }
+
+    /// Predicted GPU time of each pass, ms, in order ([`cost`]); `None` for the passes
+    /// without an op model. `pixels`: the pixels the shading passes shade (the image's
+    /// pixels, an upper bound, when the coverage is not known); `lights`: the scene's.
+    pub fn predict_ms(
+        &self,
+        ceilings: &cost::Ceilings,
+        pixels: u64,
+        lights: usize,
+    ) -> crate::Result<Vec<Option<f64>>> {
+        self.passes
+            .iter()
+            .map(|p| {
+                Ok(p.pixel_ops(lights)?
+                    .map(|ops| ceilings.predict_ns(&ops) * pixels as f64 * 1e-6))
+            })
+            .collect()
     }
 
     /// Every (shader, variant) pipeline the plan needs, in recording order, without repeats.

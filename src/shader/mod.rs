@@ -9,6 +9,7 @@
 pub mod cache;
 pub mod compile;
 pub mod kernel;
+pub mod ops;
 pub mod preprocess;
 pub mod sources;
 pub mod tools;
@@ -38,6 +39,9 @@ pub const PASSES: &[&str] = &[
     "pass/roofline_fma.comp",
     "pass/env_sample_test.comp",
     "bench/direct_blinn_phong.comp",
+    "bench/roofline_texture.comp",
+    "bench/roofline_memory.comp",
+    "bench/roofline_transcendental.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",
 ];

@@ -574,6 +574,10 @@ mod tests {
             roofline_gflops: None,
             flops_per_pixel: None,
             fraction_of_peak: None,
+            ops_per_pixel: None,
+            binding_ceiling: None,
+            fraction_of_ceiling: None,
+            predicted_ms: None,
         }
     }
 

@@ -20,7 +20,11 @@ pub fn method(results: &Results) -> String {
          error ‖x−ref‖/max(‖ref‖, 10⁻³) exceeds {thr}. % of peak: the object's pixels × the pass's FLOPs per \
          pixel (counted from the naga IR of the specialized variant, src/bench/roofline.rs) / the median GPU time, \
          against the attainable FLOP/s of dependent FMA chains measured on the same device at the start of the \
-         run ({peak}).",
+         run ({peak}). Bound by, % of it, predicted ms: the cost model of the frame plan (src/plan/cost.rs, \
+         docs/roofline.md): the pass's arithmetic, transcendentals, texture samples and memory reads per pixel, \
+         each at the rate its microbenchmark measured at the start of the run ({ceil}); the largest term is the \
+         ceiling that binds, its share of the median GPU time the fraction attained, the sum of the terms over \
+         the object's pixels the predicted time.",
         runs = results.suite.runs,
         thr = results.suite.threshold,
         peak = results
@@ -28,7 +32,16 @@ pub fn method(results: &Results) -> String {
             .as_ref()
             .and_then(|r| r.get("gflops"))
             .and_then(|g| g.as_f64())
-            .map_or("not measured".into(), |g| format!("{g:.1} GFLOP/s"))
+            .map_or("not measured".into(), |g| format!("{g:.1} GFLOP/s")),
+        ceil = results
+            .roofline
+            .as_ref()
+            .and_then(|r| r.get("ceilings"))
+            .and_then(|c| serde_json::from_value::<crate::plan::cost::Ceilings>(c.clone()).ok())
+            .map_or("not measured".into(), |c| format!(
+                "{:.2} G transcendentals/s, {:.3} G trilinear texture samples/s, {:.3} G dependent memory reads/s",
+                c.transcendental_g, c.texture_g, c.memory_g
+            ))
     )
 }
 

@@ -44,6 +44,9 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
         "roofline_gflops",
         "flops_per_pixel",
         "fraction_of_peak",
+        "binding_ceiling",
+        "fraction_of_ceiling",
+        "predicted_ms",
     ])
     .map_err(csv_err)?;
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
@@ -81,6 +84,10 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
             opt(c.roofline_gflops),
             opt(c.flops_per_pixel),
             opt(c.fraction_of_peak),
+            c.binding_ceiling
+                .map_or(String::new(), |b| b.name().to_string()),
+            opt(c.fraction_of_ceiling),
+            opt(c.predicted_ms),
         ])
         .map_err(csv_err)?;
     }
@@ -99,14 +106,14 @@ pub fn n_text(c: &CaseResult) -> String {
 /// The table of every case.
 pub fn cases_table(cases: &[&CaseResult]) -> String {
     let mut s = String::from(
-        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | % of peak | RMSE | rel. MSE | rel. RMSE | ref. noise (⚠: rel. RMSE < 2×) | PSNR dB | max abs | frac > thr |\n\
-         |---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | % of peak | bound by | % of it | predicted ms | RMSE | rel. MSE | rel. RMSE | ref. noise (⚠: rel. RMSE < 2×) | PSNR dB | max abs | frac > thr |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for c in cases {
         let e = &c.errors;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
             c.matrix,
             c.lighting,
             c.brdf_label,
@@ -119,6 +126,10 @@ pub fn cases_table(cases: &[&CaseResult]) -> String {
             c.wall_ms.median,
             c.fraction_of_peak
                 .map_or("–".into(), |f| format!("{:.1}", 100.0 * f)),
+            c.binding_ceiling.map_or("–", |b| b.name()),
+            c.fraction_of_ceiling
+                .map_or("–".into(), |f| format!("{:.1}", 100.0 * f)),
+            c.predicted_ms.map_or("–".into(), |p| format!("{p:.2}")),
             sig(e.rmse),
             sig(e.rel_mse),
             sig(e.rel_rmse),

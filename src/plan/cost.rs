@@ -1,0 +1,231 @@
+//! The frame plan's cost model: a pass's GPU time predicted from its op counts
+//! ([`crate::shader::ops`], read from the naga IR of its specialized variant) and the
+//! device's measured ceilings ([`Ceilings`], written by `burnish bench roofline` and
+//! by every `burnish bench` suite run; docs/roofline.md).
+//!
+//! Model: time per pixel = (arith + 2 × integer ops) / FMA rate + transcendentals /
+//! transcendental rate +
+//! texture samples / texture rate + memory reads / memory rate, each rate measured
+//! by its own microbenchmark with that benchmark's own arithmetic taken out. The terms
+//! add: on lavapipe every one of them is instructions on the same CPU cores, so they
+//! do not overlap. (On a GPU, whose texture units and ALUs run side by side, the sum is
+//! an upper bound and the largest term a lower one.) The term that is largest is the
+//! ceiling that binds the pass.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::shader::ops::OpCounts;
+use crate::{Error, Result};
+
+/// FMA-rate FLOPs charged for one integer or boolean operation or conversion: one
+/// issue slot of the SIMD unit, like one FMA (2 FLOPs).
+pub const INT_OP_FLOPS: f64 = 2.0;
+
+/// The file [`Ceilings::store`] writes in a cache directory.
+pub const CEILINGS_FILE: &str = "ceilings.json";
+
+/// A device's measured throughputs, per second.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ceilings {
+    /// The device they were measured on.
+    pub device: String,
+    /// When (UTC, ISO 8601).
+    pub date: String,
+    /// Dependent-FMA arithmetic, GFLOP/s.
+    pub gflops: f64,
+    /// Transcendental calls, G/s.
+    pub transcendental_g: f64,
+    /// Trilinear `textureLod` reads of an RGBA32F mip chain at the levels FIS reads
+    /// (2.5–5.5 of a 1k map), G/s.
+    pub texture_g: f64,
+    /// `textureLod` reads at level 0 of the same chain (bilinear, 8 MiB), G/s.
+    #[serde(default)]
+    pub texture0_g: f64,
+    /// Dependent storage-buffer reads at random addresses of a 2 MiB table, G/s.
+    pub memory_g: f64,
+    /// Measured over predicted time, the median over the modelled cases of the last
+    /// `burnish bench` suite run on this device (1 when none ran): what the model
+    /// leaves out (stores, control flow, the load of a shared machine between the
+    /// microbenchmarks and the passes). `--explain` multiplies by it; the `predicted_ms`
+    /// of `results.json` does not.
+    #[serde(default = "one")]
+    pub calibration: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// One of the ceilings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ceiling {
+    /// FMA arithmetic.
+    Fma,
+    /// Transcendental calls.
+    Transcendental,
+    /// Filtered texture reads (fractional levels).
+    Texture,
+    /// Texture reads at level 0.
+    TextureLod0,
+    /// Storage-buffer and image reads.
+    Memory,
+}
+
+impl Ceiling {
+    /// Every ceiling, in [`Ceilings::terms_ns`] order.
+    pub const ALL: [Ceiling; 5] = [
+        Ceiling::Fma,
+        Ceiling::Transcendental,
+        Ceiling::Texture,
+        Ceiling::TextureLod0,
+        Ceiling::Memory,
+    ];
+
+    /// Its name in `results.json` and the reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ceiling::Fma => "fma",
+            Ceiling::Transcendental => "transcendental",
+            Ceiling::Texture => "texture",
+            Ceiling::TextureLod0 => "texture_lod0",
+            Ceiling::Memory => "memory",
+        }
+    }
+}
+
+impl Ceilings {
+    /// Nanoseconds the operations `ops` take at each ceiling, in [`Ceiling::ALL`]
+    /// order (rates in G/s, so count / rate is in ns).
+    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 5] {
+        [
+            (ops.arith + INT_OP_FLOPS * ops.int_ops) / self.gflops,
+            ops.transcendental / self.transcendental_g,
+            (ops.texture_samples - ops.texture_lod0) / self.texture_g,
+            ops.texture_lod0 / self.texture0_g,
+            ops.loads / self.memory_g,
+        ]
+    }
+
+    /// Predicted nanoseconds of `ops` (the sum of the terms).
+    pub fn predict_ns(&self, ops: &OpCounts) -> f64 {
+        self.terms_ns(ops).iter().sum()
+    }
+
+    /// The ceiling that binds `ops` (its largest term) and that term, ns.
+    pub fn binding(&self, ops: &OpCounts) -> (Ceiling, f64) {
+        let t = self.terms_ns(ops);
+        let mut best = (Ceiling::Fma, t[0]);
+        for (c, v) in Ceiling::ALL.into_iter().zip(t) {
+            if v > best.1 {
+                best = (c, v);
+            }
+        }
+        best
+    }
+
+    /// Checks that every rate is a positive number.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("gflops", self.gflops),
+            ("transcendental_g", self.transcendental_g),
+            ("texture_g", self.texture_g),
+            ("texture0_g", self.texture0_g),
+            ("memory_g", self.memory_g),
+            ("calibration", self.calibration),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidArgument(format!(
+                    "ceilings: {name} = {v} is not a positive rate"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Where [`Ceilings::store`] writes in `dir`.
+    pub fn path(dir: &Path) -> PathBuf {
+        dir.join(CEILINGS_FILE)
+    }
+
+    /// Writes them to `dir`/[`CEILINGS_FILE`] (the last measurement wins).
+    pub fn store(&self, dir: &Path) -> Result<()> {
+        let path = Self::path(dir);
+        let io = |source| Error::Io {
+            path: path.clone(),
+            source,
+        };
+        std::fs::create_dir_all(dir).map_err(io)?;
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| Error::InvalidArgument(format!("ceilings: {e}")))?;
+        std::fs::write(&path, text).map_err(io)
+    }
+
+    /// Reads `dir`/[`CEILINGS_FILE`]; `Ok(None)` when there is none.
+    pub fn load(dir: &Path) -> Result<Option<Ceilings>> {
+        let path = Self::path(dir);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => return Err(Error::Io { path, source }),
+        };
+        let c: Ceilings = serde_json::from_str(&text).map_err(|e| {
+            Error::InvalidArgument(format!("{}: not a ceilings file: {e}", path.display()))
+        })?;
+        c.validate()?;
+        Ok(Some(c))
+    }
+}
+
+/// `--explain`'s cost lines: each modelled pass's predicted GPU time for `pixels`
+/// shaded pixels, with the ceilings stored in `cache_dir` (or how to measure them).
+pub fn explain(
+    plan: &super::FramePlan,
+    cache_dir: &Path,
+    pixels: u64,
+    lights: usize,
+) -> Result<String> {
+    use std::fmt::Write as _;
+    let Some(c) = Ceilings::load(cache_dir)? else {
+        return Ok(format!(
+            "predicted GPU time: no ceilings measured yet in {} (run `burnish bench roofline`)\n",
+            cache_dir.display()
+        ));
+    };
+    let mut s = format!(
+        "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
+         ceilings of {} measured {}: {:.1} GFLOP/s FMA, {:.2} G transcendentals/s, \
+         {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, × {:.2} \
+         (calibration: measured / predicted of the last suite run)\n",
+        c.device,
+        c.date,
+        c.gflops,
+        c.transcendental_g,
+        c.texture_g,
+        c.texture0_g,
+        c.memory_g,
+        c.calibration
+    );
+    let predicted = plan.predict_ms(&c, pixels, lights)?;
+    let predicted = predicted.into_iter().map(|m| m.map(|m| m * c.calibration));
+    for (i, (p, ms)) in plan.passes.iter().zip(predicted).enumerate() {
+        if let (Some(ms), Some(ops)) = (ms, p.pixel_ops(lights)?) {
+            let (bind, _) = c.binding(&ops);
+            let _ = writeln!(
+                s,
+                "   pass {}: {ms:.2} ms predicted ({:.0} ns/pixel; per pixel {:.0} FLOPs, \
+                 {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads; bound by {})",
+                i + 1,
+                c.predict_ns(&ops) * c.calibration,
+                ops.arith,
+                ops.transcendental,
+                ops.texture_samples,
+                ops.loads,
+                bind.name()
+            );
+        }
+    }
+    Ok(s)
+}
