@@ -61,16 +61,16 @@ fi
     echo
     echo "## \`$suite\` suite"
     echo
-    sed -e '1s/^# /### /' -e '/^!\[/d' "$out/quick/report.md"
+    sed -e 's/^\(#\+\) /\1## /' -e '/^!\[/d' "$out/quick/report.md"
     if [[ $small != 1 ]]; then
         echo
         echo "## \`roofline\` suite, 1024×1024"
         echo
-        sed -e '1s/^# /### /' -e '/^!\[/d' "$out/roofline/report.md"
+        sed -e 's/^\(#\+\) /\1## /' -e '/^!\[/d' "$out/roofline/report.md"
     fi
     echo
     echo "## \`burnish bench plan\`, ${width}×${height}"
     echo
-    sed -e '1s/^# /### /' -e '/^!\[/d' "$out/plan/report.md"
+    sed -e 's/^\(#\+\) /\1## /' -e '/^!\[/d' "$out/plan/report.md"
 } > "$doc"
 echo "wrote $doc"

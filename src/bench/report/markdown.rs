@@ -21,7 +21,7 @@ pub fn method(results: &Results) -> String {
          pixel (counted from the naga IR of the specialized variant, src/bench/roofline.rs) / the median GPU time, \
          against the attainable FLOP/s of dependent FMA chains measured on the same device at the start of the \
          run ({peak}). Bound by, % of it, predicted ms: the cost model of the frame plan (src/plan/cost.rs, \
-         docs/roofline.md): the pass's arithmetic, transcendentals, texture samples and memory reads per pixel, \
+         docs/roofline.md): the pass's arithmetic, integer ops, transcendentals, texture samples and memory reads per pixel, \
          each at the rate its microbenchmark measured at the start of the run ({ceil}); the largest term is the \
          ceiling that binds, its share of the median GPU time the fraction attained, the sum of the terms over \
          the object's pixels the predicted time.",
@@ -39,8 +39,9 @@ pub fn method(results: &Results) -> String {
             .and_then(|r| r.get("ceilings"))
             .and_then(|c| serde_json::from_value::<crate::plan::cost::Ceilings>(c.clone()).ok())
             .map_or("not measured".into(), |c| format!(
-                "{:.2} G transcendentals/s, {:.3} G trilinear texture samples/s, {:.3} G dependent memory reads/s",
-                c.transcendental_g, c.texture_g, c.memory_g
+                "{:.2} G transcendentals/s, {:.3} G trilinear texture samples/s, {:.3} G level-0 texture samples/s, \
+                 {:.3} G dependent memory reads/s; integer ops at 2 FLOPs of the FMA rate; calibration {:.2}",
+                c.transcendental_g, c.texture_g, c.texture0_g, c.memory_g, c.calibration
             ))
     )
 }
