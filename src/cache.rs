@@ -78,14 +78,16 @@ pub fn reference_key(
     let mut h = Fnv64::default();
     // The scene's Debug text covers every field with full float precision.
     h.write(format!("{scene:?}").as_bytes());
-    // A factored BRDF's maps are not in the scene (src/brdf/factorized.rs).
+    // A factored BRDF's maps are not in the scene (src/brdf/factorized.rs): each
+    // table's words, in the order the frame packs them (nothing for other scenes, so
+    // their keys are unchanged).
     if scene
         .materials
         .iter()
         .any(|m| m.kind == crate::brdf::BrdfKind::Factorized)
     {
-        if let Some(t) = crate::brdf::factorized::current() {
-            h.write(bytemuck::cast_slice(&t.words()));
+        if let Ok((words, _)) = crate::brdf::factorized::pack(&scene.materials) {
+            h.write(bytemuck::cast_slice(&words));
         }
     }
     h.write(&env_size.0.to_le_bytes())

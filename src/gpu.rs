@@ -72,8 +72,9 @@ gpu_struct! {
         nv: f32 => "float",
         /// BRDF kind index.
         kind: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// Word offset of a factorized material's table in the frame's factor buffer
+        /// (src/brdf/factorized.rs); 0 for the other kinds.
+        factor: u32 => "uint",
         /// Padding.
         pad1: u32 => "uint",
     }

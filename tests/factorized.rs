@@ -3,9 +3,10 @@
 //! and GPU) and by quadrature of its pdf, and renders with point lights and with every
 //! environment strategy that takes it.
 //!
-//! One factored BRDF per process (the installed table): every test here installs the
-//! same one, Ward (default parameters) factored at 32², so that tests running in
-//! parallel threads agree on it.
+//! The installed table (Params::factor = 0) is the same in every test here, Ward
+//! (default parameters) factored at 32², so that tests running in parallel threads
+//! agree on it; the tests of several tables per frame add Poulin–Fournier at 16²,
+//! registered.
 
 #[path = "support/chi2.rs"]
 mod chi2;
@@ -589,4 +590,227 @@ fn cli_reads_factored_directories_and_rejects_bad_ones() {
         d.join("x.exr").to_str().unwrap(),
     ]);
     cli_support::assert_clean_failure(&o, "missing: not found");
+}
+
+/// A second factored BRDF, of another source and map size: Poulin–Fournier at 16²,
+/// registered (not installed), so it can share a frame with the installed Ward.
+fn second_table() -> Arc<FactorTable> {
+    use burnish::brdf::poulin_fournier::PoulinFournier;
+    static TABLE: OnceLock<Arc<FactorTable>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let (f, _) =
+                factor::factor_cached(&PoulinFournier::default(), &Options::new(16)).unwrap();
+            Arc::new(f.table().unwrap())
+        })
+        .clone()
+}
+
+/// Two factored BRDFs in one material table: the second one's maps sit at a nonzero
+/// offset of the packed buffer, and the GPU's f, pdf and samples of both match their
+/// own f64 tables (the tolerance of `gpu_matches_the_f64_factored_form`).
+#[test]
+fn two_tables_in_one_frame_match_their_f64_forms() {
+    let (t1, t2) = (table(), second_table());
+    let materials = [
+        Material::new(BrdfKind::Lambert),
+        factorized::material(t1.clone()),
+        factorized::material(t2.clone()),
+        // The same table again: packed once.
+        factorized::material(t2.clone()),
+    ];
+    let (words, offsets) = factorized::pack(&materials).unwrap();
+    assert_eq!(offsets[0], 0);
+    assert_eq!(offsets[1], 0);
+    assert_eq!(
+        offsets[2] as usize,
+        t1.words().len(),
+        "the second table follows the first"
+    );
+    assert_eq!(offsets[3], offsets[2]);
+    assert_eq!(words.len(), t1.words().len() + t2.words().len());
+    assert_ne!(materials[1].params.factor, materials[2].params.factor);
+    let mut rng = Rng::new(0x2FAC);
+    let max = 89.5f64.to_radians();
+    let mut pairs = Vec::new();
+    while pairs.len() < 12_000 {
+        let theta_i = if pairs.len() % 3 == 0 {
+            rng.range(80f64.to_radians(), max)
+        } else {
+            rng.range(0.0, max)
+        };
+        let wi = direction(theta_i, rng.range(0.0, std::f64::consts::TAU));
+        let wo = direction(rng.range(0.0, max), rng.range(0.0, std::f64::consts::TAU));
+        pairs.push((f64x3(f32x3(wi)), f64x3(f32x3(wo))));
+    }
+    let gpu = Gpu::new();
+    let pass = BrdfEvalPass::new(&gpu).unwrap();
+    let queries: Vec<EvalQuery> = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &(wi, wo))| EvalQuery {
+            wi: f32x3(wi),
+            wo: f32x3(wo),
+            material: 1 + (k % 2) as u32,
+        })
+        .collect();
+    let got = pass.eval_with_pdf(&gpu, &queries, &materials).unwrap();
+    pass.destroy(&gpu);
+    let mut worst = [0.0f64; 2];
+    let mut failures = Vec::new();
+    for (k, (&(wi, wo), g)) in pairs.iter().zip(&got).enumerate() {
+        let t = if k % 2 == 0 { &t1 } else { &t2 };
+        for (want, have) in [(t.eval(wi, wo), g[0] as f64), (t.pdf(wo, wi), g[3] as f64)] {
+            let err = (have - want).abs();
+            let ok = have.is_finite() && err <= if want >= 1e-4 { 1e-3 * want } else { 1e-5 };
+            if want >= 1e-4 {
+                worst[k % 2] = worst[k % 2].max(err / want);
+            }
+            if !ok && failures.len() < 10 {
+                failures.push(format!("table {}: ({wi}, {wo}): {have} vs {want}", k % 2));
+            }
+        }
+    }
+    // Samples of the second table (explicit u), against the f64 sampler.
+    let pass = BrdfSamplePass::new(&gpu).unwrap();
+    let wo = f64x3(f32x3(direction(0.7, 0.4)));
+    let us: Vec<DVec2> = (0..4096)
+        .map(|_| DVec2::new(rng.range(0.001, 0.999), rng.range(0.001, 0.999)))
+        .collect();
+    let queries: Vec<SampleQuery> = us
+        .iter()
+        .enumerate()
+        .map(|(i, u)| SampleQuery {
+            wo: f32x3(wo),
+            material: 2,
+            index: i as u32,
+            seed: 0,
+            u: [u.x as f32, u.y as f32],
+        })
+        .collect();
+    let samples = pass
+        .sample(&gpu, &queries, &materials, UniformSource::Explicit)
+        .unwrap();
+    pass.destroy(&gpu);
+    let (mut compared, mut worst_dir) = (0, 0.0f64);
+    for (u, s) in us.iter().zip(&samples) {
+        let u = DVec2::new(u.x as f32 as f64, u.y as f32 as f64);
+        if let (Some(want), true) = (t2.sample(wo, u), s.ok) {
+            worst_dir = worst_dir.max((f64x3(s.wi) - want.wi).length());
+            let pdf_err = (s.pdf as f64 - want.pdf).abs() / want.pdf;
+            if pdf_err > 1e-3 && failures.len() < 10 {
+                failures.push(format!("sample pdf at u={u}: {} vs {}", s.pdf, want.pdf));
+            }
+            compared += 1;
+        }
+    }
+    println!(
+        "worst relative error f/pdf: table 1 {:.2e}, table 2 (offset {}) {:.2e}; {compared} samples, worst direction difference {worst_dir:.2e}",
+        worst[0], offsets[2], worst[1]
+    );
+    assert!(failures.is_empty(), "{failures:?}");
+    assert!(
+        worst[0] > 0.0 && worst[1] > 0.0,
+        "both tables were compared"
+    );
+    // About 60 % of this q-only sampler's half-vectors reflect below the horizon here.
+    assert!(compared > 1000, "only {compared} samples compared");
+    assert!(
+        worst_dir < 1e-3,
+        "GPU samples of table 2 differ from the f64 sampler by {worst_dir}"
+    );
+}
+
+/// A frame with two different factored materials on two spheres equals, on the pixels
+/// of each sphere, the frame in which that material is the only factored one (so its
+/// table sits at offset 0): with the scene's point lights (direct pass) and under a
+/// white environment with MIS (BRDF sampling and pdf) and the reference.
+#[test]
+fn two_factored_materials_in_one_frame_equal_each_alone() {
+    use burnish::env::{EnvMap, GpuEnvironment};
+    use burnish::pass::environment::{EnvSettings, Strategy};
+    use burnish::render::{Environment, Renderer};
+    use burnish::scene::Scene;
+    let (a, b) = (
+        factorized::material(table()),
+        factorized::material(second_table()),
+    );
+    let other = Material::new(BrdfKind::Lambert);
+    let scene = |materials: Vec<Material>| {
+        let mut s = Scene::builtin("default", None).unwrap();
+        // The first two spheres of the top row; material i on sphere i.
+        s.primitives.truncate(2);
+        s.materials = materials;
+        (s.width, s.height) = (96, 48);
+        s
+    };
+    let both = scene(vec![a, b]);
+    let alone = [scene(vec![a, other]), scene(vec![other, b])];
+    let gpu = Gpu::new();
+    let white = EnvMap::constant([1.0; 3], 64, 32).unwrap();
+    let map = GpuEnvironment::upload(&gpu, &white).unwrap();
+    type Frames = (Vec<[f32; 4]>, Vec<u32>);
+    let frames = |s: &Scene, strategy: Option<Strategy>| -> Frames {
+        let r = match strategy {
+            None => {
+                let renderer = Renderer::new(&gpu).unwrap();
+                let r = renderer.render(&gpu, s).unwrap();
+                renderer.destroy(&gpu);
+                r
+            }
+            Some(Strategy::Reference) => {
+                let mut s = s.clone();
+                s.lights.clear();
+                let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+                let r = renderer.render_reference(&gpu, &s, &map, 256, 256).unwrap();
+                renderer.destroy(&gpu);
+                r
+            }
+            Some(st) => {
+                let renderer = Renderer::with_environment(&gpu, st).unwrap();
+                let r = renderer
+                    .render_lit(
+                        &gpu,
+                        s,
+                        Some(Environment {
+                            map: &map,
+                            settings: EnvSettings::new(st, 64),
+                        }),
+                    )
+                    .unwrap();
+                renderer.destroy(&gpu);
+                r
+            }
+        };
+        (r.frame.pixels, r.gbuffer.material)
+    };
+    let mut failures = Vec::new();
+    for strategy in [None, Some(Strategy::Mis), Some(Strategy::Reference)] {
+        let name = strategy.map_or("direct", |s| s.name());
+        let (px, ids) = frames(&both, strategy);
+        for (id, s) in alone.iter().enumerate() {
+            let (want, ids2) = frames(s, strategy);
+            assert_eq!(ids, ids2);
+            let (mut worst, mut covered, mut lit) = (0.0f64, 0, 0);
+            for ((p, w), &i) in px.iter().zip(&want).zip(&ids) {
+                if i != id as u32 {
+                    continue;
+                }
+                covered += 1;
+                lit += (w[0] > 0.0) as usize;
+                for c in 0..3 {
+                    let d = (p[c] as f64 - w[c] as f64).abs() / (w[c].abs() as f64).max(1e-6);
+                    worst = worst.max(d);
+                }
+            }
+            println!("{name}: sphere {id}: {covered} pixels ({lit} lit), worst relative difference {worst:.2e}");
+            if covered < 300 || lit < covered / 2 || !(worst <= 1e-6) {
+                failures.push(format!(
+                    "{name} sphere {id}: {covered} px, {lit} lit, {worst:e}"
+                ));
+            }
+        }
+    }
+    map.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:?}");
 }

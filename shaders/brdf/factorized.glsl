@@ -12,13 +12,14 @@
 // the cells of q's square, h uniform in c within the cell, wi = reflect(wo, h),
 // pdf(wi) = 2 p_c / s^3 / (4 wo.h), s = |hx| + |hy| + hz.
 // f64 twin and the table layout: src/brdf/factorized.rs. The includer declares
-// factor_words[] (shaders/include/brdf.glsl, FACTOR_BINDING): one table per frame.
+// factor_words[] (shaders/include/brdf.glsl, FACTOR_BINDING): every table of the frame,
+// packed; a material's table starts at word m.factor and all offsets below are from it.
 
 #include "../include/layout.glsl"
 #include "../include/warp.glsl"
 
-uint factor_size() {
-    return uint(factor_words[0]);
+uint factor_size(uint t) {
+    return uint(factor_words[t]);
 }
 
 // hemi-octahedral square coordinates of w (z >= 0), in [-1, 1]^2.
@@ -45,35 +46,35 @@ float factor_lookup(uint base, uint n, vec3 w) {
     return mix(a, c, fy);
 }
 
-float factorized_value(vec3 wi, vec3 wo) {
-    uint n = factor_size();
-    uint p = FACTOR_HEADER_WORDS;
+float factorized_value(uint t, vec3 wi, vec3 wo) {
+    uint n = factor_size(t);
+    uint p = t + FACTOR_HEADER_WORDS;
     uint q = p + n * n;
     vec3 h = normalize(wi + wo);
     // (ln p(wi) + ln p(wo)) first: commutative, so f is exactly reciprocal.
     float pp = factor_lookup(p, n, wi) + factor_lookup(p, n, wo);
-    return exp(factor_words[1] + pp + factor_lookup(q, n, h));
+    return exp(factor_words[t + 1u] + pp + factor_lookup(q, n, h));
 }
 
 vec3 factorized_eval(GpuMaterial m, vec3 wi, vec3 wo) {
-    return vec3(factorized_value(wi, wo));
+    return vec3(factorized_value(m.factor, wi, wo));
 }
 
 // Word offsets of the row CDF, the conditional CDFs and the cell densities.
-uvec3 factor_tables(uint n) {
-    uint rows = FACTOR_HEADER_WORDS + 2u * n * n;
+uvec3 factor_tables(uint t, uint n) {
+    uint rows = t + FACTOR_HEADER_WORDS + 2u * n * n;
     uint m = n - 1u;
     return uvec3(rows, rows + m, rows + m + m * m);
 }
 
-float factorized_half_pdf(vec3 h) {
-    uint n = factor_size();
+float factorized_half_pdf(uint t, vec3 h) {
+    uint n = factor_size(t);
     uint m = n - 1u;
     vec2 g = (factor_square(h) + 1.0) * (0.5 * float(m));
     uint i = min(uint(max(floor(g.x), 0.0)), m - 1u);
     uint j = min(uint(max(floor(g.y), 0.0)), m - 1u);
     float s = abs(h.x) + abs(h.y) + h.z;
-    return 2.0 * factor_words[factor_tables(n).z + j * m + i] / (s * s * s);
+    return 2.0 * factor_words[factor_tables(t, n).z + j * m + i] / (s * s * s);
 }
 
 float factorized_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
@@ -82,7 +83,7 @@ float factorized_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
     if (!(hw > 0.0)) {
         return 0.0;
     }
-    return factorized_half_pdf(h) / (4.0 * hw);
+    return factorized_half_pdf(m.factor, h) / (4.0 * hw);
 }
 
 // First k in [0, len) with u < cdf[base + k] (len - 1 when none): binary search.
@@ -108,9 +109,9 @@ float factor_remap(uint base, uint k, float u) {
 }
 
 BrdfSample factorized_sample(GpuMaterial m, vec3 wo, vec2 u) {
-    uint n = factor_size();
+    uint n = factor_size(m.factor);
     uint cells = n - 1u;
-    uvec3 t = factor_tables(n);
+    uvec3 t = factor_tables(m.factor, n);
     uint j = factor_pick(t.x, cells, u.x);
     uint row = t.y + j * cells;
     uint i = factor_pick(row, cells, u.y);

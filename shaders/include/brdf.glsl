@@ -19,7 +19,7 @@
 #include "../brdf/ashikhmin_shirley.glsl"
 #include "../brdf/ggx_aniso.glsl"
 
-// The factored BRDF's table (src/brdf/factorized.rs), one per frame: a pass that shades
+// The factored BRDFs' tables (src/brdf/factorized.rs), packed: a pass that shades
 // it defines FACTOR_BINDING (its slot) before including this file; without it the kind
 // is not compiled in and shades as 0 (its samples fail).
 #ifdef FACTOR_BINDING

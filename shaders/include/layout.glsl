@@ -29,7 +29,7 @@ struct GpuMaterial {
     float nu;
     float nv;
     uint kind;
-    uint pad0;
+    uint factor;
     uint pad1;
 };
 

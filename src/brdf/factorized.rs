@@ -29,11 +29,13 @@
 //! samples, so the pdf integrates to less than 1 over ωi (the sampling conventions of
 //! [`crate::brdf`]).
 //!
-//! # One factored BRDF per frame
+//! # Several factored BRDFs per frame
 //! A [`Material`](super::Material) of kind [`BrdfKind::Factorized`](super::BrdfKind)
-//! has no parameters: it uses the table [`install`]ed in this process (the last one
-//! installed). Every factorized material of a scene is the same factored BRDF; the
-//! scene tables upload that table once ([`FactorTable::words`]).
+//! names its table by [`Params::factor`](super::Params): an id from [`register`] (a hash
+//! of the table's words, so equal tables share an id in every process), or 0 for the
+//! table [`install`]ed as the process default. The scene tables pack every distinct
+//! table of a frame into one buffer ([`pack`]) and put each material's word offset in
+//! its `GpuMaterial::factor`; the shader reads all of a table relative to it.
 
 use std::sync::{Arc, RwLock};
 
@@ -261,8 +263,11 @@ fn remap(cdf: &[f32], k: usize, u: f64) -> f64 {
 
 static CURRENT: RwLock<Option<Arc<FactorTable>>> = RwLock::new(None);
 
-/// Makes `table` the factored BRDF of every [`BrdfKind::Factorized`](super::BrdfKind)
-/// material in this process (see the module docs), replacing any earlier one.
+/// The registered tables, by id (see the module docs).
+static REGISTRY: RwLock<Vec<(u64, Arc<FactorTable>)>> = RwLock::new(Vec::new());
+
+/// Makes `table` the factored BRDF of the [`BrdfKind::Factorized`](super::BrdfKind)
+/// materials whose [`Params::factor`](super::Params) is 0, replacing any earlier one.
 pub fn install(table: Arc<FactorTable>) {
     // A poisoned lock only means a writer panicked; the slot itself is still valid.
     let mut slot = CURRENT.write().unwrap_or_else(|e| e.into_inner());
@@ -274,19 +279,99 @@ pub fn current() -> Option<Arc<FactorTable>> {
     CURRENT.read().unwrap_or_else(|e| e.into_inner()).clone()
 }
 
-/// f(ωi, ωo) of the installed table, grey; 0 when none is installed.
-pub fn eval(wi: DVec3, wo: DVec3) -> DVec3 {
-    current().map_or(DVec3::ZERO, |t| DVec3::splat(t.eval(wi, wo)))
+/// Registers `table` for this process and returns its id (nonzero): a 64-bit FNV-1a
+/// hash of its words, so registering an equal table again returns the same id.
+pub fn register(table: Arc<FactorTable>) -> u64 {
+    // FNV-1a (Fowler, Noll & Vo); std's hasher is not specified to be stable.
+    let mut id = 0xcbf2_9ce4_8422_2325u64;
+    for w in table.words() {
+        for b in w.to_le_bytes() {
+            id = (id ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    let id = id.max(1);
+    let mut reg = REGISTRY.write().unwrap_or_else(|e| e.into_inner());
+    if !reg.iter().any(|(k, _)| *k == id) {
+        reg.push((id, table));
+    }
+    id
 }
 
-/// [`FactorTable::sample`] of the installed table; `None` when none is installed.
-pub fn sample(wo: DVec3, u: DVec2) -> Option<Sample> {
-    current().and_then(|t| t.sample(wo, u))
+/// A factorized material shading `table` (registered here).
+pub fn material(table: Arc<FactorTable>) -> super::Material {
+    let mut m = super::Material::new(super::BrdfKind::Factorized);
+    m.params.factor = register(table);
+    m
 }
 
-/// [`FactorTable::pdf`] of the installed table; 0 when none is installed.
-pub fn pdf(wo: DVec3, wi: DVec3) -> f64 {
-    current().map_or(0.0, |t| t.pdf(wo, wi))
+/// The table of id `id` ([`register`]; 0: the installed one), if any.
+pub fn table(id: u64) -> Option<Arc<FactorTable>> {
+    if id == 0 {
+        return current();
+    }
+    let reg = REGISTRY.read().unwrap_or_else(|e| e.into_inner());
+    reg.iter().find(|(k, _)| *k == id).map(|(_, t)| t.clone())
+}
+
+/// The factor-buffer words of a frame and each material's word offset into them: every
+/// distinct table of the factorized materials once, in order of first use (offset 0 for
+/// the other kinds). Without a factorized material the words are a zeroed header, since
+/// Vulkan cannot bind an empty buffer (no shader reads it). Fails for a material whose
+/// table is not registered (or installed).
+pub fn pack(materials: &[super::Material]) -> Result<(Vec<f32>, Vec<u32>)> {
+    let mut words = Vec::new();
+    let mut placed: Vec<(u64, u32)> = Vec::new();
+    let mut offsets = Vec::with_capacity(materials.len());
+    for m in materials {
+        if m.kind != super::BrdfKind::Factorized {
+            offsets.push(0);
+            continue;
+        }
+        let id = m.params.factor;
+        if let Some(&(_, off)) = placed.iter().find(|(k, _)| *k == id) {
+            offsets.push(off);
+            continue;
+        }
+        let t = table(id).ok_or_else(|| {
+            Error::InvalidArgument(if id == 0 {
+                "a material is 'factorized' but no factored BRDF is installed \
+                 (brdf::factorized::install)"
+                    .into()
+            } else {
+                format!("a factorized material names table {id:#018x}, which is not registered (brdf::factorized::register)")
+            })
+        })?;
+        let off = u32::try_from(words.len())
+            .ok()
+            .filter(|&o| o < 1 << 24)
+            .ok_or_else(|| {
+                Error::InvalidArgument(
+                    "the factored BRDFs of one frame exceed 2^24 words (64 MiB)".into(),
+                )
+            })?;
+        words.extend(t.words());
+        placed.push((id, off));
+        offsets.push(off);
+    }
+    if words.is_empty() {
+        words = vec![0.0; HEADER_WORDS];
+    }
+    Ok((words, offsets))
+}
+
+/// f(ωi, ωo) of table `id`, grey; 0 when it is not registered.
+pub fn eval(id: u64, wi: DVec3, wo: DVec3) -> DVec3 {
+    table(id).map_or(DVec3::ZERO, |t| DVec3::splat(t.eval(wi, wo)))
+}
+
+/// [`FactorTable::sample`] of table `id`; `None` when it is not registered.
+pub fn sample(id: u64, wo: DVec3, u: DVec2) -> Option<Sample> {
+    table(id).and_then(|t| t.sample(wo, u))
+}
+
+/// [`FactorTable::pdf`] of table `id`; 0 when it is not registered.
+pub fn pdf(id: u64, wo: DVec3, wi: DVec3) -> f64 {
+    table(id).map_or(0.0, |t| t.pdf(wo, wi))
 }
 
 #[cfg(test)]

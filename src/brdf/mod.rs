@@ -103,7 +103,7 @@ pub enum BrdfKind {
     /// Anisotropic GGX, KHR_materials_anisotropy form.
     GgxAniso = 7,
     /// A factored BRDF α p(ωi) q(ωh) p(ωo) from two maps ([`factorized`]): the table
-    /// installed in the process, one per frame. Not in [`BrdfKind::ALL`] (that lists
+    /// [`Params::factor`] names; a frame may hold several. Not in [`BrdfKind::ALL`] (that lists
     /// the analytic models, each with its own tile bin and f64 reference).
     Factorized = 8,
 }
@@ -247,6 +247,9 @@ pub struct Params {
     pub rs: DVec3,
     /// GGX reflectance at normal incidence.
     pub f0: DVec3,
+    /// The factored BRDF of a [`BrdfKind::Factorized`] material: an id from
+    /// [`factorized::register`] (0: the [`factorized::install`]ed table).
+    pub factor: u64,
 }
 
 impl Default for Params {
@@ -263,6 +266,7 @@ impl Default for Params {
             rd: DVec3::splat(0.2),
             rs: DVec3::splat(0.5),
             f0: DVec3::splat(0.5),
+            factor: 0,
         }
     }
 }
@@ -301,6 +305,7 @@ impl Params {
             rd: r3(self.rd),
             rs: r3(self.rs),
             f0: r3(self.f0),
+            factor: self.factor,
         }
     }
 }
@@ -382,7 +387,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::eval(p, wi, wo),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::eval(p, wi, wo),
             BrdfKind::GgxAniso => ggx_aniso::eval(p, wi, wo),
-            BrdfKind::Factorized => factorized::eval(wi, wo),
+            BrdfKind::Factorized => factorized::eval(p.factor, wi, wo),
         }
     }
 
@@ -403,7 +408,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::sample(p, wo, u),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::sample(p, wo, u),
             BrdfKind::GgxAniso => ggx_aniso::sample(p, wo, u),
-            BrdfKind::Factorized => factorized::sample(wo, u),
+            BrdfKind::Factorized => factorized::sample(p.factor, wo, u),
         }?;
         // The per-model samplers end in warp::finish; this re-check keeps the contract
         // in one place.
@@ -426,7 +431,7 @@ impl Material {
             BrdfKind::WardGmd => ward_gmd::pdf(p, wo, wi),
             BrdfKind::AshikhminShirley => ashikhmin_shirley::pdf(p, wo, wi),
             BrdfKind::GgxAniso => ggx_aniso::pdf(p, wo, wi),
-            BrdfKind::Factorized => factorized::pdf(wo, wi),
+            BrdfKind::Factorized => factorized::pdf(p.factor, wo, wi),
         }
     }
 
@@ -448,7 +453,8 @@ impl Material {
             nu: p.nu as f32,
             nv: p.nv as f32,
             kind: self.kind as u32,
-            pad0: 0,
+            // Frame-local: the scene tables set it when they pack the maps.
+            factor: 0,
             pad1: 0,
         }
     }

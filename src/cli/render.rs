@@ -233,7 +233,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The material of `--brdf factorized:NAME|DIR`, its table installed
+/// The material of `--brdf factorized:NAME|DIR`, its table registered
 /// ([`crate::brdf::factorized`]).
 fn factored_material(spec: &str, params: &[String], size: usize) -> anyhow::Result<Material> {
     use crate::brdf::factorized;
@@ -260,8 +260,7 @@ fn factored_material(spec: &str, params: &[String], size: usize) -> anyhow::Resu
         }
         factor::read_dir(std::path::Path::new(what))?
     };
-    factorized::install(std::sync::Arc::new(fact.table()?));
-    Ok(Material::new(BrdfKind::Factorized))
+    Ok(factorized::material(std::sync::Arc::new(fact.table()?)))
 }
 
 /// The `--env` map (its load warning printed), and `settings` resolved for it: the

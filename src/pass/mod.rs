@@ -37,49 +37,47 @@ pub fn shading_variant(brdf: Option<BrdfKind>, tiled: bool) -> Variant {
 }
 
 /// The per-frame tables the shading passes read: materials, lights and the factored
-/// BRDF's table.
+/// BRDFs' tables.
 pub struct SceneTables {
     /// Material table (`GpuMaterial[]`), indexed by G-buffer material id.
     pub materials: Buffer,
     /// Light list (`GpuLight[]`).
     pub lights: Buffer,
-    /// The installed factored BRDF's words ([`crate::brdf::factorized`]) when a
-    /// material is [`BrdfKind::Factorized`](crate::brdf::BrdfKind), else a placeholder.
+    /// The factored BRDFs' words ([`crate::brdf::factorized::pack`]) when a material is
+    /// [`BrdfKind::Factorized`](crate::brdf::BrdfKind), else a placeholder.
     pub factor: Buffer,
 }
 
-/// The words of the factor-table buffer for `materials`: the installed table when one
-/// of them is factorized (an error when none is installed), else a zeroed placeholder
-/// (Vulkan cannot bind an empty buffer; no shader reads it).
-pub(crate) fn factor_words(materials: &[Material]) -> Result<Vec<f32>> {
-    use crate::brdf::{factorized, BrdfKind};
-    if !materials.iter().any(|m| m.kind == BrdfKind::Factorized) {
-        return Ok(vec![0.0; factorized::HEADER_WORDS]);
+/// The material table and the factor-table words of `materials`: the maps of every
+/// factored BRDF packed into one buffer, each material's offset in its entry
+/// ([`crate::brdf::factorized::pack`]).
+pub(crate) fn material_tables(materials: &[Material]) -> Result<(Vec<GpuMaterial>, Vec<f32>)> {
+    let (words, offsets) = crate::brdf::factorized::pack(materials)?;
+    let mut m: Vec<GpuMaterial> = materials
+        .iter()
+        .zip(offsets)
+        .map(|(m, off)| GpuMaterial {
+            factor: off,
+            ..m.to_gpu()
+        })
+        .collect();
+    // Vulkan cannot bind an empty buffer; a zeroed entry stands in, and the counts in
+    // the view keep the shaders from reading it.
+    if m.is_empty() {
+        m.push(GpuMaterial::default());
     }
-    factorized::current().map(|t| t.words()).ok_or_else(|| {
-        crate::Error::InvalidArgument(
-            "a material is 'factorized' but no factored BRDF is installed \
-                 (brdf::factorized::install)"
-                .into(),
-        )
-    })
+    Ok((m, words))
 }
 
 impl SceneTables {
     /// Uploads a material table and a light list.
     pub fn new(ctx: &Context, materials: &[Material], lights: &[Light]) -> Result<SceneTables> {
-        // Vulkan cannot bind an empty buffer; a zeroed entry stands in, and the
-        // counts in the view keep the shaders from reading it.
-        let mut m: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
-        if m.is_empty() {
-            m.push(GpuMaterial::default());
-        }
+        let (m, words) = material_tables(materials)?;
         let mut l: Vec<GpuLight> = lights.iter().map(|l| l.to_gpu()).collect();
         if l.is_empty() {
             l.push(GpuLight::default());
         }
         let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-        let words = factor_words(materials)?;
         let materials = Buffer::from_slice(ctx, &m, usage, "scene.materials")?;
         let lights = match Buffer::from_slice(ctx, &l, usage, "scene.lights") {
             Ok(b) => b,
@@ -129,12 +127,8 @@ pub(crate) fn run_table_pass<Q: bytemuck::Pod>(
     vec4s_per_query: usize,
     push: impl Fn(u32) -> Vec<u8>,
 ) -> Result<Vec<[f32; 4]>> {
-    let mut m: Vec<GpuMaterial> = materials.iter().map(|m| m.to_gpu()).collect();
-    if m.is_empty() {
-        m.push(GpuMaterial::default());
-    }
+    let (m, words) = material_tables(materials)?;
     let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
-    let words = factor_words(materials)?;
     let mbuf = Buffer::from_slice(ctx, &m, usage, &format!("{name}.materials"))?;
     let fbuf = match Buffer::from_slice(ctx, &words, usage, &format!("{name}.factor")) {
         Ok(b) => b,
