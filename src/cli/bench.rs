@@ -69,6 +69,38 @@ pub enum BenchCommand {
     /// What the frame plan saves: planned vs uber frames, a one-BRDF scene vs a
     /// hand-written shader, and pipeline creation with a cold and a warm cache.
     Plan(PlanArgs),
+    /// Factored BRDFs: error against map size, factorization time, and GPU time per
+    /// pixel against direct evaluation with 1 and 8 point lights (src/bench/factor.rs).
+    Factor(FactorArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FactorArgs {
+    /// Sources, comma-separated: analytic BRDFs and poulin_fournier (default: all).
+    #[arg(long = "brdf", value_delimiter = ',')]
+    sources: Vec<String>,
+    /// Map sizes N of the error table, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [8, 16, 32, 64, 128])]
+    sizes: Vec<usize>,
+    /// Map size of the GPU timing.
+    #[arg(long, default_value_t = 32)]
+    maps: usize,
+    /// Side of the sphere frame of the GPU timing.
+    #[arg(long, default_value_t = 128)]
+    frame: u32,
+    /// Timed frames per case, after one warm-up.
+    #[arg(long, default_value_t = 9)]
+    runs: usize,
+    /// Direction pairs of the error estimate.
+    #[arg(long, default_value_t = crate::factor::ERROR_PAIRS)]
+    error_pairs: usize,
+    /// Output directory: factor.json, factor.csv, factor.md and the plots.
+    #[arg(long, default_value = "out/bench/factor")]
+    out: PathBuf,
+    /// Also put the tables and the error plot into DIR/results.md as its factor section
+    /// (e.g. `--write-docs docs`).
+    #[arg(long, value_name = "DIR")]
+    write_docs: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -410,8 +442,41 @@ fn run_env(args: EnvArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_factor(args: FactorArgs) -> anyhow::Result<()> {
+    let mut cfg = bench::factor::FactorBenchConfig::full();
+    if !args.sources.is_empty() {
+        for s in &args.sources {
+            // Checked before any work, so a typo fails at once.
+            crate::factor::source_from_cli(s, &[], None)?;
+        }
+        cfg.sources = args.sources.clone();
+    }
+    cfg.sizes = args.sizes.clone();
+    cfg.maps = args.maps;
+    cfg.frame = args.frame;
+    cfg.runs = args.runs;
+    cfg.error_pairs = args.error_pairs;
+    let ctx = Context::new(&crate::cli::context_options())?;
+    eprintln!("{}", machine(&ctx));
+    let report = bench::factor::run(&ctx, &cfg, |what| eprintln!("bench factor: {what}"))?;
+    drop(ctx);
+    report.write(&args.out)?;
+    if let Some(docs) = &args.write_docs {
+        // The command as typed, so that the docs say how to regenerate them.
+        let command = std::iter::once("burnish".to_string())
+            .chain(std::env::args().skip(1))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let p = bench::factor::write_docs(&report, &args.out, docs, &command)?;
+        eprintln!("wrote {}", p.display());
+    }
+    println!("{}", report.markdown());
+    Ok(())
+}
+
 fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
+        BenchCommand::Factor(args) => run_factor(args),
         BenchCommand::Plan(args) => run_plan(args),
         BenchCommand::Roofline => {
             let ctx = Context::new(&crate::cli::context_options())?;

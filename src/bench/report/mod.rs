@@ -112,7 +112,16 @@ pub fn write_docs(
         });
     }
     let p = docs.join("results.md");
-    std::fs::write(&p, markdown::docs(results, &copied, "results/", command)).map_err(io(&p))?;
+    let mut doc = markdown::docs(results, &copied, "results/", command);
+    // `burnish bench factor` owns one section of the file; the suite keeps it.
+    if let Some(kept) = std::fs::read_to_string(&p)
+        .ok()
+        .as_deref()
+        .and_then(crate::bench::factor::keep_section)
+    {
+        doc = crate::bench::factor::splice(&doc, kept);
+    }
+    std::fs::write(&p, doc).map_err(io(&p))?;
     written.push(p);
     Ok(written)
 }
