@@ -804,7 +804,7 @@ fn two_factored_materials_in_one_frame_equal_each_alone() {
                 }
             }
             println!("{name}: sphere {id}: {covered} pixels ({lit} lit), worst relative difference {worst:.2e}");
-            if covered < 300 || lit < covered / 2 || !(worst <= 1e-6) {
+            if covered < 300 || lit < covered / 2 || worst.is_nan() || worst > 1e-6 {
                 failures.push(format!(
                     "{name} sphere {id}: {covered} px, {lit} lit, {worst:e}"
                 ));

@@ -39,6 +39,7 @@ fn material(kind: BrdfKind, alpha: (f64, f64), e: (f64, f64), kd: f64, ks: f64) 
         rd: DVec3::splat(kd),
         rs: DVec3::splat(ks.min(1.0)),
         f0: DVec3::splat(ks.min(1.0)),
+        factor: 0,
     }
     .rounded_to_f32();
     m

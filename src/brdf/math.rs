@@ -168,6 +168,7 @@ mod tests {
             rd: c(rng),
             rs: c(rng),
             f0: c(rng),
+            factor: 0,
         }
         .rounded_to_f32()
     }
