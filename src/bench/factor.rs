@@ -7,7 +7,8 @@
 //!   wall time (not cached: the time is the measurement) and CG iterations;
 //! - GPU time per pixel of the direct pass on the sphere (`frame`², both sides through
 //!   the uber shader, since a factored scene always runs it, see [`crate::plan`]),
-//!   median of `runs` frames after a warm-up, with 1 and 8 point lights: the factored
+//!   median of `runs` frames after a warm-up (the two materials' frames interleaved), with
+//!   1 and 8 point lights: the factored
 //!   kind (maps of `maps`²) against direct evaluation of the same BRDF (Poulin–Fournier
 //!   has no GPU form, so only its factored time).
 //!
@@ -132,8 +133,62 @@ pub fn ring_lights(n: usize) -> Vec<Light> {
         .collect()
 }
 
-/// Median ns per sphere pixel of the direct pass of `m` on the sphere, `size` pixels,
-/// `lights` ring lights, median of `runs` frames after a warm-up.
+/// The sphere scene of the timing: `m`, `size` pixels, `lights` ring lights.
+fn timing_scene(m: Material, lights: usize, size: (u32, u32)) -> Result<Scene> {
+    let mut scene = Scene::builtin("sphere", Some(m))?;
+    (scene.width, scene.height) = size;
+    scene.lights = ring_lights(lights);
+    Ok(scene)
+}
+
+/// Median ns per sphere pixel of the direct pass of each of `materials` on the sphere
+/// (`size` pixels, `lights` ring lights): one warm-up frame each, then `runs` rounds of
+/// one frame per material, interleaved so that a change of load on a shared machine
+/// falls on every material alike.
+pub fn times_per_pixel(
+    ctx: &Context,
+    r: &Renderer,
+    materials: &[Material],
+    lights: usize,
+    size: (u32, u32),
+    runs: usize,
+) -> Result<Vec<f64>> {
+    let scenes: Vec<Scene> = materials
+        .iter()
+        .map(|&m| timing_scene(m, lights, size))
+        .collect::<Result<_>>()?;
+    let mut pixels = Vec::with_capacity(scenes.len());
+    for scene in &scenes {
+        let first = r.render(ctx, scene)?;
+        let n = first
+            .gbuffer
+            .material
+            .iter()
+            .filter(|&&id| id != BACKGROUND_ID)
+            .count();
+        if n == 0 || runs == 0 {
+            return Err(Error::InvalidArgument(
+                "factor timing: the sphere covers no pixel, or no runs".into(),
+            ));
+        }
+        pixels.push(n as f64);
+    }
+    let mut t = vec![Vec::with_capacity(runs); scenes.len()];
+    for _ in 0..runs {
+        for (k, scene) in scenes.iter().enumerate() {
+            t[k].push(r.render(ctx, scene)?.stage_ns.direct);
+        }
+    }
+    Ok(t.into_iter()
+        .zip(pixels)
+        .map(|(mut t, px)| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2] / px
+        })
+        .collect())
+}
+
+/// [`times_per_pixel`] of one material.
 pub fn time_per_pixel(
     ctx: &Context,
     r: &Renderer,
@@ -142,26 +197,7 @@ pub fn time_per_pixel(
     size: (u32, u32),
     runs: usize,
 ) -> Result<f64> {
-    let mut scene = Scene::builtin("sphere", Some(m))?;
-    (scene.width, scene.height) = size;
-    scene.lights = ring_lights(lights);
-    let first = r.render(ctx, &scene)?;
-    let pixels = first
-        .gbuffer
-        .material
-        .iter()
-        .filter(|&&id| id != BACKGROUND_ID)
-        .count();
-    if pixels == 0 || runs == 0 {
-        return Err(Error::InvalidArgument(
-            "factor timing: the sphere covers no pixel, or no runs".into(),
-        ));
-    }
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| r.render(ctx, &scene).map(|x| x.stage_ns.direct))
-        .collect::<Result<_>>()?;
-    t.sort_by(f64::total_cmp);
-    Ok(t[t.len() / 2] / pixels as f64)
+    Ok(times_per_pixel(ctx, r, &[m], lights, size, runs)?[0])
 }
 
 /// The direct material of a source name, if it has a GPU form.
@@ -230,10 +266,10 @@ fn run_with(
         let factored = factorized::material(std::sync::Arc::new(f.table()?));
         for lights in [1, 8] {
             progress(&format!("{name}: GPU timing, {lights} lights"));
-            let factored_ns = time_per_pixel(ctx, renderer, factored, lights, size, cfg.runs)?;
-            let direct_ns = direct_material(name)
-                .map(|m| time_per_pixel(ctx, renderer, m, lights, size, cfg.runs))
-                .transpose()?;
+            let mut materials = vec![factored];
+            materials.extend(direct_material(name));
+            let t = times_per_pixel(ctx, renderer, &materials, lights, size, cfg.runs)?;
+            let (factored_ns, direct_ns) = (t[0], t.get(1).copied());
             timings.push(TimingRow {
                 source: name.clone(),
                 lights,
@@ -297,7 +333,8 @@ impl FactorReport {
         }
         s.push_str(&format!(
             "\nGPU time of the direct pass per sphere pixel ({0}×{0} sphere, uber shader on both \
-             sides, maps {1}², median of {2} frames after a warm-up, ring of point lights):\n\n\
+             sides, maps {1}², median of {2} frames after a warm-up, the factored and direct frames \
+             interleaved, ring of point lights):\n\n\
              | BRDF | lights | direct ns/px | factored ns/px | factored / direct | error at {1}² |\n\
              |---|---:|---:|---:|---:|---:|\n",
             c.frame, c.maps, c.runs
@@ -395,7 +432,12 @@ impl FactorReport {
             .enumerate()
             .map(|(i, name)| Series {
                 name: name.clone(),
-                color: plot::palette(i),
+                // The palette has 8 colours; a 9th source gets grey.
+                color: if i < 8 {
+                    plot::palette(i)
+                } else {
+                    plotters::style::RGBColor(140, 140, 140)
+                },
                 points: self
                     .errors
                     .iter()
