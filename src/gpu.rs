@@ -72,8 +72,9 @@ gpu_struct! {
         nv: f32 => "float",
         /// BRDF kind index.
         kind: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// Word offset of a factorized material's table in the frame's factor buffer
+        /// (src/brdf/factorized.rs); 0 for the other kinds.
+        factor: u32 => "uint",
         /// Padding.
         pad1: u32 => "uint",
     }
@@ -357,7 +358,8 @@ impl ToGpu for crate::brdf::Material {
             nu: p.nu as f32,
             nv: p.nv as f32,
             kind: self.kind as u32,
-            pad0: 0,
+            // Frame-local: the scene tables set it when they pack the maps.
+            factor: 0,
             pad1: 0,
         }
     }
