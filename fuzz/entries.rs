@@ -30,8 +30,13 @@ pub fn env_exr(data: &[u8]) {
     env_map(data, "fuzz.exr");
 }
 
+/// Most texels a fuzzed map may declare: the inputs are a few KiB, and a larger image
+/// is legal (up to `MAX_ENV_TEXELS`) but slow enough to read as a hang.
+pub const FUZZ_MAX_TEXELS: u64 = 1 << 20;
+
 fn env_map(data: &[u8], name: &str) {
-    if let Ok((map, _report)) = EnvMap::from_bytes(data, Path::new(name)) {
+    if let Ok((map, _report)) = EnvMap::from_bytes_within(data, Path::new(name), FUZZ_MAX_TEXELS) {
+        assert!(u64::from(map.width()) * u64::from(map.height()) <= FUZZ_MAX_TEXELS);
         assert!(map.width() > 0 && map.height() > 0);
         assert_eq!(
             map.texels().len() as u64,

@@ -122,3 +122,18 @@ fn gltf_corpus_bad_files_name_their_problem() {
         assert_eq!(s.mesh.draws.len(), 1, "{file}");
     }
 }
+
+/// Found by the fuzzer: 1,865 bytes of EXR whose display window is 458,753×16 decoded
+/// into a 117 MB image (over 10 s under the sanitizer). Such a map is refused from
+/// its header, before decoding, naming its size.
+#[test]
+fn an_exr_declaring_a_map_too_wide_is_refused_before_decoding() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/corpus/env_exr/timeout_huge_display_window.exr");
+    let data = std::fs::read(&path).unwrap();
+    let err = burnish::env::EnvMap::from_bytes(&data, &path)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("458753x16"), "{err}");
+    assert!(err.contains("timeout_huge_display_window.exr"), "{err}");
+}

@@ -132,6 +132,15 @@ pub struct EnvMap {
     texels: Vec<[f32; 3]>,
 }
 
+/// Longest side of an environment map burnish loads (Vulkan's common
+/// `maxImageDimension2D`; the device's own limit is checked again at upload).
+pub const MAX_ENV_SIDE: u32 = 16384;
+
+/// Most texels of an environment map burnish loads: 16384×8192, an equirectangular
+/// map at the longest side. (The `image` crate's default 512 MiB allocation limit
+/// also applies while decoding.)
+pub const MAX_ENV_TEXELS: u64 = 16384 * 8192;
+
 impl EnvMap {
     /// Builds a map from row-major texels (row 0 at the top), replacing NaN, infinite or
     /// negative texels by 0 and reporting how many there were. Fails with
@@ -187,13 +196,24 @@ impl EnvMap {
             .map_err(io)?
             .with_guessed_format()
             .map_err(io)?;
-        Self::decode(reader, path)
+        Self::decode(reader, path, MAX_ENV_TEXELS)
     }
 
     /// Like [`EnvMap::load`] for the contents of a file named `path` (format from the
-    /// contents, falling back to the name's extension); the entry point of the
-    /// `env_hdr` and `env_exr` fuzz targets (`fuzz/`).
+    /// contents, falling back to the name's extension).
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(EnvMap, LoadReport)> {
+        Self::from_bytes_within(bytes, path, MAX_ENV_TEXELS)
+    }
+
+    /// [`EnvMap::from_bytes`] refusing, from the header and before decoding, a map of
+    /// more than `max_texels` texels; the entry point of the `env_hdr` and `env_exr`
+    /// fuzz targets (`fuzz/`), which pass a small cap so that a few bytes declaring a
+    /// large image (legal, but slow to decode) do not read as a hang.
+    pub fn from_bytes_within(
+        bytes: &[u8],
+        path: &Path,
+        max_texels: u64,
+    ) -> Result<(EnvMap, LoadReport)> {
         let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|source| Error::Io {
@@ -205,12 +225,13 @@ impl EnvMap {
                 reader.set_format(format);
             }
         }
-        Self::decode(reader, path)
+        Self::decode(reader, path, max_texels)
     }
 
     fn decode<R: std::io::BufRead + std::io::Seek>(
         reader: image::ImageReader<R>,
         path: &Path,
+        max_texels: u64,
     ) -> Result<(EnvMap, LoadReport)> {
         match reader.format() {
             Some(image::ImageFormat::Hdr | image::ImageFormat::OpenExr) => {}
@@ -224,10 +245,23 @@ impl EnvMap {
                 })
             }
         }
-        let decoded = reader.decode().map_err(|source| Error::Image {
+        let image_error = |source| Error::Image {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let decoder = reader.into_decoder().map_err(image_error)?;
+        let (w, h) = image::ImageDecoder::dimensions(&decoder);
+        let max_side = MAX_ENV_SIDE.min(max_texels.min(u64::from(u32::MAX)) as u32);
+        if w > max_side || h > max_side || u64::from(w) * u64::from(h) > max_texels {
+            return Err(Error::EnvMap {
+                path: path.to_path_buf(),
+                message: format!(
+                    "is {w}x{h}: burnish loads maps of at most {max_side} texels a side and \
+                     {max_texels} texels in all"
+                ),
+            });
+        }
+        let decoded = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
         let rgb = decoded.into_rgb32f();
         let (width, height) = rgb.dimensions();
         let texels: Vec<[f32; 3]> = rgb.pixels().map(|p| p.0).collect();
