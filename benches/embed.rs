@@ -23,16 +23,8 @@ const SIZE: u32 = 1024;
 
 fn target(img: &Image, usage: raw::ImageUsageFlags) -> TargetImage {
     TargetImage {
-        image: img.raw(),
-        view: img.view(),
-        format: img.format(),
-        extent: raw::Extent2D {
-            width: img.width(),
-            height: img.height(),
-        },
         usage,
-        layout: raw::ImageLayout::GENERAL,
-        final_layout: raw::ImageLayout::GENERAL,
+        ..TargetImage::of_image(img)
     }
 }
 

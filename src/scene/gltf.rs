@@ -144,7 +144,7 @@ pub fn load_bytes(
     opts: &LoadOptions,
 ) -> Result<GltfScene> {
     let mut cx = Ctx { path, textures: 0 };
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| cx.err("(file)", format!("not a valid glTF 2.0 file: {e}")))?;
     let root = gltf.document.as_json();
     for (i, ext) in root.extensions_required.iter().enumerate() {
