@@ -93,6 +93,12 @@ fn gltf_corpus_bad_files_name_their_problem() {
         // Found by the fuzzer: TEXCOORD_0 as unsigned ints made the gltf crate's reader
         // panic (it assumes a validated component type).
         ("crash_texcoord_type.gltf", "attributes.TEXCOORD_0"),
+        // Found by the fuzzer: a POSITION accessor index into a file with no accessors
+        // made gltf-json's own validator index out of bounds.
+        (
+            "crash_position_accessor_missing.gltf",
+            "attributes.POSITION",
+        ),
     ];
     let opts = LoadOptions::default();
     for (file, expected) in cases {

@@ -380,7 +380,26 @@ pub fn load_bytes(
 /// The gltf crate's own validation (indices of objects in range, required fields),
 /// except for `extensionsRequired`, checked above against what burnish supports.
 fn validate(cx: &Ctx, root: &gltf::json::Root) -> Result<()> {
-    use gltf::json::validation::Validate;
+    use gltf::json::validation::{Checked, Validate};
+    // gltf-json 1.4's validator indexes a primitive's POSITION accessor before it
+    // checks the index, and panics on one out of range (found by the fuzzer).
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (k, prim) in mesh.primitives.iter().enumerate() {
+            let position = prim
+                .attributes
+                .get(&Checked::Valid(gltf::Semantic::Positions));
+            if let Some(i) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(cx.err(
+                    format!("meshes[{m}].primitives[{k}].attributes.POSITION"),
+                    format!(
+                        "accessor {} does not exist (the file has {})",
+                        i.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
     let mut errors: Vec<(String, String)> = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, err| {
         let p = path().to_string();
