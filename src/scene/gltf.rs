@@ -1273,16 +1273,33 @@ impl mikktspace::Geometry for MikkInput<'_> {
 
 /// MikkTSpace tangents of de-indexed triangles (w = bitangent sign, glTF's convention).
 fn mikk_tangents(pos: &[Vec3], nrm: &[Vec3], uv: &[[f32; 2]]) -> Vec<Vec4> {
+    // Unit normals: a zero or non-finite one becomes its face's normal (then +z).
+    let nrm: Vec<Vec3> = nrm
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let t = &pos[i - i % 3..];
+            let face = || (t[1] - t[0]).cross(t[2] - t[0]).normalize_or(Vec3::Z);
+            n.try_normalize().unwrap_or_else(face)
+        })
+        .collect();
     let mut g = MikkInput {
         pos,
-        nrm,
+        nrm: &nrm,
         uv,
         out: vec![Vec4::ZERO; pos.len()],
     };
     // On failure (degenerate input) the tangents stay zero: the raster pass falls back
-    // to an arbitrary tangent in the tangent plane.
-    let _ = mikktspace::generate_tangents(&mut g);
-    g.out
+    // to an arbitrary tangent in the tangent plane. The mikktspace crate (0.3) can also
+    // panic on degenerate input (an index out of bounds in its vertex welding, found
+    // by the fuzzer), which is caught and treated the same way.
+    let generated = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        mikktspace::generate_tangents(&mut g)
+    }));
+    match generated {
+        Ok(true) => g.out,
+        _ => vec![Vec4::ZERO; pos.len()],
+    }
 }
 
 type CameraChoice = (Camera, Option<f32>, String);
