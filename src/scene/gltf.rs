@@ -1025,28 +1025,19 @@ fn add_primitive(
         }
         None => None,
     };
-    let uvs: Option<Vec<[f32; 2]>> = match p.get(&Semantic::TexCoords(0)) {
-        Some(_) => {
-            let t: Vec<[f32; 2]> = reader
-                .read_tex_coords(0)
-                .ok_or_else(|| unreadable("attributes.TEXCOORD_0"))?
-                .into_f32()
-                .collect();
-            (t.len() == n).then_some(t)
+    let read_uvs = |set: u32| -> Result<Option<Vec<[f32; 2]>>> {
+        if p.get(&Semantic::TexCoords(set)).is_none() {
+            return Ok(None);
         }
-        None => None,
+        let t: Vec<[f32; 2]> = reader
+            .read_tex_coords(set)
+            .ok_or_else(|| unreadable(&format!("attributes.TEXCOORD_{set}")))?
+            .into_f32()
+            .collect();
+        Ok((t.len() == n).then_some(t))
     };
-    let uvs1: Option<Vec<[f32; 2]>> = match p.get(&Semantic::TexCoords(1)) {
-        Some(_) => {
-            let t: Vec<[f32; 2]> = reader
-                .read_tex_coords(1)
-                .ok_or_else(|| unreadable("attributes.TEXCOORD_1"))?
-                .into_f32()
-                .collect();
-            (t.len() == n).then_some(t)
-        }
-        None => None,
-    };
+    let uvs = read_uvs(0)?;
+    let uvs1 = read_uvs(1)?;
     // TEXCOORD_0 in xy, TEXCOORD_1 in zw.
     let uv_of = |i: usize| -> Vec4 {
         let a = uvs.as_ref().map_or([0.0; 2], |u| u[i]);
