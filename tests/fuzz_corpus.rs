@@ -129,6 +129,26 @@ fn gltf_corpus_bad_files_name_their_problem() {
     }
 }
 
+/// Found by the fuzzer after 864,795 runs: a quad whose positions are ~1e-34 apart
+/// in one axis, without TANGENT, made MikkTSpace report success with NaN tangents.
+/// Such tangents take the zero fallback (the raster pass picks one in the tangent
+/// plane), so every vertex is finite.
+#[test]
+fn mikktspace_nan_tangents_on_a_near_degenerate_quad_are_replaced() {
+    use burnish::scene::gltf::{load_bytes, LoadOptions};
+    let file = "crash_mikktspace_nan.gltf";
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/corpus/gltf")
+        .join(file);
+    let data = std::fs::read(&path).unwrap();
+    let s = load_bytes(&data, Path::new(file), None, &LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{file}: {e}"));
+    assert!(!s.mesh.vertices.is_empty());
+    for v in &s.mesh.vertices {
+        assert!(v.tangent.iter().all(|t| t.is_finite()), "{v:?}");
+    }
+}
+
 /// Found by the fuzzer: 1,865 bytes of EXR whose display window is 458,753×16 decoded
 /// into a 117 MB image (over 10 s under the sanitizer). Such a map is refused from
 /// its header, before decoding, naming its size.

@@ -1288,7 +1288,13 @@ fn mikk_tangents(pos: &[Vec3], nrm: &[Vec3], uv: &[[f32; 2]]) -> Vec<Vec4> {
         mikktspace::generate_tangents(&mut g)
     }));
     match generated {
-        Ok(true) => g.out,
+        // On near-degenerate triangles (positions ~1e-34 apart, found by the fuzzer)
+        // it reports success with NaN tangents; those get the zero fallback too.
+        Ok(true) => g
+            .out
+            .into_iter()
+            .map(|t| if t.is_finite() { t } else { Vec4::ZERO })
+            .collect(),
         _ => vec![Vec4::ZERO; pos.len()],
     }
 }
