@@ -101,6 +101,7 @@ pub fn gltf(data: &[u8]) {
         assert!(v.position.iter().all(|c| c.is_finite()), "{v:?}");
         assert!(v.normal.iter().all(|c| c.is_finite()), "{v:?}");
         assert!(v.tangent.iter().all(|c| c.is_finite()), "{v:?}");
+        assert!(v.uv.iter().all(|c| c.is_finite()), "{v:?}");
     }
     for m in &loaded.scene.materials {
         let p = &m.params;

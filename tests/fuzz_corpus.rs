@@ -99,6 +99,9 @@ fn gltf_corpus_bad_files_name_their_problem() {
             "crash_position_accessor_missing.gltf",
             "attributes.POSITION",
         ),
+        // Found by the fuzzer after 225,366 runs: a TANGENT holding NaN reached the
+        // G-buffer. Every attribute read is now checked for non-finite values.
+        ("crash_nan_tangent.glb", "attributes.TANGENT"),
     ];
     let opts = LoadOptions::default();
     for (file, expected) in cases {

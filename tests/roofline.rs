@@ -373,3 +373,31 @@ fn gpu_bench_script_parses() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The FLOP table in docs/bench-cpu.md is what the counter gives today: a change to a
+/// pass or to the counting rules that moves a count fails here until the doc follows
+/// (the failure prints the table to paste).
+#[test]
+fn the_flop_table_in_the_docs_matches_the_counter() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/bench-cpu.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let brdfs = [BrdfKind::GgxAniso, BrdfKind::Ward];
+    let mut expected = format!(
+        "| strategy | {} |\n|---|{}\n",
+        brdfs.map(|b| b.name()).join(" | "),
+        "---|".repeat(brdfs.len())
+    );
+    for strategy in [Strategy::Grid, Strategy::Mc, Strategy::Fis, Strategy::Mis] {
+        let cells = brdfs.map(|brdf| {
+            let f0 = roofline::flops_per_pixel(strategy, 0, brdf).unwrap();
+            let f1 = roofline::flops_per_pixel(strategy, 1, brdf).unwrap();
+            format!("{:.0} + {:.0} N", f0, f1 - f0)
+        });
+        expected += &format!("| {} | {} |\n", strategy.name(), cells.join(" | "));
+    }
+    assert!(
+        doc.contains(&expected),
+        "{} is stale; its op-count table should read:\n\n{expected}",
+        path.display()
+    );
+}

@@ -1080,12 +1080,32 @@ fn add_primitive(
             indices
         }
     };
-    for v in positions.iter().flatten() {
-        if !v.is_finite() {
-            return Err(cx.err(
-                format!("{where_}.attributes.POSITION"),
+    let finite = |name: &str, all_finite: bool| {
+        if all_finite {
+            Ok(())
+        } else {
+            Err(cx.err(
+                format!("{where_}.attributes.{name}"),
                 "has a non-finite value",
-            ));
+            ))
+        }
+    };
+    finite(
+        "POSITION",
+        positions.iter().flatten().all(|x| x.is_finite()),
+    )?;
+    if let Some(v) = &normals {
+        finite("NORMAL", v.iter().flatten().all(|x| x.is_finite()))?;
+    }
+    if let Some(v) = &tangents {
+        finite("TANGENT", v.iter().flatten().all(|x| x.is_finite()))?;
+    }
+    for (set, v) in [(0, &uvs), (1, &uvs1)] {
+        if let Some(v) = v {
+            finite(
+                &format!("TEXCOORD_{set}"),
+                v.iter().flatten().all(|x| x.is_finite()),
+            )?;
         }
     }
 
@@ -1137,8 +1157,17 @@ fn add_primitive(
     let base = mesh.vertices.len() as u32;
     for (((p, n), t), uv) in pos.iter().zip(&nrm).zip(&tan).zip(&uv) {
         let wp = world.transform_point3(*p);
+        if !wp.is_finite() {
+            return Err(cx.err(
+                where_.to_string(),
+                "the node transforms take a vertex to a non-finite position",
+            ));
+        }
         let wn = (normal_matrix * *n).normalize_or_zero();
-        let wt = linear * t.truncate();
+        // A tangent the transform overflows takes the zero fallback, like a missing one.
+        let wt = Some(linear * t.truncate())
+            .filter(|t| t.is_finite())
+            .unwrap_or(Vec3::ZERO);
         let w = if t.w < 0.0 { -1.0 } else { 1.0 } * if mirrored { -1.0 } else { 1.0 };
         mesh.vertices.push(Vertex {
             position: wp.to_array(),
