@@ -78,3 +78,6 @@ d["materials"][0]["normalTexture"]={"index":0}; w("external_texture.gltf",d)
 w("bad_json.gltf",b'{"asset":{"version":"2.0"},"nodes":[{"mesh":')
 w("empty.gltf",b'')
 w("minimal.gltf",{"asset":{"version":"2.0"}})
+d=base_doc(uri); d["images"]=[{"Uri":"albedo.png"}]; d["textures"]=[{"source":0}]
+d["materials"][0]["normalTexture"]={"index":0}; w("bad_image_source.gltf",d)
+d=base_doc(uri); d["cameras"][0]["type"]="orthographic"; w("bad_camera_type.gltf",d)

@@ -102,6 +102,12 @@ fn gltf_corpus_bad_files_name_their_problem() {
         // Found by the fuzzer after 225,366 runs: a TANGENT holding NaN reached the
         // G-buffer. Every attribute read is now checked for non-finite values.
         ("crash_nan_tangent.glb", "attributes.TANGENT"),
+        // Found by the fuzzer after 397,578 runs: an image with neither `uri` nor
+        // `bufferView` made the gltf crate's `Image::source` unwrap a `None`.
+        ("crash_image_without_uri.gltf", "images[0]"),
+        ("bad_image_source.gltf", "neither a uri nor a bufferView"),
+        // The same crate's `Camera::projection` unwraps the member `type` names.
+        ("bad_camera_type.gltf", "no 'orthographic' member"),
     ];
     let opts = LoadOptions::default();
     for (file, expected) in cases {

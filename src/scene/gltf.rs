@@ -400,6 +400,38 @@ fn validate(cx: &Ctx, root: &gltf::json::Root) -> Result<()> {
             }
         }
     }
+    // The gltf crate's `Image::source` unwraps a missing `uri`, a missing `mimeType`
+    // beside `bufferView` and a view out of range (the first found by the fuzzer);
+    // its validator checks none of them.
+    for (i, img) in root.images.iter().enumerate() {
+        let problem = match (&img.buffer_view, &img.uri, &img.mime_type) {
+            (Some(v), _, _) if v.value() >= root.buffer_views.len() => Some(format!(
+                "bufferView {} does not exist (the file has {})",
+                v.value(),
+                root.buffer_views.len()
+            )),
+            (Some(_), _, None) => Some("has a bufferView but no mimeType".to_string()),
+            (None, None, _) => Some("has neither a uri nor a bufferView".to_string()),
+            _ => None,
+        };
+        if let Some(problem) = problem {
+            return Err(cx.err(format!("images[{i}]"), problem));
+        }
+    }
+    // `Camera::projection` unwraps the member its `type` names; the validator only
+    // asks for one of the two.
+    for (i, cam) in root.cameras.iter().enumerate() {
+        use gltf::json::camera::Type;
+        let missing = match cam.type_ {
+            Checked::Valid(Type::Perspective) if cam.perspective.is_none() => "perspective",
+            Checked::Valid(Type::Orthographic) if cam.orthographic.is_none() => "orthographic",
+            _ => continue,
+        };
+        return Err(cx.err(
+            format!("cameras[{i}]"),
+            format!("its type is {missing} but it has no '{missing}' member"),
+        ));
+    }
     let mut errors: Vec<(String, String)> = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, err| {
         let p = path().to_string();
