@@ -1287,3 +1287,118 @@ fn normal_tangent_and_mirror_tests_shade_their_bumps_alike() {
     assert!(failures.is_empty(), "{failures:#?}");
     assert!(rel < 0.25, "median slopes {medians:?}");
 }
+
+// ---------------------------------------------------------------- data: URI images
+
+/// A PNG of `w`×`h` texels, `texel(x)` per column, as a base64 `data:` URI.
+fn png_data_uri(w: u32, h: u32, texel: impl Fn(u32) -> [u8; 4]) -> String {
+    let img = image::RgbaImage::from_fn(w, h, |x, _| image::Rgba(texel(x)));
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    format!("data:image/png;base64,{}", base64::encode(&png))
+}
+
+#[test]
+fn data_uri_images_are_decoded_and_applied() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    // A normal texture in a data: URI on the Lambert plane (tangent +X, bitangent
+    // w·cross(N, T) = −Z): its left half flat, its right half tilted towards +Z, lit
+    // by a 1 lx directional light from l = (0, sin 60°, cos 60°).
+    let flat = [128u8, 128, 255, 255];
+    let tilted = [128u8, 64, 221, 255];
+    let uri = png_data_uri(16, 16, |x| if x < 8 { flat } else { tilted });
+    let tilt = -60f64.to_radians() / 2.0;
+    let (bin, mut doc) = plane_doc(
+        json!([{"type": "directional", "intensity": 1.0}]),
+        json!({"rotation": [tilt.sin(), 0.0, 0.0, tilt.cos()],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    doc["images"] = json!([{"uri": uri}]);
+    doc["textures"] = json!([{"source": 0}]);
+    doc["materials"][0]["normalTexture"] = json!({"index": 0});
+    let path = write_glb(dir.path(), "datauri", doc.clone(), &bin);
+    let loaded = load_sized(&path, 64);
+    assert!(
+        loaded.warnings.iter().all(|w| !w.contains("images[0]")),
+        "{:?}",
+        loaded.warnings
+    );
+    assert_eq!(
+        loaded.mesh.textures.len(),
+        1,
+        "the data: URI image is decoded"
+    );
+    let f = renderer
+        .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+        .unwrap();
+    let frame = &f.rendered.frame;
+    // Lambert under 1 lx: kd/π·(n·l), n the texel's normal 2·v/255 − 1 in (T, B, N).
+    let l = DVec3::new(0.0, 60f64.to_radians().sin(), 60f64.to_radians().cos());
+    let expect = |t: [u8; 4]| {
+        let c = |v: u8| 2.0 * v as f64 / 255.0 - 1.0;
+        let n = (DVec3::X * c(t[0]) + DVec3::NEG_Z * c(t[1]) + DVec3::Y * c(t[2])).normalize();
+        0.5 / std::f64::consts::PI * n.dot(l)
+    };
+    // Columns away from the halves' seam and the repeat wrap (linear filtering).
+    let mean = |cols: std::ops::Range<u32>| {
+        let (mut s, mut n) = (0.0, 0);
+        for y in 8..56 {
+            for x in cols.clone() {
+                s += frame.pixels[(y * 64 + x) as usize][0] as f64;
+                n += 1;
+            }
+        }
+        s / n as f64
+    };
+    let (left, right) = (mean(6..26), mean(38..58));
+    let (want_left, want_right) = (expect(flat), expect(tilted));
+    println!(
+        "data: URI normal texture: left {left:.6} (want {want_left:.6}), right {right:.6} (want {want_right:.6}), ratio {:.4}",
+        right / left
+    );
+    assert!(
+        (left / want_left - 1.0).abs() < 1e-3,
+        "left half {left} vs {want_left}"
+    );
+    assert!(
+        (right / want_right - 1.0).abs() < 1e-3,
+        "right half {right} vs {want_right}"
+    );
+    assert!(right / left > 1.1, "the tilted half is brighter");
+
+    // A malformed data: URI is an error naming the image; a well-formed one holding no
+    // decodable image is a warning naming it, and the file still loads.
+    for (uri, message) in [
+        ("data:image/png;base64,@@not base64@@", "not valid base64"),
+        ("data:image/png,plain", "not base64-encoded"),
+    ] {
+        let mut bad = doc.clone();
+        bad["images"][0]["uri"] = json!(uri);
+        let e = load_err(&write_glb(dir.path(), "bad_uri", bad, &bin));
+        assert!(
+            e.contains("bad_uri.glb") && e.contains("images[0].uri") && e.contains(message),
+            "{e}"
+        );
+    }
+    let mut junk = doc.clone();
+    junk["images"][0]["uri"] = json!(format!(
+        "data:image/png;base64,{}",
+        base64::encode(b"not a png")
+    ));
+    let loaded = load_sized(&write_glb(dir.path(), "junk", junk, &bin), 16);
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.contains("images[0]") && w.contains("cannot be decoded")),
+        "{:?}",
+        loaded.warnings
+    );
+    assert!(loaded.mesh.textures.is_empty());
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+}

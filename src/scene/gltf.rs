@@ -50,7 +50,8 @@
 //! Applied by the raster pass, per pixel, with the texture's `texCoord` (0 or 1) and
 //! KHR_texture_transform: `normalTexture` (with its `scale`, in the tangent frame of
 //! the vertex tangent and its w) and the anisotropy texture's direction (RG). Images
-//! are decoded to RGBA8 here. **Not applied yet** (per-pixel BRDF parameters, whose
+//! (external files, buffer views, base64 `data:` URIs) are decoded to RGBA8 here; a
+//! malformed `data:` URI is an error naming `images[N].uri`. **Not applied yet** (per-pixel BRDF parameters, whose
 //! G-buffer attachments are not built): baseColorTexture, metallicRoughnessTexture,
 //! occlusionTexture, emissive and the anisotropy texture's strength (B); one warning
 //! per file says so and the factors are used. A missing or undecodable image gets a
@@ -192,8 +193,25 @@ pub fn load_bytes(
         }
         buffers.push(data);
     }
+    // Images in data: URIs are decoded from base64 up front: a malformed one is an
+    // error (the file itself is broken), an undecodable image inside it a warning.
+    let mut embedded = Vec::with_capacity(doc.images().len());
+    for img in doc.images() {
+        embedded.push(match img.source() {
+            gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => Some(
+                data_uri_bytes(uri)
+                    .map_err(|e| cx.err(format!("images[{}].uri", img.index()), e))?,
+            ),
+            _ => None,
+        });
+    }
+    let images = Images {
+        base: base.as_deref(),
+        buffers: &buffers,
+        embedded: &embedded,
+    };
     let mut warnings = Vec::new();
-    check_textures(&cx, doc, base.as_deref(), &buffers, &mut warnings);
+    check_textures(&cx, doc, &images, &mut warnings);
 
     let mut mesh = Mesh::default();
     let mut decoded: Vec<Option<Option<u32>>> = vec![None; doc.images().len()];
@@ -204,8 +222,7 @@ pub fn load_bytes(
             &cx,
             doc,
             idx,
-            base.as_deref(),
-            &buffers,
+            &images,
             &mut mesh.textures,
             &mut decoded,
             &mut warnings,
@@ -422,13 +439,7 @@ fn validate(cx: &Ctx, root: &gltf::json::Root) -> Result<()> {
 
 /// Opens every image a material uses (header only) and warns about the ones that
 /// are missing or undecodable; normal and anisotropy textures are decoded separately (see the module docs).
-fn check_textures(
-    cx: &Ctx,
-    doc: &gltf::Document,
-    base: Option<&Path>,
-    buffers: &[gltf::buffer::Data],
-    warnings: &mut Vec<String>,
-) {
+fn check_textures(cx: &Ctx, doc: &gltf::Document, images: &Images, warnings: &mut Vec<String>) {
     let file = cx.path.display();
     let mut used = Vec::new();
     for m in doc.materials() {
@@ -470,10 +481,10 @@ fn check_textures(
         let Some(img) = doc.images().nth(image) else {
             continue;
         };
-        let problem = match img.source() {
-            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+        let problem = match images.encoded(&img) {
+            Encoded::External(uri) => {
                 let decoded = urlencoding_decode(uri);
-                match base {
+                match images.base {
                     None => Some(format!(
                         "'{uri}' is external and the file was read from memory"
                     )),
@@ -489,21 +500,13 @@ fn check_textures(
                         .err(),
                 }
             }
-            gltf::image::Source::Uri { .. } => None,
-            gltf::image::Source::View { view, .. } => {
-                let data = buffers.get(view.buffer().index()).and_then(|b| {
-                    b.0.get(view.offset()..view.offset().checked_add(view.length())?)
-                });
-                match data {
-                    None => Some("its bufferView lies outside its buffer".to_string()),
-                    Some(d) => image::ImageReader::new(std::io::Cursor::new(d))
-                        .with_guessed_format()
-                        .map_err(|e| e.to_string())
-                        .and_then(|r| r.into_dimensions().map_err(|e| e.to_string()))
-                        .err()
-                        .map(|e| format!("embedded image cannot be decoded ({e})")),
-                }
-            }
+            Encoded::Bytes(Err(e)) => Some(e),
+            Encoded::Bytes(Ok(d)) => image::ImageReader::new(std::io::Cursor::new(d))
+                .with_guessed_format()
+                .map_err(|e| e.to_string())
+                .and_then(|r| r.into_dimensions().map_err(|e| e.to_string()))
+                .err()
+                .map(|e| format!("embedded image cannot be decoded ({e})")),
         };
         if let Some(p) = problem {
             warnings.push(format!(
@@ -529,8 +532,7 @@ fn material_textures(
     cx: &Ctx,
     doc: &gltf::Document,
     idx: usize,
-    base: Option<&Path>,
-    buffers: &[gltf::buffer::Data],
+    images: &Images,
     textures: &mut Vec<Texture>,
     decoded: &mut [Option<Option<u32>>],
     warnings: &mut Vec<String>,
@@ -574,7 +576,7 @@ fn material_textures(
         let slot = match decoded.get(image.index()).copied().flatten() {
             Some(slot) => slot,
             None => {
-                let slot = match decode_image(&image, base, buffers) {
+                let slot = match decode_image(&image, images) {
                     Ok(t) => {
                         textures.push(t);
                         Some(textures.len() as u32 - 1)
@@ -684,17 +686,69 @@ fn texture_ref(
     Ok(Some((index, r, scale)))
 }
 
-/// Decodes a glTF image (an external file or a buffer view; PNG or any format the
-/// `image` features enable) to RGBA8.
-fn decode_image(
-    image: &gltf::Image,
-    base: Option<&Path>,
-    buffers: &[gltf::buffer::Data],
-) -> std::result::Result<Texture, String> {
-    let decoded = match image.source() {
-        gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+/// Where a material's images come from: the base folder of external ones, the
+/// buffers for buffer views, and the bytes of `data:` URIs (`embedded[image]`).
+struct Images<'a> {
+    base: Option<&'a Path>,
+    buffers: &'a [gltf::buffer::Data],
+    embedded: &'a [Option<Vec<u8>>],
+}
+
+/// An image's encoded form: a file to open, or bytes held in memory.
+enum Encoded<'a> {
+    External(&'a str),
+    Bytes(std::result::Result<&'a [u8], String>),
+}
+
+impl<'a> Images<'a> {
+    fn encoded(&self, image: &gltf::Image<'a>) -> Encoded<'a> {
+        match image.source() {
+            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+                Encoded::External(uri)
+            }
+            gltf::image::Source::Uri { .. } => Encoded::Bytes(
+                self.embedded
+                    .get(image.index())
+                    .and_then(|d| d.as_deref())
+                    .ok_or_else(|| "its data: URI was not decoded".to_string()),
+            ),
+            gltf::image::Source::View { view, .. } => Encoded::Bytes(
+                self.buffers
+                    .get(view.buffer().index())
+                    .and_then(|b| {
+                        b.0.get(view.offset()..view.offset().checked_add(view.length())?)
+                    })
+                    .ok_or_else(|| "its bufferView lies outside its buffer".to_string()),
+            ),
+        }
+    }
+}
+
+/// The bytes of a `data:[<media type>];base64,<data>` URI (RFC 2397), the only kind
+/// of data URI glTF 2.0 allows. The media type is not trusted: the image's format is
+/// guessed from its bytes when decoded.
+fn data_uri_bytes(uri: &str) -> std::result::Result<Vec<u8>, String> {
+    let rest = uri.strip_prefix("data:").unwrap_or(uri);
+    let Some((media, data)) = rest.split_once(',') else {
+        return Err("data: URI has no ',' before its data".into());
+    };
+    if !media.ends_with(";base64") {
+        return Err(format!(
+            "data: URI '{media}' is not base64-encoded (glTF requires ';base64')"
+        ));
+    }
+    base64::decode(data.trim()).map_err(|e| format!("data: URI is not valid base64 ({e})"))
+}
+
+/// Decodes a glTF image (an external file, a buffer view or a `data:` URI; PNG, JPEG
+/// or any format the `image` features enable) to RGBA8.
+fn decode_image(image: &gltf::Image, images: &Images) -> std::result::Result<Texture, String> {
+    let decoded = match images.encoded(image) {
+        Encoded::External(uri) => {
             let decoded = urlencoding_decode(uri);
-            let p: PathBuf = base.map_or_else(|| PathBuf::from(&decoded), |b| b.join(&decoded));
+            let p: PathBuf = images
+                .base
+                .map_or_else(|| PathBuf::from(&decoded), |b| b.join(&decoded));
             image::ImageReader::open(&p)
                 .map_err(|e| format!("'{uri}' cannot be opened ({e})"))?
                 .with_guessed_format()
@@ -702,22 +756,11 @@ fn decode_image(
                 .decode()
                 .map_err(|e| format!("'{uri}' cannot be decoded ({e})"))?
         }
-        gltf::image::Source::Uri { .. } => {
-            return Err("images in data: URIs are not decoded yet".into());
-        }
-        gltf::image::Source::View { view, .. } => {
-            let data = buffers
-                .get(view.buffer().index())
-                .and_then(|b| {
-                    b.0.get(view.offset()..view.offset().checked_add(view.length())?)
-                })
-                .ok_or("its bufferView lies outside its buffer")?;
-            image::ImageReader::new(std::io::Cursor::new(data))
-                .with_guessed_format()
-                .map_err(|e| e.to_string())?
-                .decode()
-                .map_err(|e| format!("embedded image cannot be decoded ({e})"))?
-        }
+        Encoded::Bytes(data) => image::ImageReader::new(std::io::Cursor::new(data?))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())?
+            .decode()
+            .map_err(|e| format!("embedded image cannot be decoded ({e})"))?,
     };
     let rgba = decoded.to_rgba8();
     Ok(Texture {
