@@ -421,6 +421,23 @@ impl Renderer {
         total: u32,
         batch: u32,
     ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
+        self.reference_frame(ctx, scene, env, total, batch, None, &mut |_| {})
+    }
+
+    /// The reference over `source`, a G-buffer already on the device (e.g. the raster
+    /// pass's), else over the scene's analytic G-buffer; `progress(samples done)` after
+    /// each batch.
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    fn reference_frame(
+        &self,
+        ctx: &Context,
+        scene: &Scene,
+        env: &GpuEnvironment,
+        total: u32,
+        batch: u32,
+        source: Option<&GBuffer>,
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
         scene.validate()?;
         match self.strategy {
             Some(Strategy::Reference) => {}
@@ -439,21 +456,45 @@ impl Renderer {
         let mut pass = self.pass.borrow_mut();
         self.configure(ctx, &mut pass, scene, Some(settings))?;
         let plan = pass.plan();
+        if let Some(g) = source {
+            if (g.width(), g.height()) != (w, h) {
+                return Err(crate::Error::InvalidArgument(format!(
+                    "the G-buffer is {}x{} but the scene is {w}x{h}",
+                    g.width(),
+                    g.height()
+                )));
+            }
+        }
         let slot = Slot::new(ctx, scene, false)?;
-        let gbuffer = match GBuffer::new(ctx, w, h) {
+        // Without a G-buffer given, the analytic one is generated into a G-buffer of our own.
+        let owned = match source
+            .is_none()
+            .then(|| GBuffer::new(ctx, w, h))
+            .transpose()
+        {
             Ok(g) => g,
             Err(e) => {
                 slot.destroy(ctx);
                 return Err(e);
             }
         };
-        let geometry = match AnalyticGeometry::new(ctx, scene) {
+        let geometry = match owned
+            .as_ref()
+            .map(|_| AnalyticGeometry::new(ctx, scene))
+            .transpose()
+        {
             Ok(g) => g,
             Err(e) => {
-                gbuffer.destroy(ctx);
+                if let Some(g) = owned {
+                    g.destroy(ctx);
+                }
                 slot.destroy(ctx);
                 return Err(e);
             }
+        };
+        let Some(gbuffer) = owned.as_ref().or(source) else {
+            slot.destroy(ctx);
+            return Err(crate::Error::InvalidArgument("no G-buffer".into()));
         };
         let output = match Image::new_2d(
             ctx,
@@ -464,8 +505,12 @@ impl Renderer {
         ) {
             Ok(i) => i,
             Err(e) => {
-                geometry.destroy(ctx);
-                gbuffer.destroy(ctx);
+                if let Some(g) = geometry {
+                    g.destroy(ctx);
+                }
+                if let Some(g) = owned {
+                    g.destroy(ctx);
+                }
                 slot.destroy(ctx);
                 return Err(e);
             }
@@ -476,13 +521,13 @@ impl Renderer {
             // The binning writes the background and unknown-material pixels once; the
             // batches leave them as they are.
             let inputs = FrameInputs {
-                gbuffer: &gbuffer,
+                gbuffer,
                 tables: &slot.tables,
                 tiles: &slot.tiles,
                 view: &view,
                 output: &output,
                 env: Some(environment),
-                geometry: Some(&geometry),
+                geometry: geometry.as_ref(),
             };
             let pipes = pass.pipelines();
             ctx.one_shot("reference.gbuffer", |cmd| {
@@ -510,6 +555,7 @@ impl Renderer {
                 shading_ns += self.timer.elapsed_ns(ctx, 0, 1)?;
                 let pixels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(ctx)?);
                 sum.add_batch(&pixels)?;
+                progress(first + batch);
             }
             let direct = match plan.direct() {
                 Some(direct) => {
@@ -546,8 +592,12 @@ impl Renderer {
             ))
         })();
         output.destroy(ctx);
-        geometry.destroy(ctx);
-        gbuffer.destroy(ctx);
+        if let Some(g) = geometry {
+            g.destroy(ctx);
+        }
+        if let Some(g) = owned {
+            g.destroy(ctx);
+        }
         slot.destroy(ctx);
         result
     }
@@ -647,35 +697,9 @@ impl Renderer {
         env: Option<Environment>,
     ) -> Result<MeshFrame> {
         scene.validate()?;
-        let (w, h) = (scene.width, scene.height);
-        let gbuffer = GBuffer::new(ctx, w, h)?;
+        let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
         let result = (|| {
-            let geometry = RasterGeometry::new(ctx, mesh)?;
-            let drawn = RasterTargets::new(ctx, raster, w, h).and_then(|targets| {
-                let timed = GpuTimer::new(ctx, 2, "raster.timer").and_then(|timer| {
-                    let r = ctx
-                        .one_shot("raster", |cmd| {
-                            timer.reset(ctx, cmd);
-                            timer.write(ctx, cmd, 0)?;
-                            raster.record(
-                                ctx,
-                                cmd,
-                                &geometry,
-                                &scene.camera,
-                                &targets,
-                                &gbuffer,
-                            )?;
-                            timer.write(ctx, cmd, 1)
-                        })
-                        .and_then(|_| timer.elapsed_ns(ctx, 0, 1));
-                    timer.destroy(ctx);
-                    r
-                });
-                targets.destroy(ctx);
-                timed
-            });
-            geometry.destroy(ctx);
-            let raster_ns = drawn?;
+            let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
             let mut rendered = self.shade_gbuffer(ctx, scene, &gbuffer, env)?;
             rendered.gbuffer = gbuffer.download(ctx)?;
             Ok(MeshFrame {
@@ -686,4 +710,68 @@ impl Renderer {
         gbuffer.destroy(ctx);
         result
     }
+
+    /// The converged reference ([`Renderer::render_reference_with_error`]) of `mesh`
+    /// through the raster G-buffer pass: `total` MIS sample pairs per pixel in batches
+    /// of `batch`, `progress(samples done)` after each batch. The renderer must have
+    /// been built with [`Strategy::Reference`].
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    pub fn render_mesh_reference(
+        &self,
+        ctx: &Context,
+        raster: &RasterGBufferPass,
+        scene: &Scene,
+        mesh: &Mesh,
+        env: &GpuEnvironment,
+        total: u32,
+        batch: u32,
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<(MeshFrame, Option<Vec<[f32; 3]>>)> {
+        scene.validate()?;
+        let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
+        let result = (|| {
+            let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
+            let (rendered, stderr) =
+                self.reference_frame(ctx, scene, env, total, batch, Some(&gbuffer), progress)?;
+            Ok((
+                MeshFrame {
+                    rendered,
+                    raster_ns,
+                },
+                stderr,
+            ))
+        })();
+        gbuffer.destroy(ctx);
+        result
+    }
+}
+
+/// Draws `mesh` into `gbuffer` with the raster G-buffer pass; its GPU time in ns.
+fn rasterize(
+    ctx: &Context,
+    raster: &RasterGBufferPass,
+    scene: &Scene,
+    mesh: &Mesh,
+    gbuffer: &GBuffer,
+) -> Result<f64> {
+    let (w, h) = (gbuffer.width(), gbuffer.height());
+    let geometry = RasterGeometry::new(ctx, mesh)?;
+    let drawn = RasterTargets::new(ctx, raster, w, h).and_then(|targets| {
+        let timed = GpuTimer::new(ctx, 2, "raster.timer").and_then(|timer| {
+            let r = ctx
+                .one_shot("raster", |cmd| {
+                    timer.reset(ctx, cmd);
+                    timer.write(ctx, cmd, 0)?;
+                    raster.record(ctx, cmd, &geometry, &scene.camera, &targets, gbuffer)?;
+                    timer.write(ctx, cmd, 1)
+                })
+                .and_then(|_| timer.elapsed_ns(ctx, 0, 1));
+            timer.destroy(ctx);
+            r
+        });
+        targets.destroy(ctx);
+        timed
+    });
+    geometry.destroy(ctx);
+    drawn
 }

@@ -1402,3 +1402,99 @@ fn data_uri_images_are_decoded_and_applied() {
     raster.destroy(&gpu);
     renderer.destroy(&gpu);
 }
+
+// ---------------------------------------------------------------- the reference
+
+#[test]
+fn reference_of_a_gltf_sphere_matches_the_analytic_spheres_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+    // A smooth sky with a soft bright blob, small enough to build here.
+    let blob = DVec3::new(0.5, 0.6, 0.62).normalize();
+    let (mw, mh) = (64u32, 32u32);
+    let texels = (0..mw * mh)
+        .map(|i| {
+            let uv = glam::DVec2::new(
+                ((i % mw) as f64 + 0.5) / mw as f64,
+                ((i / mw) as f64 + 0.5) / mh as f64,
+            );
+            let d = burnish::env::uv_to_direction(uv);
+            let v = 0.3 + 0.5 * d.y.max(0.0) + 4.0 * (-(1.0 - d.dot(blob)) / 0.05).exp();
+            [v as f32, (0.9 * v) as f32, (1.1 * v) as f32]
+        })
+        .collect();
+    let (map, _) = burnish::env::EnvMap::from_texels(mw, mh, texels).unwrap();
+    let gpu_map = burnish::env::GpuEnvironment::upload(&gpu, &map).unwrap();
+    let material = showcase_material(BrdfKind::GgxAniso);
+    let mut doc = sphere_doc(&material);
+    let (bin, mesh) = mesh_json(&uv_sphere(512, 256));
+    for key in ["bufferViews", "accessors", "meshes"] {
+        doc[key] = mesh[key].clone();
+    }
+    let size = 64;
+    let loaded = load_sized(&write_glb(dir.path(), "sphere", doc, &bin), size);
+    assert!(loaded.scene.lights.is_empty());
+    let (total, batch) = (1024, 128);
+    let mut done = Vec::new();
+    let (mesh_frame, stderr) = renderer
+        .render_mesh_reference(
+            &gpu,
+            &raster,
+            &loaded.scene,
+            &loaded.mesh,
+            &gpu_map,
+            total,
+            batch,
+            &mut |n| done.push(n),
+        )
+        .unwrap();
+    // The progress callback sees every batch, in order.
+    assert_eq!(done, (1..=8).map(|k| k * batch).collect::<Vec<_>>());
+    assert!(stderr.is_some(), "8 batches give an error estimate");
+    let mut analytic = Scene::builtin("sphere", Some(material)).unwrap();
+    (analytic.width, analytic.height) = (size, size);
+    analytic.lights.clear();
+    let exact = renderer
+        .render_reference(&gpu, &analytic, &gpu_map, total, batch)
+        .unwrap();
+    let (rmse, coverage) = rms_relative(&mesh_frame.rendered.frame, &exact.frame);
+    let lit = mesh_frame
+        .rendered
+        .frame
+        .pixels
+        .iter()
+        .filter(|p| p[3] > 0.0 && p[0] > 0.0)
+        .count();
+    println!(
+        "reference, {total} samples: glTF sphere against the analytic sphere: relative RMSE \
+         {rmse:.2e} over covered pixels, coverage {coverage:.4}, {lit} lit pixels"
+    );
+    assert!(coverage > 0.99, "coverage {coverage}");
+    assert!(lit > 2000, "the sphere is lit by the map: {lit} pixels");
+    assert!(rmse < REFERENCE_RMSE, "relative RMSE {rmse}");
+
+    // The CLI renders a glTF file's reference (no disk cache: its key has no mesh).
+    if let Some(env) = common::data_file("studio_small_05_1k.hdr") {
+        let out = dir.path().join("ref");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+            .args(["render", dir.path().join("sphere.glb").to_str().unwrap()])
+            .args(["--env", env.to_str().unwrap(), "--strategy", "reference"])
+            .args(["--samples", "64", "--size", "16x16", "--output"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        let png = image::open(dir.path().join("ref.png")).unwrap();
+        assert_eq!((png.width(), png.height()), (16, 16));
+    }
+    gpu_map.destroy(&gpu);
+    renderer.destroy(&gpu);
+    raster.destroy(&gpu);
+}
+
+/// Relative RMSE bound of the tessellated sphere's reference against the analytic
+/// sphere's, the same per-pixel sample sequences on both (the tessellation's bound).
+const REFERENCE_RMSE: f64 = SPHERE_RMSE;

@@ -144,29 +144,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         scene.lights.clear();
     }
     scene.validate()?;
-    let strategy = Strategy::from_name(&args.strategy)?;
-    let samples = args.samples.unwrap_or(if strategy == Strategy::Reference {
-        65_536
-    } else {
-        40
-    });
-    let settings = EnvSettings {
-        lod_bias: args.lod_bias,
-        ..EnvSettings::new(strategy, samples.min(crate::pass::environment::MAX_SAMPLES))
-    };
-    // The reference runs in batches, so only it may exceed one dispatch's limit.
-    if strategy != Strategy::Reference || samples == 0 {
-        EnvSettings {
-            samples,
-            ..settings
-        }
-        .validate()?;
-    }
-    if strategy == Strategy::Reference && samples > 4096 && !samples.is_multiple_of(4096) {
-        anyhow::bail!(
-            "--samples {samples} for the reference must be a multiple of 4096 (or at most 4096)"
-        );
-    }
+    let (settings, samples) = env_settings(args)?;
     let (env_map, settings, split_note) = load_environment(args, settings)?;
     if !(args.exposure.is_finite() && args.exposure > 0.0) {
         anyhow::bail!("--exposure {} must be a positive number", args.exposure);
@@ -287,19 +265,45 @@ fn load_environment(
     Ok((Some(map), settings, note))
 }
 
-/// The environment settings of `args`, checked.
-fn env_settings(args: &RenderArgs) -> anyhow::Result<EnvSettings> {
+/// The environment settings of `args`, checked, and the sample count (the
+/// reference's total, which its batches may take beyond one dispatch's limit).
+fn env_settings(args: &RenderArgs) -> anyhow::Result<(EnvSettings, u32)> {
     let strategy = Strategy::from_name(&args.strategy)?;
-    if strategy == Strategy::Reference {
-        anyhow::bail!("--strategy reference is not available for glTF scenes yet");
-    }
-    let samples = args.samples.unwrap_or(40);
+    let samples = args.samples.unwrap_or(if strategy == Strategy::Reference {
+        65_536
+    } else {
+        40
+    });
     let settings = EnvSettings {
         lod_bias: args.lod_bias,
-        ..EnvSettings::new(strategy, samples)
+        ..EnvSettings::new(strategy, samples.min(crate::pass::environment::MAX_SAMPLES))
     };
-    settings.validate()?;
-    Ok(settings)
+    // The reference runs in batches, so only it may exceed one dispatch's limit.
+    if strategy != Strategy::Reference || samples == 0 {
+        EnvSettings {
+            samples,
+            ..settings
+        }
+        .validate()?;
+    }
+    if strategy == Strategy::Reference && samples > 4096 && !samples.is_multiple_of(4096) {
+        anyhow::bail!(
+            "--samples {samples} for the reference must be a multiple of 4096 (or at most 4096)"
+        );
+    }
+    Ok((settings, samples))
+}
+
+/// A progress bar over the reference's `samples` (drawn only on a terminal).
+fn reference_bar(samples: u32) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(u64::from(samples));
+    let style = indicatif::ProgressStyle::with_template(
+        "reference {elapsed_precise} [{bar:30}] {pos}/{len} samples, ETA {eta}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
 }
 
 /// `burnish render FILE.gltf|FILE.glb`: the raster G-buffer pass, then the shading passes.
@@ -328,8 +332,11 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
         scene.lights.clear();
     }
     scene.validate()?;
-    let settings = env_settings(args)?;
+    let (settings, samples) = env_settings(args)?;
     let (env_map, settings, split_note) = load_environment(args, settings)?;
+    if env_map.is_none() && settings.strategy == Strategy::Reference && args.env.is_none() {
+        anyhow::bail!("--strategy reference needs --env MAP");
+    }
     if env_map.is_none() && scene.lights.is_empty() {
         eprintln!(
             "warning: {} has no lights{} and no --env was given: the image is black",
@@ -385,11 +392,29 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
                 };
                 let r = Renderer::with_environment(&ctx, settings.strategy).and_then(|mut r| {
                     r.set_mode(mode);
-                    let env = Environment {
-                        map: &gpu_map,
-                        settings,
+                    let out = if settings.strategy == Strategy::Reference {
+                        // Not from the disk cache: its key does not cover the mesh.
+                        let bar = reference_bar(samples);
+                        let batch = crate::cache::reference_batch(samples);
+                        let out = r.render_mesh_reference(
+                            &ctx,
+                            &raster,
+                            &scene,
+                            &loaded.mesh,
+                            &gpu_map,
+                            samples,
+                            batch,
+                            &mut |done| bar.set_position(u64::from(done)),
+                        );
+                        bar.finish_and_clear();
+                        out.map(|(frame, _)| frame)
+                    } else {
+                        let env = Environment {
+                            map: &gpu_map,
+                            settings,
+                        };
+                        r.render_mesh(&ctx, &raster, &scene, &loaded.mesh, Some(env))
                     };
-                    let out = r.render_mesh(&ctx, &raster, &scene, &loaded.mesh, Some(env));
                     r.destroy(&ctx);
                     out
                 });
