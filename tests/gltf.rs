@@ -1498,3 +1498,152 @@ fn reference_of_a_gltf_sphere_matches_the_analytic_spheres_reference() {
 /// Relative RMSE bound of the tessellated sphere's reference against the analytic
 /// sphere's, the same per-pixel sample sequences on both (the tessellation's bound).
 const REFERENCE_RMSE: f64 = SPHERE_RMSE;
+
+// ---------------------------------------------------------------- AnisotropyRotationTest
+
+/// On the tube's equator of AnisotropyRotationTest's tori (normal ≈ +Z, y = 0 of the
+/// band), the rotated bands' TANGENT attribute is at −27.77° of the tangent-only band's
+/// (read from the file's accessors: meshes 1–3 against mesh 0; −29.8° median over all
+/// vertices, −27.8° to −33.3° from the equator to the tube's top), so their declared
+/// +30° gives +2.23° there, not 0°.
+const ROTATION_TEST_EQUATOR_DEG: f64 = -27.77 + 30.0;
+
+/// Khronos AnisotropyRotationTest declares one anisotropy direction three ways, on
+/// identical tori (x ∈ ±1, y ∈ ±0.47 about their node): band 2L by
+/// `anisotropyRotation` 30°, band 4L by an anisotropy texture of 30°, band 2R by 20°
+/// of rotation plus a texture of 10°, each on a mesh whose TANGENTs are turned by about
+/// −30° against those of bands 1, 3 and 5 (mesh tangents alone), so that all rows
+/// should look alike. Measured on the G-buffer: per pixel, the angle from band 3's
+/// direction at the same point of the torus (64 rows per unit away) to the band's, in
+/// the tangent–bitangent plane; and on the image, each band's highlight orientation
+/// under a head-on light.
+#[test]
+fn anisotropy_rotation_test_declares_one_direction_three_ways() {
+    let Some(path) = sample("AnisotropyRotationTest/AnisotropyRotationTest.glb") else {
+        return;
+    };
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    // 64 pixels per unit: a band's neighbour is exactly 64 rows away.
+    let (size, half, ppu) = (384u32, 3.0f32, 64i64);
+    let loaded = load_sized(&path, size);
+    let mut scene = loaded.scene.clone();
+    scene.camera = burnish::scene::Camera::Orthographic {
+        center: Vec3::new(0.0, 0.0, 10.0),
+        forward: Vec3::NEG_Z,
+        up: Vec3::Y,
+        half_width: half,
+        half_height: half,
+    };
+    scene.lights = vec![head_on_light()];
+    let f = renderer
+        .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+        .unwrap();
+    let (frame, g) = (&f.rendered.frame, &f.rendered.gbuffer);
+    let w = size as i64;
+    let v3 = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+    let world = |x: i64, y: i64| {
+        (
+            -half + (x as f32 + 0.5) / ppu as f32,
+            half - (y as f32 + 0.5) / ppu as f32,
+        )
+    };
+    let band_keep = |material: u32, (bx, by): (f32, f32)| {
+        move |x: usize, y: usize| {
+            let (wx, wy) = world(x as i64, y as i64);
+            g.material[y * size as usize + x] == material
+                && (wx - bx).abs() < 1.0
+                && (wy - by).abs() < 0.47
+        }
+    };
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (_, _, n3) = highlight_moments(frame, band_keep(0, (-1.5, 0.0)), 0.5);
+    let (axis3, elong3, _) = highlight_moments(frame, band_keep(0, (1.5, 0.0)), 0.5);
+    println!(
+        "band 3 (tangents alone): highlight axis {:.2}°, elongation {elong3:.1} ({n3} pixels)",
+        axis3.to_degrees()
+    );
+    let mut failures = Vec::new();
+    let mut axes = Vec::new();
+    let mut equators = Vec::new();
+    // (band, material, its node's (x, y)).
+    for (name, material, (bx, by)) in [
+        ("2L rotation 30°", 1u32, (-1.5f32, -1.0f32)),
+        ("4L texture 30°", 2, (-1.5, 1.0)),
+        ("2R rotation 20° + texture 10°", 3, (1.5, -1.0)),
+    ] {
+        // Band 3 of the same side (y = 0) is `by` units up: `by` × 64 rows.
+        let shift = (by as i64) * ppu;
+        let (mut all, mut equator) = (Vec::new(), Vec::new());
+        for y in 0..w {
+            for x in 0..w {
+                let (i, ry) = ((y * w + x) as usize, y + shift);
+                let (wx, wy) = world(x, y);
+                if g.material[i] != material || (wx - bx).abs() > 1.0 || !(0..w).contains(&ry) {
+                    continue;
+                }
+                let j = (ry * w + x) as usize;
+                let (n, nr) = (v3(g.normal[i]).normalize(), v3(g.normal[j]).normalize());
+                let (t, tr) = (v3(g.tangent[i]), v3(g.tangent[j]));
+                if g.material[j] != 0
+                    || n.dot(nr) < 0.9999
+                    || t.length() < 1e-6
+                    || tr.length() < 1e-6
+                {
+                    continue;
+                }
+                let tr = (tr - nr * nr.dot(tr)).normalize();
+                let br = g.tangent[j][3].signum() as f64 * nr.cross(tr);
+                let a = t.dot(br).atan2(t.dot(tr)).to_degrees();
+                all.push(a);
+                if (wy - by).abs() < 0.04 && n.z > 0.95 {
+                    equator.push(a);
+                }
+            }
+        }
+        let count = all.len();
+        let (m_all, m_eq) = (median(&mut all), median(&mut equator));
+        let (axis, elongation, n) = highlight_moments(frame, band_keep(material, (bx, by)), 0.5);
+        println!(
+            "{name}: direction − band 3's over {count} pixels: median {m_all:.2}°; on the \
+             equator ({} pixels) {m_eq:.2}° (the file: {ROTATION_TEST_EQUATOR_DEG:.2}°); \
+             highlight axis {:.2}°, elongation {elongation:.1} ({n} pixels)",
+            equator.len(),
+            axis.to_degrees()
+        );
+        if count < 5000 || equator.len() < 50 {
+            failures.push(format!(
+                "{name}: {count} pixels, {} on the equator",
+                equator.len()
+            ));
+        }
+        if (m_eq - ROTATION_TEST_EQUATOR_DEG).abs() > 0.5 || m_all.abs() > 2.0 {
+            failures.push(format!("{name}: equator {m_eq:.2}°, all {m_all:.2}°"));
+        }
+        axes.push(axis.to_degrees());
+        equators.push(m_eq);
+    }
+    // The three encodings agree with each other, and their highlights turn as their
+    // equator directions do, against band 3's (0° by symmetry).
+    let spread = |v: &[f64]| {
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    if spread(&equators) > 0.5 || spread(&axes) > 0.5 {
+        failures.push(format!(
+            "equator directions {equators:?}, highlight axes {axes:?}"
+        ));
+    }
+    if axis3.to_degrees().abs() > 0.2 || axes.iter().any(|a| !(1.0..5.0).contains(a)) {
+        failures.push(format!(
+            "band 3 axis {:.2}°, rotated bands {axes:?}",
+            axis3.to_degrees()
+        ));
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
