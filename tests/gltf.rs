@@ -1647,3 +1647,75 @@ fn anisotropy_rotation_test_declares_one_direction_three_ways() {
     renderer.destroy(&gpu);
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+// ---------------------------------------------------------------- burnish bench gltf
+
+#[test]
+fn bench_gltf_times_the_raster_pass_and_each_strategy() {
+    let Some(map) = common::data_file("studio_small_05_1k.hdr") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (bin, doc) = plane_doc(json!([]), json!({}));
+    let file = write_glb(dir.path(), "plane", doc, &bin);
+    let out = dir.path().join("bench");
+    let bench = |strategies: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+            .args(["bench", "gltf", file.to_str().unwrap(), "--map"])
+            .arg(&map)
+            .args([
+                "--size",
+                "32",
+                "--runs",
+                "2",
+                "--samples",
+                "4",
+                "--strategies",
+            ])
+            .arg(strategies)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = bench("mc,fis");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let report: Value =
+        serde_json::from_slice(&std::fs::read(out.join("gltf.json")).unwrap()).unwrap();
+    assert_eq!(
+        (report["triangles"].as_u64(), report["draws"].as_u64()),
+        (Some(2), Some(1))
+    );
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for (case, name) in cases.iter().zip(["mc", "fis"]) {
+        assert_eq!(case["strategy"], name);
+        for stage in ["raster", "shading", "frame"] {
+            let runs = case[stage]["runs"].as_array().unwrap();
+            assert_eq!(
+                runs.len(),
+                2,
+                "{name} {stage}: the warm-up frame is not kept"
+            );
+            assert!(
+                runs.iter()
+                    .all(|t| t.as_f64().is_some_and(|t| t > 0.0 && t < 60_000.0)),
+                "{name} {stage}: {runs:?}"
+            );
+        }
+        // The printed table has the strategy's row with its raster median.
+        let row = format!(
+            "| {name} | {:.1} (",
+            case["raster"]["median"].as_f64().unwrap()
+        );
+        assert!(stdout.contains(&row), "{row} in {stdout}");
+    }
+    let o = bench("split");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'split' is not one"));
+}

@@ -3,7 +3,8 @@
 //! `burnish bench [--suite quick|full|env|FILE.toml]` runs a [`suite::Suite`] through the
 //! one harness ([`harness`], [`metrics`], [`report`], [`plot`]); `burnish bench env` is
 //! the built-in `env` suite with its flags applied; `burnish bench factor` measures the
-//! factored BRDFs ([`factor`]).
+//! factored BRDFs ([`factor`]); `burnish bench gltf` a glTF scene's raster and shading
+//! passes ([`gltf`]).
 //!
 //! Times are GPU timestamps around the shading pass (G-buffer generation and
 //! read-back excluded): the median of `runs` dispatches after one warm-up dispatch.
@@ -12,6 +13,7 @@
 //! pixels the object covers; see [`metrics`].
 
 pub mod factor;
+pub mod gltf;
 pub mod harness;
 pub mod metrics;
 pub mod plan;

@@ -72,6 +72,37 @@ pub enum BenchCommand {
     /// Factored BRDFs: error against map size, factorization time, and GPU time per
     /// pixel against direct evaluation with 1 and 8 point lights (src/bench/factor.rs).
     Factor(FactorArgs),
+    /// A glTF scene's frame: raster G-buffer pass and shading per strategy, GPU time
+    /// (src/bench/gltf.rs).
+    Gltf(GltfArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GltfArgs {
+    /// The .gltf or .glb; default: AnisotropyBarnLamp from $BURNISH_DATA/gltf.
+    file: Option<PathBuf>,
+    /// Environment map; default: studio_small_05_1k.hdr from $BURNISH_DATA/env.
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Frame size (square).
+    #[arg(long, default_value_t = 1024)]
+    size: u32,
+    /// Strategies, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = ["prefiltered", "grid", "mc", "fis", "fis_aniso", "fis_shared", "mis"].map(String::from)
+    )]
+    strategies: Vec<String>,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 40)]
+    samples: u32,
+    /// Timed frames per strategy, after one warm-up.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    /// Output directory for gltf.md and gltf.json.
+    #[arg(long, default_value = "out/bench/gltf")]
+    out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -478,9 +509,59 @@ fn run_factor(args: FactorArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_gltf(args: GltfArgs) -> anyhow::Result<()> {
+    let strategies = args
+        .strategies
+        .iter()
+        .map(|s| crate::pass::environment::Strategy::from_name(s))
+        .collect::<crate::Result<Vec<_>>>()?;
+    let file = args.file.unwrap_or_else(|| {
+        suite::data_dir().join("gltf/AnisotropyBarnLamp/AnisotropyBarnLamp.gltf")
+    });
+    let map_path = args
+        .map
+        .unwrap_or_else(|| suite::data_dir().join("env/studio_small_05_1k.hdr"));
+    let (map, report) = crate::env::EnvMap::load(&map_path)?;
+    if let Some(w) = report.warning(&map_path.display().to_string()) {
+        eprintln!("{w}");
+    }
+    let cfg = bench::gltf::GltfBenchConfig {
+        file,
+        width: args.size,
+        height: args.size,
+        map,
+        map_name: map_path.file_name().map_or_else(
+            || map_path.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        ),
+        strategies,
+        samples: args.samples,
+        runs: args.runs,
+    };
+    let ctx = Context::new(&crate::cli::context_options())?;
+    let header = machine(&ctx);
+    eprintln!("{header}");
+    let report = bench::gltf::run(&ctx, &cfg, |what| eprintln!("bench gltf: {what}"))?;
+    drop(ctx);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let md = format!(
+        "# glTF frame benchmark\n\n{header}.\n\n{}",
+        report.markdown()
+    );
+    let path = args.out.join("gltf.md");
+    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    let path = args.out.join("gltf.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!("{md}");
+    Ok(())
+}
+
 fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Factor(args) => run_factor(args),
+        BenchCommand::Gltf(args) => run_gltf(args),
         BenchCommand::Plan(args) => run_plan(args),
         BenchCommand::Roofline => {
             let ctx = Context::new(&crate::cli::context_options())?;
