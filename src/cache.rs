@@ -235,6 +235,21 @@ pub fn reference_with_error(
     env: &crate::env::GpuEnvironment,
     samples: u32,
 ) -> Result<(Frame, Option<Vec<[f32; 3]>>, Origin)> {
+    reference_with_progress(ctx, renderer, scene, map, env, samples, &mut |_| {})
+}
+
+/// [`reference_with_error`], calling `progress(samples done)` after each batch when
+/// the frame is rendered (not when it is read from the cache).
+#[allow(clippy::type_complexity)]
+pub fn reference_with_progress(
+    ctx: &crate::vk::Context,
+    renderer: Option<&crate::render::Renderer>,
+    scene: &Scene,
+    map: &crate::env::EnvMap,
+    env: &crate::env::GpuEnvironment,
+    samples: u32,
+    progress: &mut dyn FnMut(u32),
+) -> Result<(Frame, Option<Vec<[f32; 3]>>, Origin)> {
     let key = reference_key(
         scene,
         map.texels(),
@@ -248,13 +263,14 @@ pub fn reference_with_error(
     }
     let batch = reference_batch(samples);
     let rendered = match renderer {
-        Some(r) => r.render_reference_with_error(ctx, scene, env, samples, batch),
+        Some(r) => r.render_reference_with_progress(ctx, scene, env, samples, batch, progress),
         None => {
             let r = crate::render::Renderer::with_environment(
                 ctx,
                 crate::pass::environment::Strategy::Reference,
             )?;
-            let rendered = r.render_reference_with_error(ctx, scene, env, samples, batch);
+            let rendered =
+                r.render_reference_with_progress(ctx, scene, env, samples, batch, progress);
             r.destroy(ctx);
             rendered
         }

@@ -421,7 +421,22 @@ impl Renderer {
         total: u32,
         batch: u32,
     ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
-        self.reference_frame(ctx, scene, env, total, batch, None, &mut |_| {})
+        self.render_reference_with_progress(ctx, scene, env, total, batch, &mut |_| {})
+    }
+
+    /// [`Renderer::render_reference_with_error`], calling `progress(samples done)`
+    /// after each batch (e.g. for a progress bar).
+    #[allow(clippy::type_complexity)]
+    pub fn render_reference_with_progress(
+        &self,
+        ctx: &Context,
+        scene: &Scene,
+        env: &GpuEnvironment,
+        total: u32,
+        batch: u32,
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<(Rendered, Option<Vec<[f32; 3]>>)> {
+        self.reference_frame(ctx, scene, env, total, batch, None, progress)
     }
 
     /// The reference over `source`, a G-buffer already on the device (e.g. the raster

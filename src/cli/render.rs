@@ -450,7 +450,18 @@ fn render_reference_cached(
     env: &GpuEnvironment,
     samples: u32,
 ) -> crate::Result<crate::render::Frame> {
-    let (frame, origin) = crate::cache::reference(ctx, Some(renderer), scene, map, env, samples)?;
+    let bar = reference_bar(samples);
+    let rendered = crate::cache::reference_with_progress(
+        ctx,
+        Some(renderer),
+        scene,
+        map,
+        env,
+        samples,
+        &mut |done| bar.set_position(u64::from(done)),
+    );
+    bar.finish_and_clear();
+    let (frame, _, origin) = rendered?;
     if origin == crate::cache::Origin::Cached {
         eprintln!(
             "reference: read from the disk cache ({})",
