@@ -334,7 +334,7 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
     scene.validate()?;
     let (settings, samples) = env_settings(args)?;
     let (env_map, settings, split_note) = load_environment(args, settings)?;
-    if env_map.is_none() && settings.strategy == Strategy::Reference && args.env.is_none() {
+    if env_map.is_none() && settings.strategy == Strategy::Reference {
         anyhow::bail!("--strategy reference needs --env MAP");
     }
     if env_map.is_none() && scene.lights.is_empty() {
