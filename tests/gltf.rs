@@ -1287,3 +1287,435 @@ fn normal_tangent_and_mirror_tests_shade_their_bumps_alike() {
     assert!(failures.is_empty(), "{failures:#?}");
     assert!(rel < 0.25, "median slopes {medians:?}");
 }
+
+// ---------------------------------------------------------------- data: URI images
+
+/// A PNG of `w`×`h` texels, `texel(x)` per column, as a base64 `data:` URI.
+fn png_data_uri(w: u32, h: u32, texel: impl Fn(u32) -> [u8; 4]) -> String {
+    let img = image::RgbaImage::from_fn(w, h, |x, _| image::Rgba(texel(x)));
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    format!("data:image/png;base64,{}", base64::encode(&png))
+}
+
+#[test]
+fn data_uri_images_are_decoded_and_applied() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    // A normal texture in a data: URI on the Lambert plane (tangent +X, bitangent
+    // w·cross(N, T) = −Z): its left half flat, its right half tilted towards +Z, lit
+    // by a 1 lx directional light from l = (0, sin 60°, cos 60°).
+    let flat = [128u8, 128, 255, 255];
+    let tilted = [128u8, 64, 221, 255];
+    let uri = png_data_uri(16, 16, |x| if x < 8 { flat } else { tilted });
+    let tilt = -60f64.to_radians() / 2.0;
+    let (bin, mut doc) = plane_doc(
+        json!([{"type": "directional", "intensity": 1.0}]),
+        json!({"rotation": [tilt.sin(), 0.0, 0.0, tilt.cos()],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    doc["images"] = json!([{"uri": uri}]);
+    doc["textures"] = json!([{"source": 0}]);
+    doc["materials"][0]["normalTexture"] = json!({"index": 0});
+    let path = write_glb(dir.path(), "datauri", doc.clone(), &bin);
+    let loaded = load_sized(&path, 64);
+    assert!(
+        loaded.warnings.iter().all(|w| !w.contains("images[0]")),
+        "{:?}",
+        loaded.warnings
+    );
+    assert_eq!(
+        loaded.mesh.textures.len(),
+        1,
+        "the data: URI image is decoded"
+    );
+    let f = renderer
+        .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+        .unwrap();
+    let frame = &f.rendered.frame;
+    // Lambert under 1 lx: kd/π·(n·l), n the texel's normal 2·v/255 − 1 in (T, B, N).
+    let l = DVec3::new(0.0, 60f64.to_radians().sin(), 60f64.to_radians().cos());
+    let expect = |t: [u8; 4]| {
+        let c = |v: u8| 2.0 * v as f64 / 255.0 - 1.0;
+        let n = (DVec3::X * c(t[0]) + DVec3::NEG_Z * c(t[1]) + DVec3::Y * c(t[2])).normalize();
+        0.5 / std::f64::consts::PI * n.dot(l)
+    };
+    // Columns away from the halves' seam and the repeat wrap (linear filtering).
+    let mean = |cols: std::ops::Range<u32>| {
+        let (mut s, mut n) = (0.0, 0);
+        for y in 8..56 {
+            for x in cols.clone() {
+                s += frame.pixels[(y * 64 + x) as usize][0] as f64;
+                n += 1;
+            }
+        }
+        s / n as f64
+    };
+    let (left, right) = (mean(6..26), mean(38..58));
+    let (want_left, want_right) = (expect(flat), expect(tilted));
+    println!(
+        "data: URI normal texture: left {left:.6} (want {want_left:.6}), right {right:.6} (want {want_right:.6}), ratio {:.4}",
+        right / left
+    );
+    assert!(
+        (left / want_left - 1.0).abs() < 1e-3,
+        "left half {left} vs {want_left}"
+    );
+    assert!(
+        (right / want_right - 1.0).abs() < 1e-3,
+        "right half {right} vs {want_right}"
+    );
+    assert!(right / left > 1.1, "the tilted half is brighter");
+
+    // A malformed data: URI is an error naming the image; a well-formed one holding no
+    // decodable image is a warning naming it, and the file still loads.
+    for (uri, message) in [
+        ("data:image/png;base64,@@not base64@@", "not valid base64"),
+        ("data:image/png,plain", "not base64-encoded"),
+    ] {
+        let mut bad = doc.clone();
+        bad["images"][0]["uri"] = json!(uri);
+        let e = load_err(&write_glb(dir.path(), "bad_uri", bad, &bin));
+        assert!(
+            e.contains("bad_uri.glb") && e.contains("images[0].uri") && e.contains(message),
+            "{e}"
+        );
+    }
+    let mut junk = doc.clone();
+    junk["images"][0]["uri"] = json!(format!(
+        "data:image/png;base64,{}",
+        base64::encode(b"not a png")
+    ));
+    let loaded = load_sized(&write_glb(dir.path(), "junk", junk, &bin), 16);
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.contains("images[0]") && w.contains("cannot be decoded")),
+        "{:?}",
+        loaded.warnings
+    );
+    assert!(loaded.mesh.textures.is_empty());
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+}
+
+// ---------------------------------------------------------------- the reference
+
+#[test]
+fn reference_of_a_gltf_sphere_matches_the_analytic_spheres_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+    // A smooth sky with a soft bright blob, small enough to build here.
+    let blob = DVec3::new(0.5, 0.6, 0.62).normalize();
+    let (mw, mh) = (64u32, 32u32);
+    let texels = (0..mw * mh)
+        .map(|i| {
+            let uv = glam::DVec2::new(
+                ((i % mw) as f64 + 0.5) / mw as f64,
+                ((i / mw) as f64 + 0.5) / mh as f64,
+            );
+            let d = burnish::env::uv_to_direction(uv);
+            let v = 0.3 + 0.5 * d.y.max(0.0) + 4.0 * (-(1.0 - d.dot(blob)) / 0.05).exp();
+            [v as f32, (0.9 * v) as f32, (1.1 * v) as f32]
+        })
+        .collect();
+    let (map, _) = burnish::env::EnvMap::from_texels(mw, mh, texels).unwrap();
+    let gpu_map = burnish::env::GpuEnvironment::upload(&gpu, &map).unwrap();
+    let material = showcase_material(BrdfKind::GgxAniso);
+    let mut doc = sphere_doc(&material);
+    let (bin, mesh) = mesh_json(&uv_sphere(512, 256));
+    for key in ["bufferViews", "accessors", "meshes"] {
+        doc[key] = mesh[key].clone();
+    }
+    let size = 64;
+    let loaded = load_sized(&write_glb(dir.path(), "sphere", doc, &bin), size);
+    assert!(loaded.scene.lights.is_empty());
+    let (total, batch) = (1024, 128);
+    let mut done = Vec::new();
+    let (mesh_frame, stderr) = renderer
+        .render_mesh_reference(
+            &gpu,
+            &raster,
+            &loaded.scene,
+            &loaded.mesh,
+            &gpu_map,
+            total,
+            batch,
+            &mut |n| done.push(n),
+        )
+        .unwrap();
+    // The progress callback sees every batch, in order.
+    assert_eq!(done, (1..=8).map(|k| k * batch).collect::<Vec<_>>());
+    assert!(stderr.is_some(), "8 batches give an error estimate");
+    let mut analytic = Scene::builtin("sphere", Some(material)).unwrap();
+    (analytic.width, analytic.height) = (size, size);
+    analytic.lights.clear();
+    let exact = renderer
+        .render_reference(&gpu, &analytic, &gpu_map, total, batch)
+        .unwrap();
+    let (rmse, coverage) = rms_relative(&mesh_frame.rendered.frame, &exact.frame);
+    let lit = mesh_frame
+        .rendered
+        .frame
+        .pixels
+        .iter()
+        .filter(|p| p[3] > 0.0 && p[0] > 0.0)
+        .count();
+    println!(
+        "reference, {total} samples: glTF sphere against the analytic sphere: relative RMSE \
+         {rmse:.2e} over covered pixels, coverage {coverage:.4}, {lit} lit pixels"
+    );
+    assert!(coverage > 0.99, "coverage {coverage}");
+    assert!(lit > 2000, "the sphere is lit by the map: {lit} pixels");
+    assert!(rmse < REFERENCE_RMSE, "relative RMSE {rmse}");
+
+    // The CLI renders a glTF file's reference (no disk cache: its key has no mesh).
+    if let Some(env) = common::data_file("studio_small_05_1k.hdr") {
+        let out = dir.path().join("ref");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+            .args(["render", dir.path().join("sphere.glb").to_str().unwrap()])
+            .args(["--env", env.to_str().unwrap(), "--strategy", "reference"])
+            .args(["--samples", "64", "--size", "16x16", "--output"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        let png = image::open(dir.path().join("ref.png")).unwrap();
+        assert_eq!((png.width(), png.height()), (16, 16));
+    }
+    gpu_map.destroy(&gpu);
+    renderer.destroy(&gpu);
+    raster.destroy(&gpu);
+}
+
+/// Relative RMSE bound of the tessellated sphere's reference against the analytic
+/// sphere's, the same per-pixel sample sequences on both (the tessellation's bound).
+const REFERENCE_RMSE: f64 = SPHERE_RMSE;
+
+// ---------------------------------------------------------------- AnisotropyRotationTest
+
+/// On the tube's equator of AnisotropyRotationTest's tori (normal ≈ +Z, y = 0 of the
+/// band), the rotated bands' TANGENT attribute is at −27.77° of the tangent-only band's
+/// (read from the file's accessors: meshes 1–3 against mesh 0; −29.8° median over all
+/// vertices, −27.8° to −33.3° from the equator to the tube's top), so their declared
+/// +30° gives +2.23° there, not 0°.
+const ROTATION_TEST_EQUATOR_DEG: f64 = -27.77 + 30.0;
+
+/// Khronos AnisotropyRotationTest declares one anisotropy direction three ways, on
+/// identical tori (x ∈ ±1, y ∈ ±0.47 about their node): band 2L by
+/// `anisotropyRotation` 30°, band 4L by an anisotropy texture of 30°, band 2R by 20°
+/// of rotation plus a texture of 10°, each on a mesh whose TANGENTs are turned by about
+/// −30° against those of bands 1, 3 and 5 (mesh tangents alone), so that all rows
+/// should look alike. Measured on the G-buffer: per pixel, the angle from band 3's
+/// direction at the same point of the torus (64 rows per unit away) to the band's, in
+/// the tangent–bitangent plane; and on the image, each band's highlight orientation
+/// under a head-on light.
+#[test]
+fn anisotropy_rotation_test_declares_one_direction_three_ways() {
+    let Some(path) = sample("AnisotropyRotationTest/AnisotropyRotationTest.glb") else {
+        return;
+    };
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    // 64 pixels per unit: a band's neighbour is exactly 64 rows away.
+    let (size, half, ppu) = (384u32, 3.0f32, 64i64);
+    let loaded = load_sized(&path, size);
+    let mut scene = loaded.scene.clone();
+    scene.camera = burnish::scene::Camera::Orthographic {
+        center: Vec3::new(0.0, 0.0, 10.0),
+        forward: Vec3::NEG_Z,
+        up: Vec3::Y,
+        half_width: half,
+        half_height: half,
+    };
+    scene.lights = vec![head_on_light()];
+    let f = renderer
+        .render_mesh(&gpu, &raster, &scene, &loaded.mesh, None)
+        .unwrap();
+    let (frame, g) = (&f.rendered.frame, &f.rendered.gbuffer);
+    let w = size as i64;
+    let v3 = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+    let world = |x: i64, y: i64| {
+        (
+            -half + (x as f32 + 0.5) / ppu as f32,
+            half - (y as f32 + 0.5) / ppu as f32,
+        )
+    };
+    let band_keep = |material: u32, (bx, by): (f32, f32)| {
+        move |x: usize, y: usize| {
+            let (wx, wy) = world(x as i64, y as i64);
+            g.material[y * size as usize + x] == material
+                && (wx - bx).abs() < 1.0
+                && (wy - by).abs() < 0.47
+        }
+    };
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (_, _, n3) = highlight_moments(frame, band_keep(0, (-1.5, 0.0)), 0.5);
+    let (axis3, elong3, _) = highlight_moments(frame, band_keep(0, (1.5, 0.0)), 0.5);
+    println!(
+        "band 3 (tangents alone): highlight axis {:.2}°, elongation {elong3:.1} ({n3} pixels)",
+        axis3.to_degrees()
+    );
+    let mut failures = Vec::new();
+    let mut axes = Vec::new();
+    let mut equators = Vec::new();
+    // (band, material, its node's (x, y)).
+    for (name, material, (bx, by)) in [
+        ("2L rotation 30°", 1u32, (-1.5f32, -1.0f32)),
+        ("4L texture 30°", 2, (-1.5, 1.0)),
+        ("2R rotation 20° + texture 10°", 3, (1.5, -1.0)),
+    ] {
+        // Band 3 of the same side (y = 0) is `by` units up: `by` × 64 rows.
+        let shift = (by as i64) * ppu;
+        let (mut all, mut equator) = (Vec::new(), Vec::new());
+        for y in 0..w {
+            for x in 0..w {
+                let (i, ry) = ((y * w + x) as usize, y + shift);
+                let (wx, wy) = world(x, y);
+                if g.material[i] != material || (wx - bx).abs() > 1.0 || !(0..w).contains(&ry) {
+                    continue;
+                }
+                let j = (ry * w + x) as usize;
+                let (n, nr) = (v3(g.normal[i]).normalize(), v3(g.normal[j]).normalize());
+                let (t, tr) = (v3(g.tangent[i]), v3(g.tangent[j]));
+                if g.material[j] != 0
+                    || n.dot(nr) < 0.9999
+                    || t.length() < 1e-6
+                    || tr.length() < 1e-6
+                {
+                    continue;
+                }
+                let tr = (tr - nr * nr.dot(tr)).normalize();
+                let br = g.tangent[j][3].signum() as f64 * nr.cross(tr);
+                let a = t.dot(br).atan2(t.dot(tr)).to_degrees();
+                all.push(a);
+                if (wy - by).abs() < 0.04 && n.z > 0.95 {
+                    equator.push(a);
+                }
+            }
+        }
+        let count = all.len();
+        let (m_all, m_eq) = (median(&mut all), median(&mut equator));
+        let (axis, elongation, n) = highlight_moments(frame, band_keep(material, (bx, by)), 0.5);
+        println!(
+            "{name}: direction − band 3's over {count} pixels: median {m_all:.2}°; on the \
+             equator ({} pixels) {m_eq:.2}° (the file: {ROTATION_TEST_EQUATOR_DEG:.2}°); \
+             highlight axis {:.2}°, elongation {elongation:.1} ({n} pixels)",
+            equator.len(),
+            axis.to_degrees()
+        );
+        if count < 5000 || equator.len() < 50 {
+            failures.push(format!(
+                "{name}: {count} pixels, {} on the equator",
+                equator.len()
+            ));
+        }
+        if (m_eq - ROTATION_TEST_EQUATOR_DEG).abs() > 0.5 || m_all.abs() > 2.0 {
+            failures.push(format!("{name}: equator {m_eq:.2}°, all {m_all:.2}°"));
+        }
+        axes.push(axis.to_degrees());
+        equators.push(m_eq);
+    }
+    // The three encodings agree with each other, and their highlights turn as their
+    // equator directions do, against band 3's (0° by symmetry).
+    let spread = |v: &[f64]| {
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    if spread(&equators) > 0.5 || spread(&axes) > 0.5 {
+        failures.push(format!(
+            "equator directions {equators:?}, highlight axes {axes:?}"
+        ));
+    }
+    if axis3.to_degrees().abs() > 0.2 || axes.iter().any(|a| !(1.0..5.0).contains(a)) {
+        failures.push(format!(
+            "band 3 axis {:.2}°, rotated bands {axes:?}",
+            axis3.to_degrees()
+        ));
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+// ---------------------------------------------------------------- burnish bench gltf
+
+#[test]
+fn bench_gltf_times_the_raster_pass_and_each_strategy() {
+    let Some(map) = common::data_file("studio_small_05_1k.hdr") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (bin, doc) = plane_doc(json!([]), json!({}));
+    let file = write_glb(dir.path(), "plane", doc, &bin);
+    let out = dir.path().join("bench");
+    let bench = |strategies: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_burnish"))
+            .args(["bench", "gltf", file.to_str().unwrap(), "--map"])
+            .arg(&map)
+            .args([
+                "--size",
+                "32",
+                "--runs",
+                "2",
+                "--samples",
+                "4",
+                "--strategies",
+            ])
+            .arg(strategies)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = bench("mc,fis");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let report: Value =
+        serde_json::from_slice(&std::fs::read(out.join("gltf.json")).unwrap()).unwrap();
+    assert_eq!(
+        (report["triangles"].as_u64(), report["draws"].as_u64()),
+        (Some(2), Some(1))
+    );
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for (case, name) in cases.iter().zip(["mc", "fis"]) {
+        assert_eq!(case["strategy"], name);
+        for stage in ["raster", "shading", "frame"] {
+            let runs = case[stage]["runs"].as_array().unwrap();
+            assert_eq!(
+                runs.len(),
+                2,
+                "{name} {stage}: the warm-up frame is not kept"
+            );
+            assert!(
+                runs.iter()
+                    .all(|t| t.as_f64().is_some_and(|t| t > 0.0 && t < 60_000.0)),
+                "{name} {stage}: {runs:?}"
+            );
+        }
+        // The printed table has the strategy's row with its raster median.
+        let row = format!(
+            "| {name} | {:.1} (",
+            case["raster"]["median"].as_f64().unwrap()
+        );
+        assert!(stdout.contains(&row), "{row} in {stdout}");
+    }
+    let o = bench("split");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'split' is not one"));
+}
