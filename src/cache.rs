@@ -41,31 +41,7 @@ pub fn cache_dir() -> Option<PathBuf> {
         .clone()
 }
 
-/// FNV-1a, 64 bit: stable across platforms and Rust versions, unlike `DefaultHasher`.
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv64(u64);
-
-impl Default for Fnv64 {
-    fn default() -> Self {
-        Fnv64(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv64 {
-    /// Adds bytes to the hash.
-    pub fn write(&mut self, bytes: &[u8]) -> &mut Self {
-        for &b in bytes {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-        self
-    }
-
-    /// The hash value.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+pub use crate::hash::Fnv64;
 
 /// The cache key of a reference frame.
 pub fn reference_key(
@@ -179,22 +155,6 @@ pub fn reference_batch(samples: u32) -> u32 {
         batch /= 2;
     }
     batch
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fnv_known_values() {
-        // Reference values of FNV-1a 64 (Fowler/Noll/Vo test suite).
-        assert_eq!(Fnv64::default().finish(), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(Fnv64::default().write(b"a").finish(), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(
-            Fnv64::default().write(b"foobar").finish(),
-            0x8594_4171_f739_67e8
-        );
-    }
 }
 
 /// Where [`reference()`] found its frame.

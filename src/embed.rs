@@ -487,19 +487,35 @@ pub(crate) fn record_pass(
             ctx.compute_barrier(cmd);
         }
         PassKind::Direct => {
+            // Every dispatch of the pass binds the same resources and view: the first
+            // pushes them, the rest reuse them (a compatible layout keeps them bound).
+            let mut previous: Option<std::cell::Ref<vk::ComputePipeline>> = None;
             for d in &p.dispatches {
                 let pipeline = cached(pipes, d.shader, &d.variant)?;
-                direct::record_with(
-                    &pipeline,
-                    ctx,
-                    cmd,
-                    gbuffer,
-                    tables,
-                    tiles,
-                    view,
-                    output,
-                    coverage(d, tiles),
-                )?;
+                match &previous {
+                    Some(prev) if pipeline.layout_compatible(prev) => {
+                        crate::pass::dispatch_shading_rebound(
+                            &pipeline,
+                            prev,
+                            ctx,
+                            cmd,
+                            (gbuffer.width(), gbuffer.height()),
+                            coverage(d, tiles),
+                        )?
+                    }
+                    _ => direct::record_with(
+                        &pipeline,
+                        ctx,
+                        cmd,
+                        gbuffer,
+                        tables,
+                        tiles,
+                        view,
+                        output,
+                        coverage(d, tiles),
+                    )?,
+                }
+                previous = Some(pipeline);
             }
         }
     }

@@ -33,6 +33,7 @@ pub mod error;
 pub mod factor;
 pub mod gbuffer;
 pub mod gpu;
+pub mod hash;
 pub mod names;
 pub mod output;
 pub mod pass;

@@ -131,7 +131,7 @@ impl Merl {
         if let Some(k) = data.iter().position(|v| !v.is_finite()) {
             return Err(bad(format!("value {k} is not finite")));
         }
-        let mut h = crate::cache::Fnv64::default();
+        let mut h = crate::hash::Fnv64::default();
         h.write(&bytes);
         Ok(Merl {
             data,

@@ -296,6 +296,26 @@ impl Coverage<'_> {
     }
 }
 
+/// Records a shading pass's dispatch over `coverage` right after a dispatch of
+/// `previous` with the same bindings and push constants, reusing them
+/// ([`ComputePipeline::dispatch_rebound`]).
+pub(crate) fn dispatch_shading_rebound(
+    pipeline: &ComputePipeline,
+    previous: &ComputePipeline,
+    ctx: &Context,
+    cmd: raw::CommandBuffer,
+    size: (u32, u32),
+    coverage: Coverage<'_>,
+) -> Result<()> {
+    let counts = match coverage {
+        Coverage::Image(_) => crate::vk::Counts::Groups(groups_2d(size.0, size.1)),
+        Coverage::Tiles(tiles, kind) => {
+            crate::vk::Counts::Indirect(tiles.buffer(), tiles::TileBins::command_offset(kind))
+        }
+    };
+    pipeline.dispatch_rebound(ctx, cmd, previous, counts)
+}
+
 /// Records a shading pass's dispatch over `coverage`.
 pub(crate) fn dispatch_shading(
     pipeline: &ComputePipeline,

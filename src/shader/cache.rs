@@ -5,6 +5,7 @@ use std::cell::{Cell, Ref, RefCell};
 use std::collections::HashMap;
 use std::time::Duration;
 
+use crate::hash::FnvBuild;
 use crate::shader::{self, Variant};
 use crate::vk::{BindingKind, ComputePipeline, Context};
 use crate::Result;
@@ -14,7 +15,7 @@ use crate::Result;
 pub struct VariantCache {
     /// By shader, then variant: two levels so that a lookup borrows both keys and
     /// allocates nothing (recording a frame looks pipelines up).
-    pipelines: RefCell<HashMap<String, HashMap<Variant, ComputePipeline>>>,
+    pipelines: RefCell<HashMap<String, HashMap<Variant, ComputePipeline, FnvBuild>, FnvBuild>>,
     compilations: Cell<usize>,
     creation_time: Cell<Duration>,
     compile_time: Cell<Duration>,

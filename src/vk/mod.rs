@@ -43,6 +43,7 @@ pub use context::{
 pub use gpu_allocator::MemoryLocation;
 pub use graphics::{Attachment, Framebuffer, GraphicsDesc, GraphicsPipeline, VertexAttribute};
 pub use image::Image;
+pub(crate) use pipeline::Counts;
 pub use pipeline::{Binding, BindingKind, ComputePipeline};
 pub use sampler::{AddressMode, Sampler};
 pub use timing::GpuTimer;

@@ -44,6 +44,16 @@ impl BindingKind {
     }
 }
 
+/// The workgroup counts of [`ComputePipeline::dispatch_rebound`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Counts<'a> {
+    /// Given counts.
+    Groups([u32; 3]),
+    /// Read by the device from the buffer at a byte offset, as in
+    /// [`ComputePipeline::dispatch_indirect`].
+    Indirect(&'a Buffer, u64),
+}
+
 /// A resource bound to one slot in [`ComputePipeline::dispatch`].
 #[derive(Clone, Copy, Debug)]
 pub enum Binding<'a> {
@@ -296,6 +306,67 @@ impl ComputePipeline {
         offset: u64,
     ) -> Result<()> {
         self.check_dispatch(ctx, bindings, push_constants, [0; 3])?;
+        self.check_indirect(args, offset)?;
+        self.bind(ctx, cmd, bindings, push_constants);
+        // SAFETY: `cmd` is recording with this pipeline bound; the command lies within
+        // the buffer, which has INDIRECT_BUFFER usage.
+        unsafe { ctx.device().cmd_dispatch_indirect(cmd, args.raw(), offset) };
+        Ok(())
+    }
+
+    /// Whether set 0 and the push constants recorded for `other` stay bound for this
+    /// pipeline: Vulkan's pipeline layout compatibility (an identically defined set 0
+    /// and push-constant range), which layouts created from the same binding kinds and
+    /// push-constant size have.
+    pub fn layout_compatible(&self, other: &ComputePipeline) -> bool {
+        self.bindings == other.bindings && self.push_constant_size == other.push_constant_size
+    }
+
+    /// Like [`ComputePipeline::dispatch_indirect`] (or [`ComputePipeline::dispatch`]
+    /// with `groups`), reusing the set 0 and push constants that the last dispatch
+    /// recorded into `cmd`, of `previous`, pushed: only the pipeline bind and the
+    /// dispatch are recorded. Pushing the descriptors again was most of the CPU cost
+    /// of recording a frame's per-BRDF dispatches on lavapipe.
+    ///
+    /// The caller guarantees that the last dispatch recorded into `cmd` was of
+    /// `previous` (or of a pipeline compatible with it, itself after such a dispatch)
+    /// with the bindings and push constants this dispatch needs. Returns
+    /// [`Error::InvalidArgument`] when the layouts are not compatible or the indirect
+    /// arguments are bad (as `dispatch_indirect`).
+    pub(crate) fn dispatch_rebound(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        previous: &ComputePipeline,
+        counts: Counts<'_>,
+    ) -> Result<()> {
+        if !self.layout_compatible(previous) {
+            return Err(Error::InvalidArgument(format!(
+                "dispatch of '{}' cannot reuse the bindings of '{}': their layouts differ",
+                self.name, previous.name
+            )));
+        }
+        match counts {
+            Counts::Groups(groups) => self.check_groups(ctx, groups)?,
+            Counts::Indirect(args, offset) => self.check_indirect(args, offset)?,
+        }
+        let device = ctx.device();
+        // SAFETY: `cmd` is recording (documented precondition) with set 0 and the push
+        // constants of a compatible layout bound, so they stay valid for this pipeline;
+        // the counts were checked above.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
+            match counts {
+                Counts::Groups(g) => device.cmd_dispatch(cmd, g[0], g[1], g[2]),
+                Counts::Indirect(args, offset) => {
+                    device.cmd_dispatch_indirect(cmd, args.raw(), offset)
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn check_indirect(&self, args: &crate::vk::Buffer, offset: u64) -> Result<()> {
         if !args.usage().contains(vk::BufferUsageFlags::INDIRECT_BUFFER) {
             return Err(Error::InvalidArgument(format!(
                 "indirect dispatch of '{}': buffer '{}' lacks INDIRECT_BUFFER usage",
@@ -311,10 +382,6 @@ impl ComputePipeline {
                 args.size()
             )));
         }
-        self.bind(ctx, cmd, bindings, push_constants);
-        // SAFETY: `cmd` is recording with this pipeline bound; the command lies within
-        // the buffer, which has INDIRECT_BUFFER usage.
-        unsafe { ctx.device().cmd_dispatch_indirect(cmd, args.raw(), offset) };
         Ok(())
     }
 
@@ -463,11 +530,16 @@ impl ComputePipeline {
                 self.push_constant_size
             ));
         }
-        let max = limits.max_compute_work_group_count;
+        self.check_groups(ctx, groups)
+    }
+
+    fn check_groups(&self, ctx: &Context, groups: [u32; 3]) -> Result<()> {
+        let max = ctx.limits().max_compute_work_group_count;
         if groups.iter().zip(&max).any(|(g, m)| g > m) {
-            return invalid(format!(
-                "{groups:?} workgroups exceed the device limit {max:?}"
-            ));
+            return Err(Error::InvalidArgument(format!(
+                "dispatch of '{}': {groups:?} workgroups exceed the device limit {max:?}",
+                self.name
+            )));
         }
         Ok(())
     }
