@@ -3,7 +3,8 @@
 //! `burnish bench [--suite quick|full|env|FILE.toml]` runs a [`suite::Suite`] through the
 //! one harness ([`harness`], [`metrics`], [`report`], [`plot`]); `burnish bench env` is
 //! the built-in `env` suite with its flags applied; `burnish bench factor` measures the
-//! factored BRDFs ([`factor`]).
+//! factored BRDFs ([`factor`]); `burnish bench embed` what the embedding API costs
+//! ([`embed`]).
 //!
 //! Times are GPU timestamps around the shading pass (G-buffer generation and
 //! read-back excluded): the median of `runs` dispatches after one warm-up dispatch.
@@ -11,6 +12,7 @@
 //! `reference_samples` per pixel, cached on disk, see [`crate::cache`]), over the
 //! pixels the object covers; see [`metrics`].
 
+pub mod embed;
 pub mod factor;
 pub mod harness;
 pub mod metrics;

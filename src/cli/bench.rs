@@ -72,6 +72,31 @@ pub enum BenchCommand {
     /// Factored BRDFs: error against map size, factorization time, and GPU time per
     /// pixel against direct evaluation with 1 and 8 point lights (src/bench/factor.rs).
     Factor(FactorArgs),
+    /// The embedding API: CPU time of `ShadingPass::record` and the GPU time of a
+    /// frame through it against the standalone `Renderer` (src/bench/embed.rs).
+    Embed(EmbedArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EmbedArgs {
+    /// Built-in scene.
+    #[arg(long, default_value = "default")]
+    scene: String,
+    /// Frame size (square), or its width with --height.
+    #[arg(long, default_value_t = 1024)]
+    size: u32,
+    /// Frame height (default: --size).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Timed `record` calls.
+    #[arg(long, default_value_t = 2000)]
+    records: usize,
+    /// Timed GPU frames per path (alternating).
+    #[arg(long, default_value_t = 15)]
+    frames: usize,
+    /// Output directory: embed.json and embed.md.
+    #[arg(long, default_value = "out/bench/embed")]
+    out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -214,6 +239,29 @@ fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
         report.markdown()
     );
     let path = args.out.join("report.md");
+    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    println!("{md}");
+    Ok(())
+}
+
+fn run_embed(args: EmbedArgs) -> anyhow::Result<()> {
+    let cfg = bench::embed::EmbedBenchConfig {
+        scene: args.scene,
+        width: args.size,
+        height: args.height.unwrap_or(args.size),
+        records: args.records,
+        frames: args.frames,
+    };
+    let ctx = Context::new(&crate::cli::context_options())?;
+    let report = bench::embed::run_embed(&ctx, &cfg)?;
+    drop(ctx);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let json = args.out.join("embed.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", json.display()))?;
+    let md = report.markdown();
+    let path = args.out.join("embed.md");
     std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
     println!("{md}");
     Ok(())
@@ -482,6 +530,7 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Factor(args) => run_factor(args),
         BenchCommand::Plan(args) => run_plan(args),
+        BenchCommand::Embed(args) => run_embed(args),
         BenchCommand::Roofline => {
             let ctx = Context::new(&crate::cli::context_options())?;
             let r = bench::roofline::measure(&ctx)?;
