@@ -95,6 +95,7 @@
 //! produce the same image.
 
 use crate::brdf::Material;
+use crate::env::build::{EnvBuilder, EnvImage};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::GBuffer;
@@ -647,6 +648,9 @@ pub struct ShadingPass {
     /// Bumped by every change of materials or lights.
     version: u64,
     slots: Vec<Slot>,
+    /// The environment built from a caller's image, once set up
+    /// ([`ShadingPass::set_environment_image`]).
+    caller_env: Option<EnvBuilder>,
 }
 
 impl ShadingPass {
@@ -676,6 +680,7 @@ impl ShadingPass {
             uber_variant: Variant::default(),
             version: 1,
             slots: Vec::new(),
+            caller_env: None,
         };
         let built = (|| {
             for _ in 0..n {
@@ -751,6 +756,7 @@ impl ShadingPass {
             uber_variant: Variant::default(),
             version: 1,
             slots: Vec::new(),
+            caller_env: None,
         })
     }
 
@@ -924,6 +930,101 @@ impl ShadingPass {
         self.record_slot(ctx, cmd, slot, targets, env, None, slot.timer.as_ref())
     }
 
+    /// Sets up (or, with `None`, drops) an environment built on the GPU from a caller's
+    /// `width`×`height` equirectangular image ([`crate::env::build`]): allocates its map
+    /// and table and creates the build's pipelines. Frames are then recorded with
+    /// [`ShadingPass::record_with_environment_image`]; the first one builds. Every
+    /// recorded frame must have completed when an earlier one is replaced.
+    pub fn set_environment_image(
+        &mut self,
+        ctx: &Context,
+        extent: Option<(u32, u32)>,
+    ) -> Result<()> {
+        let builder = extent
+            .map(|(w, h)| EnvBuilder::new(ctx, w, h))
+            .transpose()?;
+        if let Some(old) = std::mem::replace(&mut self.caller_env, builder) {
+            old.destroy(ctx);
+        }
+        Ok(())
+    }
+
+    /// Tells the pass the caller's environment image changed: the next
+    /// [`ShadingPass::record_with_environment_image`] rebuilds the mip chain and the
+    /// sampling table from it before shading (frames recorded before keep the old data
+    /// until their reads complete: the rebuild waits for earlier compute work on the
+    /// queue).
+    pub fn environment_changed(&mut self) {
+        if let Some(b) = &mut self.caller_env {
+            b.mark_changed();
+        }
+    }
+
+    /// Like [`ShadingPass::record`], lit by the environment built from the caller's
+    /// `image` ([`ShadingPass::set_environment_image`]): first records the rebuild if
+    /// the image changed (or was never built), then the frame. The strategies it serves
+    /// are `grid`, `mc`, `fis`, `fis_aniso`, `fis_shared`, `mis` and `split` (as `fis`:
+    /// the lights are found on the CPU); `prefiltered` is refused. Everything is
+    /// checked before anything is recorded.
+    pub fn record_with_environment_image(
+        &mut self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        frame: u64,
+        targets: &FrameTargets,
+        image: &EnvImage,
+    ) -> Result<()> {
+        let (w, h) = self.extent();
+        targets.check(w, h)?;
+        let settings = self.environment.ok_or_else(|| {
+            Error::InvalidArgument(
+                "an environment image was given but no environment strategy is set".into(),
+            )
+        })?;
+        if settings.strategy == Strategy::Prefiltered {
+            return Err(Error::InvalidArgument(
+                "the prefiltered strategy cannot use a caller's environment image (its \
+                 irradiance is built on the CPU): use grid, mc, fis, fis_aniso, fis_shared, \
+                 mis or split"
+                    .into(),
+            ));
+        }
+        let Some(builder) = &self.caller_env else {
+            return Err(Error::InvalidArgument(
+                "no environment image was set up (ShadingPass::set_environment_image)".into(),
+            ));
+        };
+        let (ew, eh) = builder.size();
+        image.check(ew, eh)?;
+        if self.slots.is_empty() {
+            return Err(Error::InvalidArgument(
+                "this pass has no frame slots to record into".into(),
+            ));
+        }
+        let slot_index = (frame % self.slots.len() as u64) as usize;
+        self.sync_slot(ctx, slot_index)?;
+        if let Some(b) = &mut self.caller_env {
+            b.record(ctx, cmd, image)?;
+        }
+        let Some(builder) = &self.caller_env else {
+            return Ok(());
+        };
+        let env = Environment {
+            map: builder.environment(),
+            settings,
+        };
+        let slot = &self.slots[slot_index];
+        self.record_slot(
+            ctx,
+            cmd,
+            slot,
+            targets,
+            Some(env),
+            None,
+            slot.timer.as_ref(),
+        )
+    }
+
     /// Records a frame into `cmd` with `slot`'s tables and tile bins (holding the
     /// pass's materials and lights) and `timer` (4 queries, reset here); `targets` were
     /// checked ([`FrameTargets::check`]) or made to match; with `geometry`, the analytic G-buffer pass first fills the G-buffer
@@ -1012,6 +1113,9 @@ impl ShadingPass {
     /// Destroys everything the pass created, in reverse creation order. Every recorded
     /// frame must have completed.
     pub fn destroy(self, ctx: &Context) {
+        if let Some(b) = self.caller_env {
+            b.destroy(ctx);
+        }
         for slot in self.slots.into_iter().rev() {
             slot.destroy(ctx);
         }

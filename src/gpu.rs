@@ -196,6 +196,22 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// Push constants of `shaders/pass/env_build_copy.comp` and
+    /// `shaders/pass/env_build_table.comp` (src/env/build.rs): the map's level-0 extent
+    /// and, for the table, its stage (0: row CDFs, 1: marginal and header).
+    GpuEnvBuild {
+        /// Map width.
+        width: u32 => "uint",
+        /// Map height.
+        height: u32 => "uint",
+        /// Table stage.
+        stage: u32 => "uint",
+        /// Padding.
+        pad0: u32 => "uint",
+    }
+}
+
+gpu_struct! {
     /// Push constants of `shaders/pass/env_downsample.comp`: the extents of the source
     /// and destination mip levels of an environment map.
     GpuEnvDownsample {
@@ -480,6 +496,7 @@ pub fn glsl_layout() -> String {
         GpuCamera::GLSL,
         GpuEvalQuery::GLSL,
         GpuSampleQuery::GLSL,
+        GpuEnvBuild::GLSL,
         GpuEnvDownsample::GLSL,
         GpuEnvTableHeader::GLSL,
         GpuEnvParams::GLSL,

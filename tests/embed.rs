@@ -693,3 +693,202 @@ fn set_materials_and_resize_between_frames_give_the_frame_of_the_new_state() {
     renderer.destroy(&ctx);
     nothing_left(&ctx);
 }
+
+/// Texels of `map` as RGBA32F bytes (alpha 1), as a caller's image holds them.
+fn rgba_bytes(map: &burnish::env::EnvMap) -> Vec<u8> {
+    let rgba: Vec<[f32; 4]> = map
+        .texels()
+        .iter()
+        .map(|t| [t[0], t[1], t[2], 1.0])
+        .collect();
+    bytemuck::cast_slice(&rgba).to_vec()
+}
+
+/// Largest |a - b| over every channel, relative to the largest |b|.
+fn worst_relative(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    let peak = b.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| (0..4).map(move |c| (x[c] - y[c]).abs()))
+        .fold(0.0f32, f32::max)
+        / peak
+}
+
+#[test]
+fn a_callers_environment_image_gives_the_frame_of_the_loaded_map_and_follows_its_rewrites() {
+    use burnish::env::build::EnvImage;
+    use burnish::env::{EnvMap, GpuEnvironment};
+    use burnish::pass::environment::{EnvSettings, Strategy};
+
+    // Synchronization validation on (when the layer is installed; mandatory on CI).
+    let Some(rig) = Rig::new(true, 8, 8, 1) else {
+        return;
+    };
+    let ctx = rig.ctx();
+    let (ew, eh) = (64, 32);
+    let sun_at = |d: glam::DVec3| {
+        EnvMap::sun(
+            ew,
+            eh,
+            d.normalize(),
+            0.08,
+            [800.0, 700.0, 500.0],
+            [0.05, 0.08, 0.2],
+        )
+        .unwrap()
+    };
+    let first = sun_at(glam::DVec3::new(0.3, 0.8, 0.5));
+    let second = sun_at(glam::DVec3::new(-0.7, 0.4, -0.3));
+    let files = [first.clone(), second.clone()].map(|m| GpuEnvironment::upload(ctx, &m).unwrap());
+    let caller =
+        burnish::vk::Image::new_2d(ctx, ew, eh, vk::Format::R32G32B32A32_SFLOAT, "test.env")
+            .unwrap();
+    caller.upload_level(ctx, 0, &rgba_bytes(&first)).unwrap();
+    let general = vk::ImageLayout::GENERAL;
+    let image = EnvImage {
+        image: caller.raw(),
+        view: caller.view(),
+        format: caller.format(),
+        extent: vk::Extent2D {
+            width: ew,
+            height: eh,
+        },
+        usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        layout: general,
+        final_layout: general,
+    };
+
+    let mut scene = burnish::scene::Scene::builtin("default", None).unwrap();
+    (scene.width, scene.height) = (48, 32);
+    let (w, h) = (scene.width, scene.height);
+    let renderer = Renderer::new(ctx).unwrap();
+    let cpu = renderer.render(ctx, &scene).unwrap().gbuffer;
+    renderer.destroy(ctx);
+    let gbuffer = burnish::gbuffer::GBuffer::new(ctx, w, h).unwrap();
+    gbuffer.upload(ctx, &cpu).unwrap();
+    let output =
+        burnish::vk::Image::new_2d(ctx, w, h, vk::Format::R32G32B32A32_SFLOAT, "test.output")
+            .unwrap();
+    let targets = FrameTargets::of_images(&gbuffer, &output);
+    let mut desc = PassDesc::new(&scene);
+    desc.environment = Some(EnvSettings::new(Strategy::Mis, 16));
+    let mut pass = ShadingPass::new(ctx, &desc).unwrap();
+    pass.set_environment_image(ctx, Some((ew, eh))).unwrap();
+    let download = |img: &burnish::vk::Image| -> Vec<[f32; 4]> {
+        bytemuck::pod_collect_to_vec(&img.download(ctx).unwrap())
+    };
+
+    // The same texels as the loaded map: the same frame. mc and fis read the map and
+    // its mip chain, which the GPU builds from identical level-0 texels with the same
+    // shader in both paths, so they agree to f32 rounding; mis also reads the sampling
+    // table, summed in compensated f32 on the GPU and in f64 on the CPU: entries that
+    // differ in their last bits move the pdf of low-probability texels a little (7e-6
+    // of the peak measured on lavapipe).
+    let mut f = 0u64;
+    for (strategy, tolerance) in [
+        (Strategy::Mc, 1e-6),
+        (Strategy::Fis, 1e-6),
+        (Strategy::Mis, 1e-4),
+        (Strategy::Grid, 1e-6),
+    ] {
+        pass.set_environment(ctx, Some(EnvSettings::new(strategy, 16)))
+            .unwrap();
+        ctx.one_shot("test.file", |cmd| {
+            pass.record(ctx, cmd, f, &targets, Some(&files[0]))
+        })
+        .unwrap();
+        let want = download(&output);
+        f += 1;
+        ctx.one_shot("test.caller", |cmd| {
+            pass.record_with_environment_image(ctx, cmd, f, &targets, &image)
+        })
+        .unwrap();
+        let got = download(&output);
+        f += 1;
+        let worst = worst_relative(&got, &want);
+        eprintln!(
+            "{}: caller image vs loaded map, max |difference| / peak {worst:e}",
+            strategy.name()
+        );
+        assert!(
+            worst <= tolerance,
+            "{}: differs by {worst} of the peak",
+            strategy.name()
+        );
+    }
+
+    // The caller rewrites its texels: until told, frames keep the old environment (and
+    // differ visibly from the new one); after environment_changed they follow.
+    pass.set_environment(ctx, Some(EnvSettings::new(Strategy::Mis, 16)))
+        .unwrap();
+    let frame_of = |pass: &mut ShadingPass, f: u64, env: Option<&GpuEnvironment>| {
+        ctx.one_shot("test.frame", |cmd| match env {
+            Some(e) => pass.record(ctx, cmd, f, &targets, Some(e)),
+            None => pass.record_with_environment_image(ctx, cmd, f, &targets, &image),
+        })
+        .unwrap();
+        download(&output)
+    };
+    let old = frame_of(&mut pass, f, Some(&files[0]));
+    let new = frame_of(&mut pass, f + 1, Some(&files[1]));
+    caller.upload_level(ctx, 0, &rgba_bytes(&second)).unwrap();
+    let stale = frame_of(&mut pass, f + 2, None);
+    let moved = worst_relative(&new, &old);
+    assert!(moved > 0.05, "the two maps light the scene alike ({moved})");
+    let stale_vs_old = worst_relative(&stale, &old);
+    assert!(
+        stale_vs_old <= 1e-4,
+        "rebuilt without being told ({stale_vs_old})"
+    );
+    pass.environment_changed();
+    let fresh = frame_of(&mut pass, f + 3, None);
+    let fresh_vs_new = worst_relative(&fresh, &new);
+    eprintln!("after environment_changed: vs the new map {fresh_vs_new:e}; before: vs the old {stale_vs_old:e}, old vs new {moved:e}");
+    assert!(
+        fresh_vs_new <= 1e-4,
+        "did not follow the rewrite ({fresh_vs_new})"
+    );
+
+    // Bad images and strategies are errors before anything is recorded (the command
+    // buffer is not recording: anything recorded would be a validation message).
+    let cmd = rig.cmds[0];
+    let mut wrong_format = image;
+    wrong_format.format = vk::Format::R8G8B8A8_UNORM;
+    let mut no_sampled = image;
+    no_sampled.usage = vk::ImageUsageFlags::STORAGE;
+    let mut wrong_size = image;
+    wrong_size.extent.width = 32;
+    let mut undefined = image;
+    undefined.layout = vk::ImageLayout::UNDEFINED;
+    for (what, bad, word) in [
+        ("format", wrong_format, "R8G8B8A8_UNORM"),
+        ("usage", no_sampled, "SAMPLED"),
+        ("extent", wrong_size, "32x32"),
+        ("layout", undefined, "UNDEFINED"),
+    ] {
+        match pass.record_with_environment_image(ctx, cmd, f, &targets, &bad) {
+            Err(Error::InvalidArgument(m)) => {
+                assert!(
+                    m.contains("caller.environment") && m.contains(word),
+                    "{what}: {m}"
+                )
+            }
+            other => panic!("{what}: {other:?}"),
+        }
+    }
+    pass.set_environment(ctx, Some(EnvSettings::new(Strategy::Prefiltered, 16)))
+        .unwrap();
+    match pass.record_with_environment_image(ctx, cmd, f, &targets, &image) {
+        Err(Error::InvalidArgument(m)) => assert!(m.contains("prefiltered"), "{m}"),
+        other => panic!("prefiltered: {other:?}"),
+    }
+
+    pass.destroy(ctx);
+    output.destroy(ctx);
+    gbuffer.destroy(ctx);
+    caller.destroy(ctx);
+    for e in files {
+        e.destroy(ctx);
+    }
+    rig.finish();
+}

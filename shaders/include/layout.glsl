@@ -103,6 +103,13 @@ struct GpuSampleQuery {
     uint pad0;
 };
 
+struct GpuEnvBuild {
+    uint width;
+    uint height;
+    uint stage;
+    uint pad0;
+};
+
 struct GpuEnvDownsample {
     uint src_width;
     uint src_height;

@@ -87,7 +87,7 @@ impl GpuEnvMap {
     }
 }
 
-fn check_linear_filtering(ctx: &Context) -> Result<()> {
+pub(crate) fn check_linear_filtering(ctx: &Context) -> Result<()> {
     // SAFETY: a plain query on this context's physical device.
     let props = unsafe {
         ctx.instance()

@@ -22,6 +22,7 @@
 //! Luminance, used for importance sampling, is Rec. 709 / sRGB:
 //! Y = 0.2126 R + 0.7152 G + 0.0722 B ([`luminance`]).
 
+pub mod build;
 pub mod gpu;
 pub mod prefilter;
 pub mod reference;

@@ -26,6 +26,8 @@ pub const PASSES: &[&str] = &[
     "pass/direct.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
+    "pass/env_build_copy.comp",
+    "pass/env_build_table.comp",
     "pass/env_prefilter.comp",
     "pass/env_prefiltered.comp",
     "pass/env_grid.comp",

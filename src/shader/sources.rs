@@ -46,6 +46,8 @@ shader_table!(
     "pass/env_reference.comp",
     "pass/gbuffer_analytic.comp",
     "pass/env_downsample.comp",
+    "pass/env_build_copy.comp",
+    "pass/env_build_table.comp",
     "pass/env_sample_test.comp",
     "pass/tile_classify.comp",
     "pass/tile_compact.comp",
