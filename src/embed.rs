@@ -20,6 +20,11 @@
 //! 4. Between frames it may call [`ShadingPass::set_materials`],
 //!    [`ShadingPass::set_lights`], [`ShadingPass::set_camera`] and
 //!    [`ShadingPass::set_environment`]; [`ShadingPass::resize`] changes the extent.
+//!    With the environment in an image of its own, the host calls
+//!    [`ShadingPass::set_environment_image`] once and records frames with
+//!    [`ShadingPass::record_with_environment_image`]; after rewriting the image it calls
+//!    [`ShadingPass::environment_changed`], and the next frame first records the GPU
+//!    rebuild of the mip chain and sampling table ([`crate::env::build`]).
 //! 5. At shutdown, once the GPU is done, [`ShadingPass::destroy`], then drop the
 //!    context, then destroy its own device and instance.
 //!

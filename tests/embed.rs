@@ -704,6 +704,25 @@ fn rgba_bytes(map: &burnish::env::EnvMap) -> Vec<u8> {
     bytemuck::cast_slice(&rgba).to_vec()
 }
 
+/// `v` truncated to a value f16 represents exactly (0 below f16's normal range, clamped
+/// to its largest finite value).
+fn f16_exact(v: f32) -> f32 {
+    if v < 2f32.powi(-14) {
+        return 0.0;
+    }
+    f32::from_bits(v.min(65504.0).to_bits() & !0x1fff)
+}
+
+/// The f16 bits of a value [`f16_exact`] returned.
+fn f16_bits(v: f32) -> u16 {
+    if v == 0.0 {
+        return 0;
+    }
+    let b = v.to_bits();
+    let exp = ((b >> 23) & 0xff) as i32 - 127 + 15;
+    ((exp as u32) << 10 | ((b >> 13) & 0x3ff)) as u16
+}
+
 /// Largest |a - b| over every channel, relative to the largest |b|.
 fn worst_relative(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
     let peak = b.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()));
@@ -876,6 +895,41 @@ fn a_callers_environment_image_gives_the_frame_of_the_loaded_map_and_follows_its
             other => panic!("{what}: {other:?}"),
         }
     }
+    // An RGBA16F image: the map of its (f16-exact) texels, the same frame.
+    let halves: Vec<[f32; 3]> = second.texels().iter().map(|t| t.map(f16_exact)).collect();
+    let (half_map, _) = EnvMap::from_texels(ew, eh, halves).unwrap();
+    let half_file = GpuEnvironment::upload(ctx, &half_map).unwrap();
+    let half_bits: Vec<u16> = half_map
+        .texels()
+        .iter()
+        .flat_map(|t| [f16_bits(t[0]), f16_bits(t[1]), f16_bits(t[2]), 0x3c00])
+        .collect();
+    let half =
+        burnish::vk::Image::new_2d(ctx, ew, eh, vk::Format::R16G16B16A16_SFLOAT, "test.env16")
+            .unwrap();
+    half.upload_level(ctx, 0, bytemuck::cast_slice(&half_bits))
+        .unwrap();
+    let half_image = EnvImage {
+        image: half.raw(),
+        view: half.view(),
+        format: half.format(),
+        ..image
+    };
+    let want = frame_of(&mut pass, f + 4, Some(&half_file));
+    pass.environment_changed();
+    ctx.one_shot("test.half", |cmd| {
+        pass.record_with_environment_image(ctx, cmd, f + 5, &targets, &half_image)
+    })
+    .unwrap();
+    let got = download(&output);
+    let worst = worst_relative(&got, &want);
+    eprintln!("RGBA16F caller image vs the loaded map of its texels: {worst:e}");
+    assert!(worst <= 1e-4, "RGBA16F image: differs by {worst}");
+    assert!(
+        worst_relative(&want, &new) < 0.05,
+        "the f16 map is the second map"
+    );
+
     pass.set_environment(ctx, Some(EnvSettings::new(Strategy::Prefiltered, 16)))
         .unwrap();
     match pass.record_with_environment_image(ctx, cmd, f, &targets, &image) {
@@ -886,6 +940,8 @@ fn a_callers_environment_image_gives_the_frame_of_the_loaded_map_and_follows_its
     pass.destroy(ctx);
     output.destroy(ctx);
     gbuffer.destroy(ctx);
+    half.destroy(ctx);
+    half_file.destroy(ctx);
     caller.destroy(ctx);
     for e in files {
         e.destroy(ctx);
