@@ -1,5 +1,5 @@
 //! Relative error and time of factoring each BRDF against map size (docs/factorization.md).
-//! `cargo run --release --example factor_sweep -- [SIZES] [NAMES]`, env `SMOOTH`, `VW`.
+//! `cargo run --release --example factor_sweep -- [SIZES] [NAMES]`, env `SMOOTH`, `VW`, `TOL` (CG tolerance), `PAIRS` (pairs per texel).
 
 use std::time::Instant;
 
@@ -24,6 +24,8 @@ fn main() -> anyhow::Result<()> {
         });
     let smooth: Option<f64> = std::env::var("SMOOTH").ok().and_then(|v| v.parse().ok());
     let vw: Option<i32> = std::env::var("VW").ok().and_then(|v| v.parse().ok());
+    let tol: Option<f64> = std::env::var("TOL").ok().and_then(|v| v.parse().ok());
+    let pairs: Option<usize> = std::env::var("PAIRS").ok().and_then(|v| v.parse().ok());
     println!(
         "| BRDF | {} |",
         sizes
@@ -37,6 +39,13 @@ fn main() -> anyhow::Result<()> {
         let mut cells = Vec::new();
         for &n in &sizes {
             let mut opt = Options::new(n);
+            if let Some(t) = tol {
+                opt.tolerance = t;
+            }
+            if let Some(p) = pairs {
+                // Pairs per texel: M = PAIRS · N², at least 65,536.
+                opt.pairs = (p * n * n).max(1 << 16);
+            }
             if let Some(s) = smooth {
                 opt.smoothness = s;
             }

@@ -25,8 +25,17 @@
 //! # The fit
 //! Weighted linear least squares over M direction pairs k,
 //! min Σ_k w_k (ln α + ln p(ωi,k) + ln q(ωh,k) + ln p(ωo,k) − ln f_k)² + λ Σ (Δ² ln p)² + λ Σ (Δ² ln q)²,
-//! solved on the normal equations by Jacobi-preconditioned conjugate gradients
-//! ([`solver::pcg`], matrix-free, rayon-parallel over the pairs). Details:
+//! solved on the normal equations A x = b by preconditioned conjugate gradients
+//! ([`solver::pcg_with`], A matrix-free, rayon-parallel over the pairs), stopping at the
+//! relative residual ‖b − A x‖ ≤ [`Options::tolerance`] ‖b‖. The preconditioner (for
+//! N ≤ [`BAND_MAX`]; Jacobi above) is two-level: per map a band matrix holding each
+//! cell's own couplings, p's also the p(ωi)–p(ωo) couplings of near-mirror pairs, and
+//! the smoothness term, Cholesky-factored ([`solver::Band`]), plus a coarse-grid
+//! correction on a 16² grid per map for the smooth long-range couplings. The Jacobi
+//! preconditioner this replaced needed 2,600–2,800 iterations at 128² for Ward–GMD and
+//! Ashikhmin–Shirley (the smoothness term's N⁴ conditioning where pairs are sparse, and
+//! the weighted highlight pairs, which fix p(ωi) + p(R ωi) but leave its R-odd part
+//! loose). Details:
 //! - **Pairs**: half with ωo and ωh uniform over the square and ωi the mirror of ωo about
 //!   ωh (so every q texel is hit, highlights included), half with ωi and ωo uniform over
 //!   the square; pairs with ωi at or below the horizon are dropped. M = 32 N²,
@@ -278,11 +287,41 @@ fn fit_pairs(m: usize, seed: u32) -> Vec<(DVec3, DVec3)> {
         .collect()
 }
 
-struct Row {
-    cells: [param::Cell; 3],
+/// One fitting pair, independent of the map size: its three directions, ln f (floored)
+/// and its weight (normalized to mean 1 over all pairs).
+struct Sample {
+    wi: DVec3,
+    wo: DVec3,
+    h: DVec3,
     y: f64,
     w: f64,
 }
+
+/// A sample's cells on one level's grid.
+struct Row {
+    cells: [param::Cell; 3],
+    w: f64,
+}
+
+impl Row {
+    /// The 12 (unknown, weight) taps: ln p at ωi and ωo, ln q (offset `nn`) at ωh.
+    fn taps(&self, n: usize) -> [(usize, f64); 12] {
+        let nn = n * n;
+        let [a, b, c] = self.cells.map(|c| c.taps(n));
+        let mut t = [(0usize, 0.0f64); 12];
+        for k in 0..4 {
+            t[k] = a[k];
+            t[4 + k] = b[k];
+            t[8 + k] = (c[k].0 + nn, c[k].1);
+        }
+        t
+    }
+}
+
+/// Maps up to this size get the band-Cholesky preconditioner (its factorization costs
+/// N² · (2N)² / 2 multiply-adds per map: 0.5·10⁹ at 128², 8.6·10⁹ at 256²); larger
+/// ones fall back to Jacobi.
+pub const BAND_MAX: usize = 256;
 
 /// Factors `source` (see the module docs); no cache.
 pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
@@ -310,78 +349,21 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
     let floor = FLOOR * f_max;
     let cos: Vec<f64> = pairs.iter().map(|(wi, wo)| wi.z * wo.z).collect();
     let f_mean = f.iter().zip(&cos).map(|(f, c)| f * c).sum::<f64>() / cos.iter().sum::<f64>();
-    let mut rows: Vec<Row> = pairs
+    let mut samples: Vec<Sample> = pairs
         .par_iter()
         .zip(f.par_iter())
-        .map(|(&(wi, wo), &fv)| {
-            let h = (wi + wo).normalize();
-            let cell = |w| param::cell(param::to_square(w), n);
-            Row {
-                cells: [cell(wi), cell(wo), cell(h)],
-                y: fv.max(floor).ln(),
-                w: wi.z * wo.z * (fv / f_mean + 0.05).powi(opt.value_weight),
-            }
+        .map(|(&(wi, wo), &fv)| Sample {
+            wi,
+            wo,
+            h: (wi + wo).normalize(),
+            y: fv.max(floor).ln(),
+            w: wi.z * wo.z * (fv / f_mean + 0.05).powi(opt.value_weight),
         })
         .collect();
-    let w_mean = rows.iter().map(|r| r.w).sum::<f64>() / rows.len() as f64;
-    rows.iter_mut().for_each(|r| r.w /= w_mean);
+    let w_mean = samples.iter().map(|r| r.w).sum::<f64>() / samples.len() as f64;
+    samples.iter_mut().for_each(|r| r.w /= w_mean);
 
-    // Unknowns: [ln p (nn) | ln q (nn)]. ln α stays in the gauge (added after the solve).
-    let taps = |r: &Row| {
-        let [a, b, c] = r.cells.map(|c| c.taps(n));
-        let mut t = [(0usize, 0.0f64); 12];
-        for k in 0..4 {
-            t[k] = a[k];
-            t[4 + k] = b[k];
-            t[8 + k] = (c[k].0 + nn, c[k].1);
-        }
-        t
-    };
-    let smooth_terms = 4 * n * n.saturating_sub(2);
-    let lambda = if smooth_terms > 0 {
-        opt.smoothness * rows.len() as f64 / smooth_terms as f64
-    } else {
-        0.0
-    };
-    let chunk = 8192;
-    let apply = |v: &[f64], out: &mut [f64]| {
-        let acc = rows
-            .par_chunks(chunk)
-            .fold(
-                || vec![0.0; 2 * nn],
-                |mut acc, rs| {
-                    for r in rs {
-                        let t = taps(r);
-                        let s: f64 = t.iter().map(|&(k, w)| w * v[k]).sum();
-                        let ws = r.w * s;
-                        for &(k, w) in &t {
-                            acc[k] += ws * w;
-                        }
-                    }
-                    acc
-                },
-            )
-            .reduce(
-                || vec![0.0; 2 * nn],
-                |mut a, b| {
-                    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
-                    a
-                },
-            );
-        out.copy_from_slice(&acc);
-        smooth_apply(v, out, n, lambda);
-    };
-    let mut b = vec![0.0; 2 * nn];
-    let mut diag = vec![0.0; 2 * nn];
-    for r in &rows {
-        for (k, w) in taps(r) {
-            b[k] += r.w * w * r.y;
-            diag[k] += r.w * w * w;
-        }
-    }
-    smooth_diag(&mut diag, n, lambda);
-    let mut x = vec![0.0; 2 * nn];
-    let o = solver::pcg(apply, &diag, &b, &mut x, opt.tolerance, opt.max_iterations);
+    let (x, o) = solve(&samples, opt);
     let (mut ln_p, mut ln_q) = (x[..nn].to_vec(), x[nn..].to_vec());
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (mp, mq) = (max(&ln_p), max(&ln_q));
@@ -402,6 +384,267 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
         )));
     }
     Ok(fact)
+}
+
+/// The least-squares solve: [ln p | ln q] (before the gauge) and CG's outcome.
+fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
+    let (n, tol) = (opt.size, opt.tolerance);
+    let nn = n * n;
+    let mut x = vec![0.0; 2 * nn];
+    let rows: Vec<Row> = samples
+        .par_iter()
+        .map(|s| {
+            let cell = |w| param::cell(param::to_square(w), n);
+            Row {
+                cells: [cell(s.wi), cell(s.wo), cell(s.h)],
+                w: s.w,
+            }
+        })
+        .collect();
+    let smooth_terms = 4 * n * n.saturating_sub(2);
+    let lambda = if smooth_terms > 0 {
+        opt.smoothness * rows.len() as f64 / smooth_terms as f64
+    } else {
+        0.0
+    };
+    // Contiguous parts, a few per thread: one accumulator each, summed at the end.
+    let part = rows.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+    let apply = |v: &[f64], out: &mut [f64]| {
+        let acc = rows
+            .par_chunks(part)
+            .map(|rs| {
+                let mut acc = vec![0.0; 2 * nn];
+                for r in rs {
+                    let t = r.taps(n);
+                    let s: f64 = t.iter().map(|&(k, w)| w * v[k]).sum();
+                    let ws = r.w * s;
+                    for &(k, w) in &t {
+                        acc[k] += ws * w;
+                    }
+                }
+                acc
+            })
+            .reduce(
+                || vec![0.0; 2 * nn],
+                |mut a, b| {
+                    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                    a
+                },
+            );
+        out.copy_from_slice(&acc);
+        smooth_apply(v, out, n, lambda);
+    };
+    let mut b = vec![0.0; 2 * nn];
+    for (r, s) in rows.iter().zip(samples) {
+        for (k, w) in r.taps(n) {
+            b[k] += r.w * w * s.y;
+        }
+    }
+    let o = if n <= BAND_MAX {
+        // Block-diagonal preconditioner: for each map, the part of the normal matrix that
+        // lies inside a band, plus the smoothness term, factored exactly (see [`Block`]).
+        // With only the cells' own couplings kept, (a + b + c)² ≤ 3 (a² + b² + c²) gives
+        // 0 ≤ A ≤ 3 M; p's block also keeps the p(ωi)–p(ωo) coupling of the pairs whose
+        // ωo lies near the mirror image R ωi (the highlight's pairs, which carry most of
+        // the weight and leave R-odd changes of ln p almost free in A, but not in a
+        // cell-local M).
+        let ((mp, mq), coarse) = rayon::join(
+            || {
+                rayon::join(
+                    || Block::new(&rows, n, lambda, true),
+                    || Block::new(&rows, n, lambda, false),
+                )
+            },
+            || Coarse::new(samples, n, opt.smoothness),
+        );
+        let precondition = |r: &[f64], z: &mut [f64]| {
+            let (zp, zq) = z.split_at_mut(nn);
+            rayon::join(|| mp.solve(&r[..nn], zp), || mq.solve(&r[nn..], zq));
+            if let Some(c) = &coarse {
+                c.add_correction(r, z);
+            }
+        };
+        solver::pcg_with(apply, precondition, &b, &mut x, tol, opt.max_iterations)
+    } else {
+        let mut diag = vec![0.0; 2 * nn];
+        for r in &rows {
+            for (k, w) in r.taps(n) {
+                diag[k] += r.w * w * w;
+            }
+        }
+        smooth_diag(&mut diag, n, lambda);
+        solver::pcg(apply, &diag, &b, &mut x, tol, opt.max_iterations)
+    };
+    (x, o)
+}
+
+/// One map's preconditioner block: a band matrix over the map's vertices in the order
+/// `pos`, Cholesky-factored.
+///
+/// - q (`mirror` false): the natural order j·N + i, half-bandwidth 2N; each pair adds
+///   w t tᵀ of its ωh cell's taps t, exact (a cell spans index offsets ≤ N + 1, a second
+///   difference along j ≤ 2N).
+/// - p (`mirror` true): vertex k and its mirror R k = N² − 1 − k (the direction rotated
+///   by π about the normal, c → −c) side by side: position 2 (i·H + j) + layer on the
+///   half square j < H = ⌈N/2⌉ (layer 1 holds R of the upper half), i slow, so a cell,
+///   a second difference and the mirror cell all lie within 4H + 3. Each pair adds
+///   w (a + b)(a + b)ᵀ of its ωi and ωo taps when that fits the band (ωo within about
+///   a cell of R ωi, as for the highlight's pairs), else w a aᵀ + w b bᵀ. Couplings
+///   across the fold line j = H fall back to their diagonal
+///   ([`solver::Band::add_outer`]).
+struct Block {
+    pos: Vec<usize>,
+    band: solver::Band,
+}
+
+impl Block {
+    fn new(rows: &[Row], n: usize, lambda: f64, mirror: bool) -> Block {
+        let nn = n * n;
+        let h = n.div_ceil(2);
+        let (pos, size, bw): (Vec<usize>, usize, usize) = if mirror {
+            let pos = (0..nn)
+                .map(|k| {
+                    let r = nn - 1 - k;
+                    let (v, layer) = if k <= r { (k, 0) } else { (r, 1) };
+                    2 * ((v % n) * h + v / n) + layer
+                })
+                .collect();
+            (pos, 2 * n * h, 4 * h + 3)
+        } else {
+            ((0..nn).collect(), nn, 2 * n)
+        };
+        let mut band = solver::Band::new(size, bw);
+        let map = |t: [(usize, f64); 4]| t.map(|(k, v)| (pos[k], v));
+        for r in rows {
+            if mirror {
+                let (a, b) = (map(r.cells[0].taps(n)), map(r.cells[1].taps(n)));
+                let ab = [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]];
+                if !band.add_outer(&ab, r.w) {
+                    band.add_outer(&a, r.w);
+                    band.add_outer(&b, r.w);
+                }
+            } else {
+                band.add_outer(&map(r.cells[2].taps(n)), r.w);
+            }
+        }
+        if lambda > 0.0 {
+            for_each_difference(n, |k| {
+                band.add_outer(
+                    &[(pos[k[0]], 1.0), (pos[k[1]], -2.0), (pos[k[2]], 1.0)],
+                    lambda,
+                );
+            });
+        }
+        // Positions no vertex uses (odd N's half square has a few): identity rows.
+        let mut used = vec![false; size];
+        pos.iter().for_each(|&p| used[p] = true);
+        for (k, u) in used.iter().enumerate() {
+            if !u {
+                band.add(k, k, 1.0);
+            }
+        }
+        band.cholesky();
+        Block { pos, band }
+    }
+
+    /// z = M⁻¹ r for this map.
+    fn solve(&self, r: &[f64], z: &mut [f64]) {
+        let size = self.band.size();
+        let mut rp = vec![0.0; size];
+        for (k, &p) in self.pos.iter().enumerate() {
+            rp[p] = r[k];
+        }
+        let mut zp = vec![0.0; size];
+        self.band.solve(&rp, &mut zp);
+        for (k, &p) in self.pos.iter().enumerate() {
+            z[k] = zp[p];
+        }
+    }
+}
+
+/// Size of the coarse grid of the two-level preconditioner.
+const COARSE: usize = 16;
+
+/// The coarse-grid correction of the two-level (additive) preconditioner
+/// M⁻¹ = B⁻¹ + P A_c⁻¹ Pᵀ (Toselli & Widlund 2005, "Domain Decomposition Methods",
+/// §2.3): P the bilinear prolongation from a [`COARSE`]² grid per map to the N² one,
+/// A_c the same least-squares problem assembled directly on the coarse grid (its
+/// smoothness weight scaled by ((N_c − 1)/(N − 1))⁴, what PᵀDᵀDP gives for a smooth
+/// map), plus one gauge term μ g gᵀ (g: ln p += 1, ln q −= 2, μ its mean diagonal) so
+/// that A_c is definite. The blocks [`Block`] leave out couplings between distant
+/// vertices (p(ωi)–p(ωo), p–q); their smooth part is what this corrects.
+struct Coarse {
+    nc: usize,
+    /// For each fine vertex, its coarse cell.
+    cells: Vec<param::Cell>,
+    a: solver::Band,
+}
+
+impl Coarse {
+    fn new(samples: &[Sample], n: usize, smoothness: f64) -> Option<Coarse> {
+        let nc = COARSE;
+        if n <= 2 * nc {
+            return None;
+        }
+        let (nn, mc) = (n * n, nc * nc);
+        let size = 2 * mc;
+        let mut a = solver::Band::new(size, size - 1);
+        for s in samples {
+            let cell = |w| param::cell(param::to_square(w), nc);
+            let [ta, tb, tc] = [cell(s.wi), cell(s.wo), cell(s.h)].map(|c| c.taps(nc));
+            let mut t = [(0usize, 0.0f64); 12];
+            for k in 0..4 {
+                t[k] = ta[k];
+                t[4 + k] = tb[k];
+                t[8 + k] = (tc[k].0 + mc, tc[k].1);
+            }
+            a.add_outer(&t, s.w);
+        }
+        let terms = 4 * nc * (nc - 2);
+        let scale = ((nc - 1) as f64 / (n - 1) as f64).powi(4);
+        let lambda = smoothness * samples.len() as f64 / terms as f64 * scale;
+        for off in [0, mc] {
+            for_each_difference(nc, |k| {
+                let t = k.map(|k| k + off);
+                a.add_outer(&[(t[0], 1.0), (t[1], -2.0), (t[2], 1.0)], lambda);
+            });
+        }
+        let mu = (0..size).map(|k| a.diagonal(k)).sum::<f64>() / size as f64;
+        let g: Vec<(usize, f64)> = (0..size)
+            .map(|k| (k, if k < mc { 1.0 } else { -2.0 }))
+            .collect();
+        a.add_outer(&g, mu / (5 * mc) as f64);
+        a.cholesky();
+        let m = (n - 1) as f64;
+        let cells = (0..nn)
+            .map(|k| {
+                let c = DVec2::new(
+                    -1.0 + 2.0 * (k % n) as f64 / m,
+                    -1.0 + 2.0 * (k / n) as f64 / m,
+                );
+                param::cell(c, nc)
+            })
+            .collect();
+        Some(Coarse { nc, cells, a })
+    }
+
+    /// z += P A_c⁻¹ Pᵀ r.
+    fn add_correction(&self, r: &[f64], z: &mut [f64]) {
+        let (nn, mc) = (self.cells.len(), self.nc * self.nc);
+        let mut rc = vec![0.0; 2 * mc];
+        for (k, cell) in self.cells.iter().enumerate() {
+            for (t, w) in cell.taps(self.nc) {
+                rc[t] += w * r[k];
+                rc[mc + t] += w * r[nn + k];
+            }
+        }
+        let mut yc = vec![0.0; 2 * mc];
+        self.a.solve(&rc, &mut yc);
+        for (k, cell) in self.cells.iter().enumerate() {
+            z[k] += cell.lerp(self.nc, &yc[..mc]);
+            z[nn + k] += cell.lerp(self.nc, &yc[mc..]);
+        }
+    }
 }
 
 /// Calls `row` with the three vertex indices of every second difference of a size-`n` grid.
@@ -469,7 +712,9 @@ pub fn relative_error(source: &dyn Source, fact: &Factorization, pairs: usize) -
 /// Pairs [`relative_error`] uses by default.
 pub const ERROR_PAIRS: usize = 1 << 18;
 
-const MAGIC: &[u8; 8] = b"BRNFAC01";
+// 02: the band-preconditioned solver (a different iterate within the same tolerance),
+// so a cache written by the Jacobi-preconditioned one is not reused.
+const MAGIC: &[u8; 8] = b"BRNFAC02";
 
 /// The cache file of `source` under `opt` (`None` without a
 /// [`cache_dir`]).
