@@ -339,6 +339,7 @@ mod tests {
     /// independent dense copy; and, as PCG's preconditioner on A + a rank-one coupling
     /// outside the band, it reaches 10⁻¹² (f64) in far fewer iterations than Jacobi.
     #[test]
+    #[allow(clippy::needless_range_loop)] // fills dense[i][j] and dense[j][i] together
     fn band_cholesky_solves_and_preconditions() {
         let (n, bw) = (60, 5);
         let mut dense = vec![vec![0.0; n]; n];
