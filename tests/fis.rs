@@ -1,7 +1,9 @@
 //! Filtered importance sampling's variants (issue 14): the anisotropic footprint
 //! reduces to the isotropic one on isotropic lobes, beats it on anisotropic lobes
 //! against the converged reference on the studio map, and the shared sample set's
-//! error is bias where the rotated set's is noise (a 3×3 box filter tells them apart).
+//! error is bias where the rotated set's is noise (a 3×3 box filter tells them apart),
+//! and the set computed once per material and frame gives the image of the set
+//! regenerated in every pixel.
 //! fis = mc on a constant map and the white furnace of every variant are in
 //! tests/environment.rs.
 //!
@@ -13,9 +15,11 @@ mod common;
 use burnish::brdf::{BrdfKind, Material};
 use burnish::env::{EnvMap, GpuEnvironment};
 use burnish::gbuffer::BACKGROUND_ID;
-use burnish::pass::environment::{EnvSettings, Strategy};
+use burnish::pass::environment::{EnvSettings, Strategy, FIS_CONSTANT_ID};
+use burnish::pass::ShaderSource;
 use burnish::render::{Environment, Rendered, Renderer};
 use burnish::scene::Scene;
+use burnish::shader::Variant;
 use common::{data_file, Gpu};
 use glam::DVec3;
 
@@ -41,6 +45,19 @@ fn material(kind: BrdfKind, alpha_x: f64, alpha_y: f64) -> Material {
 fn render(gpu: &Gpu, scene: &Scene, env: &GpuEnvironment, strategy: Strategy, n: u32) -> Rendered {
     let renderer = Renderer::with_environment(gpu, strategy).unwrap();
     let settings = EnvSettings::new(strategy, n);
+    let r = renderer
+        .render_lit(gpu, scene, Some(Environment { map: env, settings }))
+        .unwrap();
+    renderer.destroy(gpu);
+    r
+}
+
+/// `fis_shared` with FIS_VARIANT 3: the shared points generated in each pixel (the
+/// path before the set pass; still what the wo-dependent samplers run).
+fn render_shared_per_pixel(gpu: &Gpu, scene: &Scene, env: &GpuEnvironment, n: u32) -> Rendered {
+    let source = ShaderSource::Naga(Variant::default().with(FIS_CONSTANT_ID, 3));
+    let renderer = Renderer::with_environment_source(gpu, Strategy::FisShared, &source).unwrap();
+    let settings = EnvSettings::new(Strategy::FisShared, n);
     let r = renderer
         .render_lit(gpu, scene, Some(Environment { map: env, settings }))
         .unwrap();
@@ -254,4 +271,71 @@ fn shared_set_error_is_bias_and_rotated_set_error_is_noise() {
         shared.1 / shared.0 > rotated.1 / rotated.0,
         "the shared set's error should survive the box filter more than the rotated set's: shared {shared:?}, rotated {rotated:?}"
     );
+}
+
+/// The set computed once per material (pass/fis_set.comp) against the same points
+/// generated per pixel: the same image to f32 rounding. Not bit-exact for the lobes
+/// with a half vector: the set's pdf is p_s p_h(h)/(4 wo.h) from the sampled h, where
+/// the per-pixel path evaluates the kind's pdf at wi (from the rounded wi + wo); the
+/// cosine-sampled Lambert stores wi itself and is exact. ggx_aniso (visible normals,
+/// view-dependent) generates per pixel in both and must be bit-exact.
+#[test]
+fn shared_set_computed_once_gives_the_per_pixel_shared_image() {
+    let gpu = Gpu::new();
+    let map = GpuEnvironment::upload(&gpu, &structured_map()).unwrap();
+    let mut blinn = Material::new(BrdfKind::BlinnPhong);
+    (blinn.params.kd, blinn.params.n) = (DVec3::splat(0.2), 200.0);
+    let mut defaults = Scene::builtin("default", None).unwrap();
+    defaults.lights.clear();
+    (defaults.width, defaults.height) = (96, 64);
+    let cases = [
+        (
+            "ward 0.05/0.3",
+            sphere(material(BrdfKind::Ward, 0.05, 0.3)),
+            Some(true),
+        ),
+        (
+            "ward_gmd 0.3/0.05",
+            sphere(material(BrdfKind::WardGmd, 0.3, 0.05)),
+            Some(true),
+        ),
+        ("blinn_phong n 200", sphere(blinn), Some(true)),
+        (
+            "lambert",
+            sphere(Material::new(BrdfKind::Lambert)),
+            Some(false),
+        ),
+        (
+            "ggx_aniso 0.05/0.3",
+            sphere(material(BrdfKind::GgxAniso, 0.05, 0.3)),
+            Some(false),
+        ),
+        // Every BRDF, one material each: the set's per-material indexing and the
+        // per-kind dispatches.
+        ("default scene", defaults, None),
+    ];
+    for (name, scene, differs) in cases {
+        let set = render(&gpu, &scene, &map, Strategy::FisShared, 40);
+        let per_pixel = render_shared_per_pixel(&gpu, &scene, &map, 40);
+        let px: Vec<usize> = (0..set.gbuffer.material.len())
+            .filter(|&i| set.gbuffer.material[i] != BACKGROUND_ID)
+            .collect();
+        let a: Vec<DVec3> = px.iter().map(|&i| rgb(set.frame.pixels[i])).collect();
+        let b: Vec<DVec3> = px.iter().map(|&i| rgb(per_pixel.frame.pixels[i])).collect();
+        let rel = rel_rmse(&a, &b);
+        let worst = worst_relative_difference(&per_pixel.frame.pixels, &set.frame.pixels, &px);
+        println!(
+            "{name}: set vs per-pixel shared set, N = 40: rel. RMSE {rel:.2e}, worst relative difference {worst:.2e} over {} pixels",
+            px.len()
+        );
+        assert!(rel <= 1e-6, "{name}: rel. RMSE {rel:e}");
+        assert!(worst <= 1e-5, "{name}: worst relative difference {worst:e}");
+        match differs {
+            // Rounding differs only where the set was read: proof that it was.
+            Some(true) => assert!(worst > 0.0, "{name}: bit-identical, the set was not read"),
+            Some(false) => assert_eq!(worst, 0.0, "{name}: should be bit-identical"),
+            None => {}
+        }
+    }
+    map.destroy(&gpu);
 }

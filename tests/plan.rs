@@ -485,8 +485,8 @@ fn fis_variants_are_specializations_of_one_shader_and_explained() {
         ),
         (
             Strategy::FisShared,
-            Some(3),
-            "one sample set shared by every",
+            Some(7),
+            "computed once per material and frame",
         ),
     ] {
         let env = EnvSettings::new(strategy, 40);

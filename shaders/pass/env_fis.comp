@@ -3,9 +3,10 @@
 // Filtered importance sampling (Colbert & Krivanek, GPU Gems 3 ch. 20): the mc
 // samples, each read over its share of the lobe (fis_radiance): an isotropic mip
 // footprint, or an anisotropic one following the lobe, with rotated or shared sample
-// sets (FIS_VARIANT in ../include/env_lighting.glsl).
+// sets (FIS_VARIANT in ../include/env_lighting.glsl); a shared set of a
+// view-independent sampler is read from the set pass/fis_set.comp wrote.
 
-#include "../include/env_lighting.glsl"
+#include "../include/fis_set.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
@@ -20,5 +21,7 @@ void main() {
         return;
     }
     GpuMaterial m = materials[s.material];
-    imageStore(out_radiance, px, vec4(sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true) / float(pc.p.samples), 1.0));
+    uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
+    vec3 sum = fis_set_used(kind) ? sum_set_samples(s, m, kind) : sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
+    imageStore(out_radiance, px, vec4(sum / float(pc.p.samples), 1.0));
 }

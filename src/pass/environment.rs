@@ -8,7 +8,7 @@
 //! | `mc` | N BRDF-importance samples (Hammersley, per-pixel Cranley–Patterson rotation), mip level 0 | unbiased, noisy |
 //! | `fis` | the `mc` samples, each read at lod = max(0, ½ log2(Ωs/Ωp) + bias), Ωs = 1/(N pdf), Ωp the level-0 texel's solid angle there (Colbert & Křivánek, GPU Gems 3 ch. 20): an isotropic footprint | biased (blur), far less noise |
 //! | `fis_aniso` | `fis` with an anisotropic footprint: an ellipse of area Ωs following the lobe, read by up to 4 probes (docs/environment.md) | less blur across the lobe |
-//! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation) | noise-free, structured bias |
+//! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation); for the samplers independent of wo the set's half vectors are computed once per material and frame (`shaders/pass/fis_set.comp`) | noise-free, structured bias |
 //! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
@@ -27,7 +27,7 @@ use crate::pass::tiles::TileBins;
 use crate::pass::{Coverage, SceneTables, ShaderSource};
 use crate::shader::Variant;
 use crate::shader::VariantCache;
-use crate::vk::{raw, Binding, BindingKind, Context, Image};
+use crate::vk::{raw, Binding, BindingKind, Buffer, Context, Image, MemoryLocation};
 use crate::{Error, Result};
 
 /// An environment-lighting strategy.
@@ -103,11 +103,12 @@ impl Strategy {
     }
 
     /// The value of `FIS_VARIANT` ([`FIS_CONSTANT_ID`]) this strategy runs with: bit 0
-    /// anisotropic footprint, bit 1 shared sample set; 0 for the others.
+    /// anisotropic footprint, bit 1 shared sample set, bit 2 ([`FIS_SET`]) the shared
+    /// set read from the per-material set pass; 0 for the others.
     pub fn fis_variant(self) -> u32 {
         match self {
             Strategy::FisAniso => 1,
-            Strategy::FisShared => 3,
+            Strategy::FisShared => 3 | FIS_SET,
             _ => 0,
         }
     }
@@ -115,10 +116,7 @@ impl Strategy {
     /// `variant` with this strategy's `FIS_VARIANT` set (unchanged where it is 0, the
     /// shader's default, so `fis` keeps the committed default SPIR-V).
     pub fn specialize(self, variant: Variant) -> Variant {
-        match self.fis_variant() {
-            0 => variant,
-            v => variant.with(FIS_CONSTANT_ID, v),
-        }
+        specialize_fis(variant, self.fis_variant())
     }
 
     /// For `--explain`: which FIS footprint and sample set the pass uses and why;
@@ -135,8 +133,12 @@ impl Strategy {
                  per-pixel rotated sample set",
             ),
             Strategy::FisShared => Some(
-                "FIS_VARIANT = 3: anisotropic footprint, one sample set shared by every \
-                 pixel (noise-free, structured bias)",
+                "FIS_VARIANT = 7: anisotropic footprint, one sample set shared by every \
+                 pixel (noise-free, structured bias); its N half vectors and their pdf are \
+                 computed once per material and frame (pass/fis_set.comp, before the pixels) \
+                 for the samplers independent of wo (lambert, blinn_phong, ward, ward_gmd); \
+                 the others (ggx_aniso's visible normals, Fresnel-weighted lobe choices, \
+                 lobes about the mirror direction, tables) generate the same points per pixel",
             ),
             Strategy::Split => Some(
                 "the map's bright regions as lights, sampled by their own tables with MIS \
@@ -151,6 +153,27 @@ impl Strategy {
 /// `constant_id` of `FIS_VARIANT` in `shaders/include/env_lighting.glsl` (see
 /// [`Strategy::fis_variant`]).
 pub const FIS_CONSTANT_ID: u32 = 3;
+
+/// `FIS_VARIANT` bit: a shared set is read from the buffer `shaders/pass/fis_set.comp`
+/// fills once per material and frame. `fis_shared` without it (variant 3, built by
+/// [`EnvironmentPass::from_source`] with that constant) regenerates the same points in
+/// each pixel: the same image to rounding, kept to measure the saving (docs/fis.md).
+pub const FIS_SET: u32 = 4;
+
+/// Entries (N per material) the shared set's buffer holds, 16 bytes each
+/// (`FIS_SET_CAPACITY` in `shaders/include/fis_set.glsl`); a frame needing more
+/// generates the points per pixel.
+pub const FIS_SET_CAPACITY: u32 = 65_536;
+
+/// The set pass's shader (bindings and push constants are `env_fis.comp`'s).
+pub const FIS_SET_SHADER: &str = "pass/fis_set.comp";
+
+fn specialize_fis(variant: Variant, fis: u32) -> Variant {
+    match fis {
+        0 => variant,
+        v => variant.with(FIS_CONSTANT_ID, v),
+    }
+}
 
 /// The default FIS lod bias, chosen by the `fis_lod_bias` suite's sweep (docs/fis.md).
 pub const DEFAULT_LOD_BIAS: f32 = 0.5;
@@ -225,6 +248,16 @@ const BINDINGS: [BindingKind; 11] = super::shading_layout(&[
     BindingKind::StorageBuffer, // 10: factor table (src/brdf/factorized.rs)
 ]);
 
+/// The FIS strategies (`env_fis.comp`, `fis_set.comp`): [`BINDINGS`], then 11 the
+/// shared sample set.
+const FIS_BINDINGS: [BindingKind; 12] = super::shading_layout(&[
+    BindingKind::SampledImage,
+    BindingKind::Sampler,
+    BindingKind::StorageBuffer,
+    BindingKind::StorageBuffer,
+    BindingKind::StorageBuffer,
+]);
+
 /// `split`: 7 the residual, 8 the sampler, 9 the lights' table, 10 the factor table
 /// (as for every strategy), 11 the light map.
 const SPLIT_BINDINGS: [BindingKind; 12] = super::shading_layout(&[
@@ -244,6 +277,11 @@ pub struct EnvironmentPass {
     uber: Variant,
     /// Built from given SPIR-V: no other variant can be compiled.
     fixed: bool,
+    /// This pass's `FIS_VARIANT` (the strategy's, unless the source's variant sets it).
+    fis: u32,
+    /// The FIS strategies' slot 11: the shared sample set (`fis_shared` with [`FIS_SET`]:
+    /// [`FIS_SET_CAPACITY`] entries; a placeholder otherwise). `None` for the others.
+    set: Option<Buffer>,
 }
 
 impl EnvironmentPass {
@@ -261,15 +299,42 @@ impl EnvironmentPass {
         strategy: Strategy,
         source: &ShaderSource,
     ) -> Result<EnvironmentPass> {
+        // A source variant that sets FIS_VARIANT keeps it for every variant of the pass
+        // (e.g. `fis_shared` without the set, to compare).
+        let fis = match source {
+            ShaderSource::Naga(v) => v
+                .constants()
+                .find(|(id, _)| *id == FIS_CONSTANT_ID)
+                .map_or(strategy.fis_variant(), |(_, value)| value),
+            ShaderSource::Spirv(_) => strategy.fis_variant(),
+        };
         let (uber, fixed) = match source {
-            ShaderSource::Naga(v) => (strategy.specialize(v.clone()), false),
+            ShaderSource::Naga(v) => (specialize_fis(v.clone(), fis), false),
             ShaderSource::Spirv(_) => (Variant::default(), true),
+        };
+        let set = if strategy.is_fis() {
+            let entries = if fis & FIS_SET != 0 {
+                u64::from(FIS_SET_CAPACITY)
+            } else {
+                1
+            };
+            Some(Buffer::new(
+                ctx,
+                entries * 16,
+                raw::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+                "environment.fis_set",
+            )?)
+        } else {
+            None
         };
         let pass = EnvironmentPass {
             strategy,
             pipelines: VariantCache::new(),
             uber,
             fixed,
+            fis,
+            set,
         };
         let (bindings, push) = pass.layout();
         let created = match source {
@@ -302,6 +367,10 @@ impl EnvironmentPass {
                 &SPLIT_BINDINGS[..],
                 std::mem::size_of::<GpuEnvParams>() as u32,
             ),
+            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => (
+                &FIS_BINDINGS[..],
+                std::mem::size_of::<GpuEnvParams>() as u32,
+            ),
             // Slot 9 is bound for every strategy (slot 10 follows it); only mis and
             // the reference read it.
             _ => (&BINDINGS[..], std::mem::size_of::<GpuEnvParams>() as u32),
@@ -313,12 +382,17 @@ impl EnvironmentPass {
         self.strategy
     }
 
+    /// Whether this pass computes the shared sample set once per material and frame.
+    fn uses_set(&self) -> bool {
+        !self.fixed && self.fis & FIS_SET != 0 && self.fis & 2 != 0
+    }
+
     /// The variant a dispatch over `coverage` uses ([`Coverage::variant`], with this
     /// pass's own uber variant).
     pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
         match coverage {
             Coverage::Image(None) => self.uber.clone(),
-            c => self.strategy.specialize(c.variant()),
+            c => specialize_fis(c.variant(), self.fis),
         }
     }
 
@@ -326,11 +400,14 @@ impl EnvironmentPass {
     /// unless it is compiled already.
     pub fn prepare(&self, ctx: &Context, kind: Option<BrdfKind>, tiled: bool) -> Result<()> {
         let variant = match kind {
-            Some(k) => self
-                .strategy
-                .specialize(super::shading_variant(Some(k), tiled)),
+            Some(k) => specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
             None => self.uber.clone(),
         };
+        let (bindings, push) = self.layout();
+        if self.uses_set() {
+            self.pipelines
+                .ensure(ctx, FIS_SET_SHADER, &variant, bindings, push)?;
+        }
         if self.pipelines.contains(self.strategy.shader(), &variant) {
             return Ok(());
         }
@@ -341,7 +418,6 @@ impl EnvironmentPass {
                 k.name()
             )));
         }
-        let (bindings, push) = self.layout();
         self.pipelines
             .ensure(ctx, self.strategy.shader(), &variant, bindings, push)
     }
@@ -496,7 +572,33 @@ impl EnvironmentPass {
                 }
             }
         }
+        if let Some(set) = &self.set {
+            bindings.push(Binding::Buffer(set));
+        }
         let n = self.layout().0.len();
+        let fits = settings.samples <= FIS_SET_CAPACITY / material_count.max(1);
+        if self.uses_set() && fits {
+            // The set of the materials this variant shades, once per frame (each
+            // material is of one kind: one variant's dispatch writes it), made visible
+            // to the pixels' reads.
+            let set_pipeline = self
+                .pipelines
+                .get(FIS_SET_SHADER, &variant)
+                .ok_or_else(|| {
+                    Error::InvalidArgument(format!(
+                        "the '{}' pass has no set pipeline for {variant:?} (call prepare first)",
+                        self.strategy.name()
+                    ))
+                })?;
+            set_pipeline.dispatch(
+                ctx,
+                cmd,
+                &bindings[..n],
+                bytemuck::bytes_of(&params),
+                [settings.samples.div_ceil(64), material_count.max(1), 1],
+            )?;
+            ctx.compute_barrier(cmd);
+        }
         super::dispatch_shading(
             &pipeline,
             ctx,
@@ -508,8 +610,11 @@ impl EnvironmentPass {
         )
     }
 
-    /// Destroys the pipelines.
+    /// Destroys the pipelines, then the set's buffer.
     pub fn destroy(self, ctx: &Context) {
         self.pipelines.destroy(ctx);
+        if let Some(set) = self.set {
+            set.destroy(ctx);
+        }
     }
 }

@@ -31,6 +31,7 @@ pub const PASSES: &[&str] = &[
     "pass/env_grid.comp",
     "pass/env_mc.comp",
     "pass/env_fis.comp",
+    "pass/fis_set.comp",
     "pass/env_mis.comp",
     "pass/env_split.comp",
     "pass/env_reference.comp",
