@@ -389,6 +389,35 @@ pub const RASTER_NORMAL_TEXTURE_BINDING: u32 = 0;
 pub const RASTER_ANISOTROPY_TEXTURE_BINDING: u32 = 1;
 /// Binding of the raster pass's texture sampler.
 pub const RASTER_SAMPLER_BINDING: u32 = 2;
+/// Binding of the raster pass's base colour texture (glTF `baseColorTexture`, sRGB).
+pub const RASTER_BASE_COLOR_TEXTURE_BINDING: u32 = 3;
+/// Binding of the raster pass's metallic-roughness texture (G roughness, B metallic).
+pub const RASTER_METALLIC_ROUGHNESS_TEXTURE_BINDING: u32 = 4;
+/// Binding of the raster pass's occlusion texture (R).
+pub const RASTER_OCCLUSION_TEXTURE_BINDING: u32 = 5;
+/// Binding of the raster pass's per-draw table: an `R32G32B32A32_SFLOAT` image of
+/// `RASTER_DRAW_TEXELS` texels per row, one row per draw (its factors and the three
+/// extra textures' transforms; the push block is full). A texel table rather than a
+/// storage buffer keeps the graphics pipeline's descriptors to images and samplers.
+pub const RASTER_DRAW_TABLE_BINDING: u32 = 6;
+/// Texels per row of the raster pass's per-draw table (layout: `DrawRow` in
+/// `src/gbuffer/raster.rs`).
+pub const RASTER_DRAW_TEXELS: u32 = 8;
+/// Per-draw table flag (in texel 1's w): the draw's material is glTF
+/// metallic-roughness, so its pixels get per-pixel parameters (`pixel_mra.a = 1`).
+pub const RASTER_ROW_METALLIC_ROUGHNESS: u32 = 1;
+/// Per-draw table flag: a base colour texture applies.
+pub const RASTER_ROW_BASE_MAP: u32 = 1 << 1;
+/// Per-draw table flag: the base colour texture reads UV set 1.
+pub const RASTER_ROW_BASE_UV1: u32 = 1 << 2;
+/// Per-draw table flag: a metallic-roughness texture applies.
+pub const RASTER_ROW_MR_MAP: u32 = 1 << 3;
+/// Per-draw table flag: the metallic-roughness texture reads UV set 1.
+pub const RASTER_ROW_MR_UV1: u32 = 1 << 4;
+/// Per-draw table flag: an occlusion texture applies.
+pub const RASTER_ROW_OCCLUSION_MAP: u32 = 1 << 5;
+/// Per-draw table flag: the occlusion texture reads UV set 1.
+pub const RASTER_ROW_OCCLUSION_UV1: u32 = 1 << 6;
 /// The raster pass's push constants pack the material id (the low
 /// `RASTER_MATERIAL_BITS` bits) with the `RASTER_*` flags above it: push constants are
 /// 128 bytes on lavapipe.
@@ -458,6 +487,19 @@ pub fn glsl_layout() -> String {
             RASTER_ANISOTROPY_TEXTURE_BINDING,
         ),
         ("RASTER_SAMPLER_BINDING", RASTER_SAMPLER_BINDING),
+        (
+            "RASTER_BASE_COLOR_TEXTURE_BINDING",
+            RASTER_BASE_COLOR_TEXTURE_BINDING,
+        ),
+        (
+            "RASTER_METALLIC_ROUGHNESS_TEXTURE_BINDING",
+            RASTER_METALLIC_ROUGHNESS_TEXTURE_BINDING,
+        ),
+        (
+            "RASTER_OCCLUSION_TEXTURE_BINDING",
+            RASTER_OCCLUSION_TEXTURE_BINDING,
+        ),
+        ("RASTER_DRAW_TABLE_BINDING", RASTER_DRAW_TABLE_BINDING),
     ] {
         s.push_str(&format!("#define {name} {value}\n"));
     }
@@ -468,6 +510,17 @@ pub fn glsl_layout() -> String {
         ("RASTER_NORMAL_UV1", RASTER_NORMAL_UV1),
         ("RASTER_ANISOTROPY_MAP", RASTER_ANISOTROPY_MAP),
         ("RASTER_ANISOTROPY_UV1", RASTER_ANISOTROPY_UV1),
+        ("RASTER_DRAW_TEXELS", RASTER_DRAW_TEXELS),
+        (
+            "RASTER_ROW_METALLIC_ROUGHNESS",
+            RASTER_ROW_METALLIC_ROUGHNESS,
+        ),
+        ("RASTER_ROW_BASE_MAP", RASTER_ROW_BASE_MAP),
+        ("RASTER_ROW_BASE_UV1", RASTER_ROW_BASE_UV1),
+        ("RASTER_ROW_MR_MAP", RASTER_ROW_MR_MAP),
+        ("RASTER_ROW_MR_UV1", RASTER_ROW_MR_UV1),
+        ("RASTER_ROW_OCCLUSION_MAP", RASTER_ROW_OCCLUSION_MAP),
+        ("RASTER_ROW_OCCLUSION_UV1", RASTER_ROW_OCCLUSION_UV1),
     ] {
         s.push_str(&format!("#define {name} {value}u\n"));
     }

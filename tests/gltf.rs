@@ -1719,3 +1719,157 @@ fn bench_gltf_times_the_raster_pass_and_each_strategy() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("'split' is not one"));
 }
+
+// ---------------------------------------------------------------- per-pixel parameters
+
+/// The raster pass's per-pixel material images of `loaded` (base, mra), row-major.
+fn raster_pixel_material(
+    gpu: &Gpu,
+    raster: &RasterGBufferPass,
+    loaded: &GltfScene,
+    size: u32,
+) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    use burnish::gbuffer::raster::{RasterGeometry, RasterTargets};
+    use burnish::gbuffer::{GBuffer, PixelMaterial};
+    let geometry = RasterGeometry::new(gpu, &loaded.mesh).unwrap();
+    let targets = RasterTargets::new(gpu, raster, size, size).unwrap();
+    let gbuffer = GBuffer::new(gpu, size, size).unwrap();
+    let pixel = PixelMaterial::new(gpu, size, size).unwrap();
+    gpu.one_shot("raster", |cmd| {
+        raster.record_with_material(
+            gpu,
+            cmd,
+            &geometry,
+            &loaded.scene.camera,
+            &targets,
+            &gbuffer,
+            Some(&pixel),
+        )
+    })
+    .unwrap();
+    let out = pixel.download(gpu).unwrap();
+    pixel.destroy(gpu);
+    gbuffer.destroy(gpu);
+    targets.destroy(gpu);
+    geometry.destroy(gpu);
+    out
+}
+
+/// sRGB → linear (IEC 61966-2-1), f64.
+fn srgb_linear(v: u8) -> f64 {
+    let c = v as f64 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+#[test]
+fn raster_pass_writes_per_pixel_material_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    // Left and right halves of each texture differ (u grows with the image's x, as in
+    // the data: URI test); 16 texels over 64 pixels, so columns 8..24 and 40..56 see one
+    // texel each under linear filtering.
+    let (base_l, base_r) = ([200u8, 100, 50, 255], [50u8, 150, 250, 255]);
+    let (mr_l, mr_r) = ([0u8, 64, 0, 255], [0u8, 192, 255, 255]);
+    let (occ_l, occ_r) = ([255u8, 0, 0, 255], [64u8, 0, 0, 255]);
+    let (an_l, an_r) = ([255u8, 128, 255, 255], [255u8, 128, 51, 255]);
+    let half = |l: [u8; 4], r: [u8; 4]| png_data_uri(16, 16, move |x| if x < 8 { l } else { r });
+    let (bin, mut doc) = plane_doc(
+        json!([{"type": "directional", "intensity": 1.0}]),
+        json!({"extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_materials_anisotropy"]);
+    doc["images"] = json!([
+        {"uri": half(base_l, base_r)},
+        {"uri": half(mr_l, mr_r)},
+        {"uri": half(occ_l, occ_r)},
+        {"uri": half(an_l, an_r)}
+    ]);
+    doc["textures"] = json!([{"source": 0}, {"source": 1}, {"source": 2}, {"source": 3}]);
+    let (factor, metallic, roughness, strength, occ_strength) =
+        ([0.8, 0.5, 1.0], 0.9, 0.6, 0.7, 0.5);
+    doc["materials"] = json!([{
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [factor[0], factor[1], factor[2], 1.0],
+            "baseColorTexture": {"index": 0},
+            "metallicFactor": metallic,
+            "roughnessFactor": roughness,
+            "metallicRoughnessTexture": {"index": 1}
+        },
+        "occlusionTexture": {"index": 2, "strength": occ_strength},
+        "extensions": {"KHR_materials_anisotropy": {
+            "anisotropyStrength": strength, "anisotropyTexture": {"index": 3}}}
+    }]);
+    let size = 64u32;
+    let loaded = load_sized(&write_glb(dir.path(), "pixel", doc.clone(), &bin), size);
+    let d = loaded.mesh.draws[0];
+    assert!(d.base_color.is_some() && d.metallic_roughness.is_some() && d.occlusion.is_some());
+    assert!(d.factors.metallic_roughness);
+    assert_eq!(
+        loaded.mesh.textures.iter().filter(|t| t.srgb).count(),
+        1,
+        "only the base colour texture is sRGB"
+    );
+    let (base, mra) = raster_pixel_material(&gpu, &raster, &loaded, size);
+    let mean = |img: &[[f32; 4]], c: usize, cols: std::ops::Range<u32>| {
+        let (mut s, mut n) = (0.0, 0);
+        for y in 8..56 {
+            for x in cols.clone() {
+                s += img[(y * size + x) as usize][c] as f64;
+                n += 1;
+            }
+        }
+        s / n as f64
+    };
+    let lin = |v: u8| v as f64 / 255.0;
+    for (cols, b, mr, occ, an) in [
+        (8..24, base_l, mr_l, occ_l, an_l),
+        (40..56, base_r, mr_r, occ_r, an_r),
+    ] {
+        // glTF 2.0 §3.9.2/§3.9.4 and KHR_materials_anisotropy, computed from the texels.
+        let want = [
+            (&base, 0, factor[0] * srgb_linear(b[0]), "base r"),
+            (&base, 1, factor[1] * srgb_linear(b[1]), "base g"),
+            (&base, 2, factor[2] * srgb_linear(b[2]), "base b"),
+            (
+                &base,
+                3,
+                1.0 + occ_strength * (lin(occ[0]) - 1.0),
+                "occlusion",
+            ),
+            (&mra, 0, metallic * lin(mr[2]), "metallic"),
+            (&mra, 1, roughness * lin(mr[1]), "roughness"),
+            (&mra, 2, strength * lin(an[2]), "anisotropy strength"),
+            (&mra, 3, 1.0, "metallic-roughness flag"),
+        ];
+        for (img, c, want, what) in want {
+            let got = mean(img, c, cols.clone());
+            println!("{what} columns {cols:?}: {got:.5} (want {want:.5})");
+            // Half floats: 2^-11 relative.
+            assert!(
+                (got - want).abs() <= 1e-3 * want.max(0.05),
+                "{what}, columns {cols:?}: {got} vs {want}"
+            );
+        }
+    }
+    // The base colour halves' ratio is the linearized texels' ratio.
+    let ratio = mean(&base, 0, 8..24) / mean(&base, 0, 40..56);
+    let want = srgb_linear(base_l[0]) / srgb_linear(base_r[0]);
+    assert!((ratio / want - 1.0).abs() < 1e-3, "{ratio} vs {want}");
+
+    // An extras.burnish material keeps its table entry: a = 0 everywhere.
+    let mut extras = doc;
+    extras["materials"][0]["extras"] = json!({"burnish": {"brdf": "lambert"}});
+    let loaded = load_sized(&write_glb(dir.path(), "extras", extras, &bin), size);
+    assert!(!loaded.mesh.draws[0].factors.metallic_roughness);
+    let (_, mra) = raster_pixel_material(&gpu, &raster, &loaded, size);
+    assert!(
+        mra.iter().all(|p| p[3] == 0.0),
+        "extras material marked per-pixel"
+    );
+    raster.destroy(&gpu);
+}

@@ -27,11 +27,14 @@ layout(location = 0) out vec3 v_position;
 layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec4 v_tangent;
 layout(location = 3) out vec4 v_uv;
+// The draw's row of the per-draw table (its firstInstance, src/gbuffer/raster.rs).
+layout(location = 4) flat out uint v_draw;
 
 void main() {
     v_position = a_position;
     v_normal = a_normal;
     v_tangent = a_tangent;
     v_uv = a_uv;
+    v_draw = uint(gl_InstanceIndex);
     gl_Position = pc.view_proj * vec4(a_position, 1.0);
 }

@@ -8,6 +8,18 @@
 //! | 2 | tangent | `R32G32B32A32_SFLOAT` | tangent xyz (need not be unit or ⟂ n), w = handedness: bitangent = sign(w)·cross(n, t), w = 0 counts as +1 |
 //! | 3 | material | `R32_UINT` | index into the material table; [`BACKGROUND_ID`] marks background |
 //!
+//!
+//! Two optional images hold per-pixel BRDF parameters of glTF metallic-roughness
+//! materials ([`PixelMaterial`], written by the raster pass, [`raster`]):
+//!
+//! | binding | attribute | format | contents |
+//! |---|---|---|---|
+//! | 12 | pixel_base | `R16G16B16A16_SFLOAT` | linear base colour rgb, a = occlusion |
+//! | 13 | pixel_mra | `R16G16B16A16_SFLOAT` | metallic, roughness, anisotropy strength; a = 1 where the pixel's material is metallic-roughness, 0 where its material-table entry applies |
+//!
+//! 16-bit floats keep 8-bit texture data exactly (11-bit mantissa); these are not
+//! compared against f64 geometry, so the 32-bit argument below does not apply.
+//!
 //! All images stay in `GENERAL` layout. 32-bit floats throughout: the passes are
 //! tested against f64 references to 1e-3 and 16-bit attributes would use up that
 //! budget on quantization alone.
@@ -48,6 +60,94 @@ pub struct GBuffer {
     pub material: Image,
     width: u32,
     height: u32,
+}
+
+/// Format of both [`PixelMaterial`] images.
+pub const PIXEL_MATERIAL_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
+
+/// The G-buffer's optional per-pixel material images (module table, bindings 12–13).
+pub struct PixelMaterial {
+    /// Linear base colour rgb, occlusion in a.
+    pub base: Image,
+    /// Metallic, roughness, anisotropy strength; a = 1 for a metallic-roughness pixel.
+    pub mra: Image,
+}
+
+impl PixelMaterial {
+    /// Allocates both images, `width` × `height`.
+    pub fn new(ctx: &Context, width: u32, height: u32) -> Result<PixelMaterial> {
+        let base = Image::new_2d(
+            ctx,
+            width,
+            height,
+            PIXEL_MATERIAL_FORMAT,
+            "gbuffer.pixel_base",
+        )?;
+        match Image::new_2d(
+            ctx,
+            width,
+            height,
+            PIXEL_MATERIAL_FORMAT,
+            "gbuffer.pixel_mra",
+        ) {
+            Ok(mra) => Ok(PixelMaterial { base, mra }),
+            Err(e) => {
+                base.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.base.width()
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.base.height()
+    }
+
+    /// Reads both images back as f32 RGBA (base, mra), row-major, row 0 at the top.
+    pub fn download(&self, ctx: &Context) -> Result<(RgbaTexels, RgbaTexels)> {
+        let read = |img: &Image| -> Result<Vec<[f32; 4]>> {
+            let halves: Vec<u16> = bytemuck::pod_collect_to_vec(&img.download(ctx)?);
+            Ok(halves
+                .chunks_exact(4)
+                .map(|c| {
+                    [
+                        f16_to_f32(c[0]),
+                        f16_to_f32(c[1]),
+                        f16_to_f32(c[2]),
+                        f16_to_f32(c[3]),
+                    ]
+                })
+                .collect())
+        };
+        Ok((read(&self.base)?, read(&self.mra)?))
+    }
+
+    /// Destroys both images, in reverse creation order.
+    pub fn destroy(self, ctx: &Context) {
+        self.mra.destroy(ctx);
+        self.base.destroy(ctx);
+    }
+}
+
+/// RGBA texels as f32, row-major.
+pub type RgbaTexels = Vec<[f32; 4]>;
+
+/// IEEE 754 binary16 → f32 (subnormals, infinities and NaN included).
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => frac * (-24f32).exp2(),
+        31 if frac == 0.0 => f32::INFINITY,
+        31 => f32::NAN,
+        e => (1.0 + frac / 1024.0) * ((e - 15) as f32).exp2(),
+    }
 }
 
 /// A G-buffer in host memory, row-major with row 0 at the top.

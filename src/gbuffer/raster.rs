@@ -16,17 +16,31 @@
 //! are RGBA8 images with a box-filtered mip chain made on the host, sampled linearly
 //! with repeat (glTF's sampler objects are not read).
 //!
+//! Per-pixel BRDF parameters: the fragment stage also writes the two optional G-buffer
+//! images of [`super::PixelMaterial`] (base colour and occlusion; metallic, roughness,
+//! anisotropy strength and a "metallic-roughness material" flag) from each draw's
+//! factors and its base colour, metallic-roughness, occlusion and anisotropy (B)
+//! textures. The push block is full (128 bytes, the common `maxPushConstantsSize`), so
+//! these per-draw values live in a per-draw table image ([`RASTER_DRAW_TABLE_BINDING`],
+//! one row per draw, found through the draw's `firstInstance`). Base colour textures
+//! are sRGB: decoded to linear `R32G32B32A32_SFLOAT` on the host, their mip chain
+//! filtered in linear space.
+//!
 //! Camera: the projection reproduces [`Camera::to_gpu`]'s rays exactly (pixel centres,
 //! row 0 at the top), so a mesh and the analytic primitive it approximates land on the
 //! same pixels. Depth runs over the scene's bounds (`depth_range`).
 
 use glam::{Mat4, Vec3, Vec4};
 
-use super::GBuffer;
+use super::{GBuffer, PixelMaterial};
 use crate::gpu::{
     RASTER_ANISOTROPY_MAP, RASTER_ANISOTROPY_TEXTURE_BINDING, RASTER_ANISOTROPY_UV1,
-    RASTER_DOUBLE_SIDED, RASTER_MATERIAL_BITS, RASTER_NORMAL_MAP, RASTER_NORMAL_TEXTURE_BINDING,
-    RASTER_NORMAL_UV1, RASTER_SAMPLER_BINDING,
+    RASTER_BASE_COLOR_TEXTURE_BINDING, RASTER_DOUBLE_SIDED, RASTER_DRAW_TABLE_BINDING,
+    RASTER_DRAW_TEXELS, RASTER_MATERIAL_BITS, RASTER_METALLIC_ROUGHNESS_TEXTURE_BINDING,
+    RASTER_NORMAL_MAP, RASTER_NORMAL_TEXTURE_BINDING, RASTER_NORMAL_UV1,
+    RASTER_OCCLUSION_TEXTURE_BINDING, RASTER_ROW_BASE_MAP, RASTER_ROW_BASE_UV1,
+    RASTER_ROW_METALLIC_ROUGHNESS, RASTER_ROW_MR_MAP, RASTER_ROW_MR_UV1, RASTER_ROW_OCCLUSION_MAP,
+    RASTER_ROW_OCCLUSION_UV1, RASTER_SAMPLER_BINDING,
 };
 use crate::scene::Camera;
 use crate::shader;
@@ -42,7 +56,14 @@ pub const VERTEX_SHADER: &str = "pass/gbuffer_raster.vert";
 pub const FRAGMENT_SHADER: &str = "pass/gbuffer_raster.frag";
 
 const RGBA: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
-const COLOR_FORMATS: [raw::Format; 4] = [RGBA, RGBA, RGBA, raw::Format::R32_UINT];
+const COLOR_FORMATS: [raw::Format; 6] = [
+    RGBA,
+    RGBA,
+    RGBA,
+    raw::Format::R32_UINT,
+    super::PIXEL_MATERIAL_FORMAT,
+    super::PIXEL_MATERIAL_FORMAT,
+];
 const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 
 /// One world-space vertex.
@@ -60,7 +81,8 @@ pub struct Vertex {
 }
 
 /// A texture in host memory: RGBA8 texels, row 0 at the top (glTF's UV (0, 0)),
-/// read as linear values (normal and anisotropy data, not colours).
+/// read as linear values (normal, anisotropy, metallic-roughness and occlusion data)
+/// or, with `srgb`, as sRGB-encoded colours (base colour).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     /// Width in texels.
@@ -69,6 +91,8 @@ pub struct Texture {
     pub height: u32,
     /// `width × height × 4` bytes.
     pub rgba: Vec<u8>,
+    /// RGB is sRGB-encoded (alpha linear): decoded to linear on upload.
+    pub srgb: bool,
 }
 
 /// A draw's use of a texture: which one, from which UV set, through which
@@ -123,8 +147,49 @@ pub struct Draw {
     pub normal: Option<TextureRef>,
     /// The normal texture's `scale`.
     pub normal_scale: f32,
-    /// Anisotropy texture (its RG is the direction), if any.
+    /// Anisotropy texture (its RG is the direction, B scales the strength), if any.
     pub anisotropy: Option<TextureRef>,
+    /// Base colour texture (glTF `baseColorTexture`, an sRGB [`Texture`]), if any.
+    pub base_color: Option<TextureRef>,
+    /// Metallic-roughness texture (G roughness, B metallic), if any.
+    pub metallic_roughness: Option<TextureRef>,
+    /// Occlusion texture (R), if any.
+    pub occlusion: Option<TextureRef>,
+    /// The factors the per-pixel parameters start from.
+    pub factors: PixelFactors,
+}
+
+/// A draw's glTF metallic-roughness factors (glTF 2.0 §3.9.2, §3.9.4,
+/// KHR_materials_anisotropy), multiplied by its textures into the per-pixel parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelFactors {
+    /// `baseColorFactor` rgb (linear).
+    pub base_color: [f32; 3],
+    /// `metallicFactor`.
+    pub metallic: f32,
+    /// `roughnessFactor`.
+    pub roughness: f32,
+    /// `anisotropyStrength`.
+    pub anisotropy_strength: f32,
+    /// The occlusion texture's `strength`.
+    pub occlusion_strength: f32,
+    /// The material is glTF metallic-roughness (not an `extras.burnish` BRDF): its
+    /// pixels are marked for the per-pixel shading variant; others keep their table entry.
+    pub metallic_roughness: bool,
+}
+
+impl Default for PixelFactors {
+    /// glTF's defaults, not marked metallic-roughness.
+    fn default() -> Self {
+        PixelFactors {
+            base_color: [1.0; 3],
+            metallic: 1.0,
+            roughness: 1.0,
+            anisotropy_strength: 0.0,
+            occlusion_strength: 1.0,
+            metallic_roughness: false,
+        }
+    }
 }
 
 /// Triangle meshes in world space, ready to upload.
@@ -175,7 +240,14 @@ impl Mesh {
                     self.indices.len()
                 )));
             }
-            for t in [d.normal, d.anisotropy].into_iter().flatten() {
+            let maps = [
+                d.normal,
+                d.anisotropy,
+                d.base_color,
+                d.metallic_roughness,
+                d.occlusion,
+            ];
+            for t in maps.into_iter().flatten() {
                 if t.texture as usize >= self.textures.len() || t.tex_coord > 1 {
                     return Err(Error::InvalidArgument(format!(
                         "draw {k} uses texture {} of {} with UV set {} (0 or 1)",
@@ -222,6 +294,106 @@ fn uv_matrix(t: Option<TextureRef>) -> [[f32; 3]; 2] {
     t.map_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], |t| t.transform)
 }
 
+/// A draw's row of the per-draw table (`draw_row` in `gbuffer_raster.frag`), texels:
+/// base colour factor rgb and occlusion strength; metallic, roughness, anisotropy
+/// strength and the `RASTER_ROW_*` flags; then the base colour, metallic-roughness and
+/// occlusion texture transforms, two rows each (xyz).
+fn draw_row(d: &Draw) -> [[f32; 4]; RASTER_DRAW_TEXELS as usize] {
+    let f = &d.factors;
+    let mut flags = if f.metallic_roughness {
+        RASTER_ROW_METALLIC_ROUGHNESS
+    } else {
+        0
+    };
+    for (t, map, uv1) in [
+        (d.base_color, RASTER_ROW_BASE_MAP, RASTER_ROW_BASE_UV1),
+        (d.metallic_roughness, RASTER_ROW_MR_MAP, RASTER_ROW_MR_UV1),
+        (
+            d.occlusion,
+            RASTER_ROW_OCCLUSION_MAP,
+            RASTER_ROW_OCCLUSION_UV1,
+        ),
+    ] {
+        if let Some(t) = t {
+            flags |= map | if t.tex_coord == 1 { uv1 } else { 0 };
+        }
+    }
+    let rows = |t: Option<TextureRef>| {
+        let m = uv_matrix(t);
+        [
+            [m[0][0], m[0][1], m[0][2], 0.0],
+            [m[1][0], m[1][1], m[1][2], 0.0],
+        ]
+    };
+    let ([b0, b1], [m0, m1], [o0, o1]) = (
+        rows(d.base_color),
+        rows(d.metallic_roughness),
+        rows(d.occlusion),
+    );
+    let [r, g, b] = f.base_color;
+    [
+        [r, g, b, f.occlusion_strength],
+        // The flags are small integers, exact in an f32.
+        [f.metallic, f.roughness, f.anisotropy_strength, flags as f32],
+        b0,
+        b1,
+        m0,
+        m1,
+        o0,
+        o1,
+    ]
+}
+
+/// sRGB-encoded 8-bit value → linear (IEC 61966-2-1).
+fn srgb_to_linear(v: u8) -> f32 {
+    let c = f32::from(v) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The mip chain of an sRGB texture as linear RGBA32F bytes (level 0 first), box
+/// filtered in linear space; odd edges clamp.
+fn linear_mip_chain(t: &Texture) -> Vec<Vec<u8>> {
+    let mut level: Vec<f32> = t
+        .rgba
+        .chunks_exact(4)
+        .flat_map(|p| {
+            [
+                srgb_to_linear(p[0]),
+                srgb_to_linear(p[1]),
+                srgb_to_linear(p[2]),
+                f32::from(p[3]) / 255.0,
+            ]
+        })
+        .collect();
+    let mut levels = vec![bytemuck::cast_slice(&level).to_vec()];
+    let (mut w, mut h) = (t.width as usize, t.height as usize);
+    while w > 1 || h > 1 {
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        let mut next = vec![0f32; nw * nh * 4];
+        for y in 0..nh {
+            for x in 0..nw {
+                for c in 0..4 {
+                    let mut sum = 0.0;
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let sx = (2 * x + dx).min(w - 1);
+                        let sy = (2 * y + dy).min(h - 1);
+                        sum += level[(sy * w + sx) * 4 + c];
+                    }
+                    next[(y * nw + x) * 4 + c] = 0.25 * sum;
+                }
+            }
+        }
+        levels.push(bytemuck::cast_slice(&next).to_vec());
+        level = next;
+        (w, h) = (nw, nh);
+    }
+    levels
+}
+
 /// A box-filtered mip chain of `t` (level 0 first), down to 1×1; odd edges clamp.
 fn mip_chain(t: &Texture) -> Vec<Vec<u8>> {
     let mut levels = vec![t.rgba.clone()];
@@ -255,6 +427,8 @@ pub struct RasterGeometry {
     indices: Buffer,
     /// The mesh's textures, then a 1×1 placeholder bound where a draw has none.
     textures: Vec<Image>,
+    /// The per-draw table (one row per draw; one row of defaults for no draws).
+    draw_table: Option<Image>,
     sampler: Option<Sampler>,
     draws: Vec<Draw>,
     bounds: Option<(Vec3, Vec3)>,
@@ -297,6 +471,7 @@ impl RasterGeometry {
             vertices: vb,
             indices: ib,
             textures: Vec::new(),
+            draw_table: None,
             sampler: None,
             draws: mesh.draws.clone(),
             bounds: mesh.bounds(),
@@ -313,14 +488,19 @@ impl RasterGeometry {
             width: 1,
             height: 1,
             rgba: vec![128, 128, 255, 255],
+            srgb: false,
         };
         for (k, t) in mesh.textures.iter().chain([&placeholder]).enumerate() {
-            let levels = mip_chain(t);
+            let (levels, format) = if t.srgb {
+                (linear_mip_chain(t), RGBA)
+            } else {
+                (mip_chain(t), raw::Format::R8G8B8A8_UNORM)
+            };
             let image = Image::new_2d_mipped(
                 ctx,
                 t.width,
                 t.height,
-                raw::Format::R8G8B8A8_UNORM,
+                format,
                 levels.len() as u32,
                 &format!("raster.texture{k}"),
             )?;
@@ -330,6 +510,34 @@ impl RasterGeometry {
             self.textures.push(image);
             uploaded?;
         }
+        let rows: Vec<[[f32; 4]; RASTER_DRAW_TEXELS as usize]> = if mesh.draws.is_empty() {
+            vec![draw_row(&Draw {
+                first_index: 0,
+                index_count: 0,
+                material: 0,
+                rotation: 0.0,
+                double_sided: false,
+                normal: None,
+                normal_scale: 1.0,
+                anisotropy: None,
+                base_color: None,
+                metallic_roughness: None,
+                occlusion: None,
+                factors: PixelFactors::default(),
+            })]
+        } else {
+            mesh.draws.iter().map(draw_row).collect()
+        };
+        let table = Image::new_2d(
+            ctx,
+            RASTER_DRAW_TEXELS,
+            rows.len() as u32,
+            RGBA,
+            "raster.draw_table",
+        )?;
+        let uploaded = table.upload(ctx, bytemuck::cast_slice(&rows));
+        self.draw_table = Some(table);
+        uploaded?;
         self.sampler = Some(Sampler::new(
             ctx,
             AddressMode::Repeat,
@@ -348,6 +556,9 @@ impl RasterGeometry {
     pub fn destroy(self, ctx: &Context) {
         if let Some(s) = self.sampler {
             s.destroy(ctx);
+        }
+        if let Some(t) = self.draw_table {
+            t.destroy(ctx);
         }
         self.textures.into_iter().rev().for_each(|t| t.destroy(ctx));
         self.indices.destroy(ctx);
@@ -376,6 +587,8 @@ impl RasterTargets {
             "raster.normal",
             "raster.tangent",
             "raster.material",
+            "raster.pixel_base",
+            "raster.pixel_mra",
         ];
         for (format, name) in COLOR_FORMATS.iter().zip(names) {
             match Attachment::new(ctx, width, height, *format, name) {
@@ -450,9 +663,7 @@ impl RasterGBufferPass {
             },
         ];
         // One entry per fragment binding, in binding order: true = sampled image.
-        let mut fragment_images = [false; 3];
-        fragment_images[RASTER_NORMAL_TEXTURE_BINDING as usize] = true;
-        fragment_images[RASTER_ANISOTROPY_TEXTURE_BINDING as usize] = true;
+        let mut fragment_images = [true; 7];
         fragment_images[RASTER_SAMPLER_BINDING as usize] = false;
         let pipeline = GraphicsPipeline::new(
             ctx,
@@ -483,6 +694,33 @@ impl RasterGBufferPass {
         targets: &RasterTargets,
         gbuffer: &GBuffer,
     ) -> Result<()> {
+        self.record_with_material(ctx, cmd, geometry, camera, targets, gbuffer, None)
+    }
+
+    /// [`RasterGBufferPass::record`], also filling the optional per-pixel material
+    /// images `pixel` (same extent, GENERAL, like the G-buffer's) when given.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_with_material(
+        &self,
+        ctx: &Context,
+        cmd: raw::CommandBuffer,
+        geometry: &RasterGeometry,
+        camera: &Camera,
+        targets: &RasterTargets,
+        gbuffer: &GBuffer,
+        pixel: Option<&PixelMaterial>,
+    ) -> Result<()> {
+        if let Some(p) = pixel {
+            if (p.width(), p.height()) != (gbuffer.width(), gbuffer.height()) {
+                return Err(Error::InvalidArgument(format!(
+                    "per-pixel material images are {}x{}, the G-buffer {}x{}",
+                    p.width(),
+                    p.height(),
+                    gbuffer.width(),
+                    gbuffer.height()
+                )));
+            }
+        }
         let (w, h) = (gbuffer.width(), gbuffer.height());
         if targets.framebuffer.extent()
             != (raw::Extent2D {
@@ -510,6 +748,9 @@ impl RasterGBufferPass {
                     uint32: [super::BACKGROUND_ID, 0, 0, 0],
                 },
             },
+            // No material parameters, a = 0: the table's entry (background anyway).
+            f4([0.0; 4]),
+            f4([0.0; 4]),
             raw::ClearValue {
                 depth_stencil: raw::ClearDepthStencilValue {
                     depth: 1.0,
@@ -556,16 +797,35 @@ impl RasterGBufferPass {
             t.and_then(|t| geometry.textures.get(t.texture as usize))
                 .or_else(|| geometry.textures.get(last))
         };
-        for d in geometry.draws.iter().filter(|d| d.index_count > 0) {
-            let (Some(normal), Some(aniso)) = (texture(d.normal), texture(d.anisotropy)) else {
+        let Some(table) = geometry.draw_table.as_ref() else {
+            return Err(Error::InvalidArgument(
+                "raster geometry has no draw table".into(),
+            ));
+        };
+        for (row, d) in (0u32..)
+            .zip(&geometry.draws)
+            .filter(|(_, d)| d.index_count > 0)
+        {
+            let maps = [
+                texture(d.normal),
+                texture(d.anisotropy),
+                texture(d.base_color),
+                texture(d.metallic_roughness),
+                texture(d.occlusion),
+            ];
+            let [Some(normal), Some(aniso), Some(base), Some(mr), Some(occlusion)] = maps else {
                 return Err(Error::InvalidArgument(
                     "raster geometry has no textures".into(),
                 ));
             };
-            // Binding order is the pipeline's: the two images, then the sampler.
+            // Binding order is the pipeline's: the images, then the sampler.
             let mut bound = [
                 (RASTER_NORMAL_TEXTURE_BINDING, normal),
                 (RASTER_ANISOTROPY_TEXTURE_BINDING, aniso),
+                (RASTER_BASE_COLOR_TEXTURE_BINDING, base),
+                (RASTER_METALLIC_ROUGHNESS_TEXTURE_BINDING, mr),
+                (RASTER_OCCLUSION_TEXTURE_BINDING, occlusion),
+                (RASTER_DRAW_TABLE_BINDING, table),
             ];
             bound.sort_by_key(|b| b.0);
             let images = bound.map(|b| b.1);
@@ -612,7 +872,8 @@ impl RasterGBufferPass {
                     0,
                     bytemuck::bytes_of(&push),
                 );
-                device.cmd_draw_indexed(cmd, d.index_count, 1, d.first_index, 0, 0);
+                // firstInstance = the draw's row of the table (gl_InstanceIndex).
+                device.cmd_draw_indexed(cmd, d.index_count, 1, d.first_index, 0, row);
             }
         }
         // SAFETY: the render pass begun above is still open on `cmd`.
@@ -627,12 +888,15 @@ impl RasterGBufferPass {
             | raw::AccessFlags::TRANSFER_READ
             | raw::AccessFlags::TRANSFER_WRITE;
         let stages = raw::PipelineStageFlags::COMPUTE_SHADER | raw::PipelineStageFlags::TRANSFER;
-        let dst = [
+        let mut dst = vec![
             &gbuffer.position,
             &gbuffer.normal,
             &gbuffer.tangent,
             &gbuffer.material,
         ];
+        if let Some(p) = pixel {
+            dst.extend([&p.base, &p.mra]);
+        }
         let range = raw::ImageSubresourceRange {
             aspect_mask: raw::ImageAspectFlags::COLOR,
             base_mip_level: 0,
@@ -710,7 +974,7 @@ impl RasterGBufferPass {
                 &[],
                 &before,
             );
-            for (src, dst) in targets.colors.iter().zip(dst) {
+            for (src, dst) in targets.colors.iter().zip(&dst) {
                 device.cmd_copy_image(
                     cmd,
                     src.raw(),

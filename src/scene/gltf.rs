@@ -71,7 +71,7 @@ use gltf::mesh::Mode;
 
 use super::{Camera, Light, Scene};
 use crate::brdf::{BrdfKind, Material, ParamName};
-use crate::gbuffer::raster::{Draw, Mesh, Texture, TextureRef, Vertex};
+use crate::gbuffer::raster::{Draw, Mesh, PixelFactors, Texture, TextureRef, Vertex};
 use crate::{Error, Result};
 
 /// Smallest α = roughness² used: roughness 0 (a mirror) would make GGX a delta
@@ -214,7 +214,8 @@ pub fn load_bytes(
     check_textures(&cx, doc, &images, &mut warnings);
 
     let mut mesh = Mesh::default();
-    let mut decoded: Vec<Option<Option<u32>>> = vec![None; doc.images().len()];
+    // Per image, decoded as linear data (2·image) and as sRGB colour (2·image + 1).
+    let mut decoded: Vec<Option<Option<u32>>> = vec![None; 2 * doc.images().len()];
     let mut material_maps = Vec::new();
     for m in doc.materials() {
         let idx = m.index().unwrap_or(0);
@@ -339,6 +340,10 @@ pub fn load_bytes(
                     normal: maps.normal,
                     normal_scale: maps.normal_scale,
                     anisotropy: maps.anisotropy,
+                    base_color: maps.base_color,
+                    metallic_roughness: maps.metallic_roughness,
+                    occlusion: maps.occlusion,
+                    factors: maps.factors,
                 });
             }
         }
@@ -554,11 +559,16 @@ struct MaterialMaps {
     normal: Option<TextureRef>,
     normal_scale: f32,
     anisotropy: Option<TextureRef>,
+    base_color: Option<TextureRef>,
+    metallic_roughness: Option<TextureRef>,
+    occlusion: Option<TextureRef>,
+    factors: PixelFactors,
 }
 
-/// The normal texture and the anisotropy texture of `materials[idx]`, their images
-/// decoded into `textures` once each (`decoded[image]`: `Some(None)` for an image that
-/// failed, with a warning; the material then goes without that texture).
+/// The textures of `materials[idx]` (normal, anisotropy, base colour,
+/// metallic-roughness, occlusion) and its per-pixel factors, the images decoded into
+/// `textures` once each per colour space (`decoded[2·image + srgb]`: `Some(None)` for an
+/// image that failed, with a warning; the material then goes without that texture).
 #[allow(clippy::too_many_arguments)]
 fn material_textures(
     cx: &Ctx,
@@ -578,6 +588,40 @@ fn material_textures(
         normal_scale: 1.0,
         ..MaterialMaps::default()
     };
+    // An `extras.burnish` material keeps its table entry (not marked metallic-roughness).
+    let burnish_extras = m
+        .extras
+        .as_ref()
+        .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+        .is_some_and(|v| v.get("burnish").is_some());
+    let pbr = &m.pbr_metallic_roughness;
+    let [r, g, b, _] = pbr.base_color_factor.0;
+    let strength = doc
+        .materials()
+        .nth(idx)
+        .and_then(|m| m.extension_value("KHR_materials_anisotropy").cloned())
+        .and_then(|e| e.get("anisotropyStrength").and_then(|v| v.as_f64()))
+        .unwrap_or(0.0);
+    maps.factors = PixelFactors {
+        base_color: [r, g, b],
+        metallic: pbr.metallic_factor.0,
+        roughness: pbr.roughness_factor.0,
+        anisotropy_strength: strength as f32,
+        occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |o| o.strength.0),
+        metallic_roughness: !burnish_extras,
+    };
+    let base_color = pbr
+        .base_color_texture
+        .as_ref()
+        .and_then(|t| serde_json::to_value(t).ok());
+    let metallic_roughness = pbr
+        .metallic_roughness_texture
+        .as_ref()
+        .and_then(|t| serde_json::to_value(t).ok());
+    let occlusion = m
+        .occlusion_texture
+        .as_ref()
+        .and_then(|t| serde_json::to_value(t).ok());
     let normal = m
         .normal_texture
         .as_ref()
@@ -593,7 +637,17 @@ fn material_textures(
             aniso,
             format!("{at}.extensions.KHR_materials_anisotropy.anisotropyTexture"),
         ),
+        (
+            base_color,
+            format!("{at}.pbrMetallicRoughness.baseColorTexture"),
+        ),
+        (
+            metallic_roughness,
+            format!("{at}.pbrMetallicRoughness.metallicRoughnessTexture"),
+        ),
+        (occlusion, format!("{at}.occlusionTexture")),
     ] {
+        let srgb = what.ends_with("baseColorTexture");
         let Some(v) = value else { continue };
         let Some((texture, mut r, scale)) = texture_ref(cx, &v, &what)? else {
             warnings.push(format!(
@@ -605,10 +659,11 @@ fn material_textures(
         let Some(image) = doc.textures().nth(texture).map(|t| t.source()) else {
             return Err(cx.err(format!("{what}.index"), "names no texture"));
         };
-        let slot = match decoded.get(image.index()).copied().flatten() {
+        let key = 2 * image.index() + usize::from(srgb);
+        let slot = match decoded.get(key).copied().flatten() {
             Some(slot) => slot,
             None => {
-                let slot = match decode_image(&image, images) {
+                let slot = match decode_image(&image, images, srgb) {
                     Ok(t) => {
                         textures.push(t);
                         Some(textures.len() as u32 - 1)
@@ -622,7 +677,7 @@ fn material_textures(
                         None
                     }
                 };
-                if let Some(d) = decoded.get_mut(image.index()) {
+                if let Some(d) = decoded.get_mut(key) {
                     *d = Some(slot);
                 }
                 slot
@@ -633,8 +688,14 @@ fn material_textures(
         if what.ends_with("normalTexture") {
             maps.normal = Some(r);
             maps.normal_scale = scale;
-        } else {
+        } else if what.ends_with("anisotropyTexture") {
             maps.anisotropy = Some(r);
+        } else if srgb {
+            maps.base_color = Some(r);
+        } else if what.ends_with("metallicRoughnessTexture") {
+            maps.metallic_roughness = Some(r);
+        } else {
+            maps.occlusion = Some(r);
         }
     }
     Ok(maps)
@@ -773,8 +834,12 @@ fn data_uri_bytes(uri: &str) -> std::result::Result<Vec<u8>, String> {
 }
 
 /// Decodes a glTF image (an external file, a buffer view or a `data:` URI; PNG, JPEG
-/// or any format the `image` features enable) to RGBA8.
-fn decode_image(image: &gltf::Image, images: &Images) -> std::result::Result<Texture, String> {
+/// or any format the `image` features enable) to RGBA8, marked sRGB (colour) or not.
+fn decode_image(
+    image: &gltf::Image,
+    images: &Images,
+    srgb: bool,
+) -> std::result::Result<Texture, String> {
     let decoded = match images.encoded(image) {
         Encoded::External(uri) => {
             let decoded = urlencoding_decode(uri);
@@ -799,6 +864,7 @@ fn decode_image(image: &gltf::Image, images: &Images) -> std::result::Result<Tex
         width: rgba.width(),
         height: rgba.height(),
         rgba: rgba.into_raw(),
+        srgb,
     })
 }
 
