@@ -10,7 +10,9 @@
 //!
 //!
 //! Two optional images hold per-pixel BRDF parameters of glTF metallic-roughness
-//! materials ([`PixelMaterial`], written by the raster pass, [`raster`]):
+//! materials ([`PixelMaterial`], written by the raster pass, [`raster`]). The bindings
+//! are the ones planned for the shading passes' per-pixel variant
+//! (`docs/gltf.md`), which is not built yet: no shading pass reads them today.
 //!
 //! | binding | attribute | format | contents |
 //! |---|---|---|---|

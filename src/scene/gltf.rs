@@ -51,13 +51,15 @@
 //! KHR_texture_transform: `normalTexture` (with its `scale`, in the tangent frame of
 //! the vertex tangent and its w) and the anisotropy texture's direction (RG). Images
 //! (external files, buffer views, base64 `data:` URIs) are decoded to RGBA8 here; a
-//! malformed `data:` URI is an error naming `images[N].uri`. **Not applied yet** (per-pixel BRDF parameters, whose
-//! G-buffer attachments are not built): baseColorTexture, metallicRoughnessTexture,
-//! occlusionTexture, emissive and the anisotropy texture's strength (B); one warning
-//! per file says so and the factors are used. A missing or undecodable image gets a
-//! warning naming it (the Barn Lamp's missing base colour image included): a normal
-//! or anisotropy texture that cannot be decoded is not applied; the others fall back to
-//! the material's factors as before.
+//! malformed `data:` URI is an error naming `images[N].uri`. baseColorTexture (sRGB),
+//! metallicRoughnessTexture, occlusionTexture (with its `strength`) and the anisotropy
+//! texture's strength (B) are decoded too and, with the material's factors, written by
+//! the raster pass into the optional per-pixel G-buffer images
+//! ([`crate::gbuffer::PixelMaterial`]); **not shaded yet** (the per-pixel shading
+//! variant is not built), so one warning per file says they are ignored and the
+//! factors are used; emissive is not read. A missing or undecodable image gets one
+//! warning naming it (the Barn Lamp's missing base colour image included) and is not
+//! applied: the material's factors stand in for it.
 //!
 //! # Errors
 //! A malformed file, an unsupported required extension, a missing buffer, an accessor
@@ -669,11 +671,15 @@ fn material_textures(
                         Some(textures.len() as u32 - 1)
                     }
                     Err(e) => {
-                        warnings.push(format!(
-                            "{}: images[{}] (used by {what}): {e}; the texture is not applied",
-                            cx.path.display(),
-                            image.index()
-                        ));
+                        // One warning per image: check_textures may have named it already.
+                        let tag = format!("images[{}] (", image.index());
+                        if !warnings.iter().any(|w| w.contains(&tag)) {
+                            warnings.push(format!(
+                                "{}: images[{}] (used by {what}): {e}; the texture is not applied",
+                                cx.path.display(),
+                                image.index()
+                            ));
+                        }
                         None
                     }
                 };
