@@ -22,6 +22,15 @@ void main() {
     }
     GpuMaterial m = materials[s.material];
     uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
-    vec3 sum = fis_set_used(kind) ? sum_set_samples(s, m, kind) : sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
+    // The first test is on the specialization constant alone, so the variants
+    // without the set are counted (src/shader/ops.rs) without its branch.
+    vec3 sum;
+    if ((FIS_VARIANT & FIS_SET) == 0u) {
+        sum = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
+    } else if (fis_set_used(kind)) {
+        sum = sum_set_samples(s, m, kind);
+    } else {
+        sum = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
+    }
     imageStore(out_radiance, px, vec4(sum / float(pc.p.samples), 1.0));
 }
