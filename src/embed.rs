@@ -112,6 +112,7 @@ use crate::pass::{Coverage, SceneTables};
 use crate::plan::{Dispatch, FramePlan, PassKind, PlanMode, PlannedPass, VariantCache};
 use crate::scene::{Camera, Light, Scene};
 use crate::shader::Variant;
+pub use crate::vk::TargetImage;
 use crate::vk::{self, raw, Context, GpuTimer, Image};
 use crate::{Error, Result};
 
@@ -139,27 +140,6 @@ pub const OUTPUT_USAGE: raw::ImageUsageFlags = raw::ImageUsageFlags::from_raw(
     raw::ImageUsageFlags::STORAGE.as_raw() | raw::ImageUsageFlags::TRANSFER_DST.as_raw(),
 );
 
-/// One of the caller's images, as [`ShadingPass::record`] is to use it. burnish never
-/// frees it; it must stay alive until the frame's submission completes.
-#[derive(Clone, Copy, Debug)]
-pub struct TargetImage {
-    /// The image: 2D, one mip level, one layer, colour.
-    pub image: raw::Image,
-    /// A 2D view of its level 0.
-    pub view: raw::ImageView,
-    /// Its format (checked against [`GBUFFER_FORMATS`] / [`OUTPUT_FORMAT`]).
-    pub format: raw::Format,
-    /// Its extent (checked against the pass's).
-    pub extent: raw::Extent2D,
-    /// The usage flags it was created with (Vulkan cannot be asked; checked against
-    /// [`INPUT_USAGE`] / [`OUTPUT_USAGE`]).
-    pub usage: raw::ImageUsageFlags,
-    /// Its layout when the recorded work starts.
-    pub layout: raw::ImageLayout,
-    /// The layout burnish leaves it in.
-    pub final_layout: raw::ImageLayout,
-}
-
 /// The images one frame reads and writes.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameTargets {
@@ -173,33 +153,6 @@ pub struct FrameTargets {
     pub material: TargetImage,
     /// The shaded radiance (`R32G32B32A32_SFLOAT`), every pixel written.
     pub output: TargetImage,
-}
-
-/// The usage of the images [`Image::new_2d`] creates.
-const OWN_USAGE: raw::ImageUsageFlags = raw::ImageUsageFlags::from_raw(
-    raw::ImageUsageFlags::STORAGE.as_raw()
-        | raw::ImageUsageFlags::SAMPLED.as_raw()
-        | raw::ImageUsageFlags::TRANSFER_SRC.as_raw()
-        | raw::ImageUsageFlags::TRANSFER_DST.as_raw(),
-);
-
-impl TargetImage {
-    /// One of burnish's own images, made by [`Image::new_2d`] (which leaves it in
-    /// `GENERAL`), as a target that arrives in and is left in `GENERAL`.
-    pub fn of_image(img: &Image) -> TargetImage {
-        TargetImage {
-            image: img.raw(),
-            view: img.view(),
-            format: img.format(),
-            extent: raw::Extent2D {
-                width: img.width(),
-                height: img.height(),
-            },
-            usage: OWN_USAGE,
-            layout: raw::ImageLayout::GENERAL,
-            final_layout: raw::ImageLayout::GENERAL,
-        }
-    }
 }
 
 const TARGET_NAMES: [&str; 5] = [
@@ -1000,7 +953,7 @@ impl ShadingPass {
             ));
         };
         let (ew, eh) = builder.size();
-        image.check(ew, eh)?;
+        image.check_environment(ew, eh)?;
         if self.slots.is_empty() {
             return Err(Error::InvalidArgument(
                 "this pass has no frame slots to record into".into(),

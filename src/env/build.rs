@@ -27,6 +27,7 @@ use crate::shader::kernel::{groups_2d, load_pipeline};
 use crate::shader::Variant;
 use crate::vk::{
     raw, Binding, BindingKind, Buffer, ComputePipeline, Context, Image, MemoryLocation, Sampler,
+    TargetImage,
 };
 use crate::{Error, Result};
 
@@ -56,27 +57,13 @@ const DOWNSAMPLE_BINDINGS: [BindingKind; 2] =
 /// A caller's equirectangular environment image (row 0 at the top, the
 /// [`super`] convention), as [`EnvBuilder::record`] is to read it. burnish never frees
 /// it; it must stay alive until the submission of the build completes.
-#[derive(Clone, Copy, Debug)]
-pub struct EnvImage {
-    /// The image: 2D, colour; level 0 of layer 0 is read.
-    pub image: raw::Image,
-    /// A 2D view of it whose level 0 is the image's level 0.
-    pub view: raw::ImageView,
-    /// Its format, one of [`IMAGE_FORMATS`].
-    pub format: raw::Format,
-    /// Its extent (checked against the builder's).
-    pub extent: raw::Extent2D,
-    /// The usage flags it was created with (must contain [`IMAGE_USAGE`]).
-    pub usage: raw::ImageUsageFlags,
-    /// Its layout when the recorded work starts (not `UNDEFINED`: it is read).
-    pub layout: raw::ImageLayout,
-    /// The layout burnish leaves it in.
-    pub final_layout: raw::ImageLayout,
-}
+/// Its fields as for any [`TargetImage`]: `layout` must not be `UNDEFINED` (the texels
+/// are read), the view's level 0 is the image's level 0, and level 0 of layer 0 is read.
+pub type EnvImage = TargetImage;
 
 impl EnvImage {
     /// Checks format, extent, usage and layouts against a `width`×`height` builder.
-    pub fn check(&self, width: u32, height: u32) -> Result<()> {
+    pub fn check_environment(&self, width: u32, height: u32) -> Result<()> {
         let bad = |what: String| {
             Err(Error::InvalidArgument(format!(
                 "caller.environment: {what}"
@@ -258,7 +245,7 @@ impl EnvBuilder {
         src: &EnvImage,
     ) -> Result<bool> {
         let (w, h) = self.size();
-        src.check(w, h)?;
+        src.check_environment(w, h)?;
         if !self.stale {
             if src.layout != src.final_layout {
                 image_barrier(ctx, cmd, src, src.layout, src.final_layout, false);

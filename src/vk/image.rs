@@ -24,7 +24,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
-use super::{Buffer, Context};
+use super::{raw, Buffer, Context};
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 
@@ -677,5 +677,54 @@ fn check_format(
             ctx.device_name()
         ))),
         Err(result) => Err(crate::error::vk_error("vkGetPhysicalDeviceImageFormatProperties", result)),
+    }
+}
+
+/// One of the caller's images, as burnish is to use it (the embedding API's
+/// `ShadingPass::record` targets, the environment builder's source). burnish never
+/// frees it; it must stay alive until the frame's submission completes.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetImage {
+    /// The image: 2D, one mip level, one layer, colour.
+    pub image: raw::Image,
+    /// A 2D view of its level 0.
+    pub view: raw::ImageView,
+    /// Its format (checked against what the pass that reads it needs).
+    pub format: raw::Format,
+    /// Its extent (checked against the pass's).
+    pub extent: raw::Extent2D,
+    /// The usage flags it was created with (Vulkan cannot be asked; checked against
+    /// what the pass needs).
+    pub usage: raw::ImageUsageFlags,
+    /// Its layout when the recorded work starts.
+    pub layout: raw::ImageLayout,
+    /// The layout burnish leaves it in.
+    pub final_layout: raw::ImageLayout,
+}
+
+/// The usage of the images [`Image::new_2d`] creates.
+const OWN_USAGE: raw::ImageUsageFlags = raw::ImageUsageFlags::from_raw(
+    raw::ImageUsageFlags::STORAGE.as_raw()
+        | raw::ImageUsageFlags::SAMPLED.as_raw()
+        | raw::ImageUsageFlags::TRANSFER_SRC.as_raw()
+        | raw::ImageUsageFlags::TRANSFER_DST.as_raw(),
+);
+
+impl TargetImage {
+    /// One of burnish's own images, made by [`Image::new_2d`] (which leaves it in
+    /// `GENERAL`), as a target that arrives in and is left in `GENERAL`.
+    pub fn of_image(img: &Image) -> TargetImage {
+        TargetImage {
+            image: img.raw(),
+            view: img.view(),
+            format: img.format(),
+            extent: raw::Extent2D {
+                width: img.width(),
+                height: img.height(),
+            },
+            usage: OWN_USAGE,
+            layout: raw::ImageLayout::GENERAL,
+            final_layout: raw::ImageLayout::GENERAL,
+        }
     }
 }

@@ -42,7 +42,7 @@ pub use context::{
 };
 pub use gpu_allocator::MemoryLocation;
 pub use graphics::{Attachment, Framebuffer, GraphicsDesc, GraphicsPipeline, VertexAttribute};
-pub use image::Image;
+pub use image::{Image, TargetImage};
 pub(crate) use pipeline::Counts;
 pub use pipeline::{Binding, BindingKind, ComputePipeline};
 pub use sampler::{AddressMode, Sampler};
