@@ -96,7 +96,14 @@ fn a_tiny_suite_writes_every_output() {
         assert_eq!(t["runs"].as_array().unwrap().len(), 5);
         assert!(c["wall_ms"]["median"].as_f64().unwrap() >= med, "{c}");
         let e = &c["errors"];
-        for k in ["rmse", "rel_mse", "rel_rmse", "max_abs", "frac_above"] {
+        for k in [
+            "rmse",
+            "rel_mse",
+            "rel_rmse",
+            "rel_rmse_box3",
+            "max_abs",
+            "frac_above",
+        ] {
             assert!(e[k].as_f64().is_some_and(f64::is_finite), "{k} in {c}");
         }
         assert!(e["pixels"].as_u64().unwrap() > 0);
@@ -153,6 +160,7 @@ fn a_tiny_suite_writes_every_output() {
         "samples",
         "gpu_ms_median",
         "rel_rmse",
+        "rel_rmse_box3",
         "psnr_db",
     ] {
         assert!(header.iter().any(|h| h == col), "csv column {col}");

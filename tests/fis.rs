@@ -12,6 +12,7 @@
 
 mod common;
 
+use burnish::bench::metrics;
 use burnish::brdf::{BrdfKind, Material};
 use burnish::env::{EnvMap, GpuEnvironment};
 use burnish::gbuffer::BACKGROUND_ID;
@@ -74,7 +75,7 @@ fn reference(gpu: &Gpu, scene: &Scene, env: &GpuEnvironment) -> Rendered {
     r
 }
 
-/// Pixels whose 3×3 neighbourhood is all surface (so the box filter sees no background).
+/// Pixels whose 3×3 neighbourhood is all surface.
 fn interior(r: &Rendered) -> Vec<usize> {
     let (w, h) = (SIZE as usize, SIZE as usize);
     let surface = |x: usize, y: usize| r.gbuffer.material[y * w + x] != BACKGROUND_ID;
@@ -91,19 +92,6 @@ fn interior(r: &Rendered) -> Vec<usize> {
 
 fn rgb(p: [f32; 4]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
-}
-
-/// The 3×3 box-filtered value at pixel i (an interior pixel).
-fn box3(img: &[[f32; 4]], i: usize) -> DVec3 {
-    let w = SIZE as usize;
-    let (x, y) = (i % w, i / w);
-    let mut sum = DVec3::ZERO;
-    for dy in 0..3 {
-        for dx in 0..3 {
-            sum += rgb(img[(y + dy - 1) * w + x + dx - 1]);
-        }
-    }
-    sum / 9.0
 }
 
 /// Relative RMSE sqrt(Σ (x − ref)² / Σ ref²) over `pixels` (docs/bench.md's rel_rmse).
@@ -244,15 +232,25 @@ fn shared_set_error_is_bias_and_rotated_set_error_is_noise() {
     };
     let scene = sphere(material(BrdfKind::GgxAniso, 0.05, 0.3));
     let r = reference(&gpu, &scene, &map);
-    let px = interior(&r);
-    let want: Vec<DVec3> = px.iter().map(|&i| rgb(r.frame.pixels[i])).collect();
-    let want_box: Vec<DVec3> = px.iter().map(|&i| box3(&r.frame.pixels, i)).collect();
+    // The bench's figures (src/bench/metrics.rs) over the sphere's pixels: rel. RMSE,
+    // and rel. RMSE after a 3×3 box filter of both images over sphere pixels only.
+    let covered: Vec<bool> = r
+        .gbuffer
+        .material
+        .iter()
+        .map(|&m| m != BACKGROUND_ID)
+        .collect();
+    let f64s = |img: &[[f32; 4]]| -> Vec<[f64; 3]> {
+        img.iter()
+            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+            .collect()
+    };
+    let want = f64s(&r.frame.pixels);
     let mut figures = Vec::new();
     for s in [Strategy::FisAniso, Strategy::FisShared] {
-        let img = render(&gpu, &scene, &map, s, 40).frame.pixels;
-        let got: Vec<DVec3> = px.iter().map(|&i| rgb(img[i])).collect();
-        let got_box: Vec<DVec3> = px.iter().map(|&i| box3(&img, i)).collect();
-        let (raw, boxed) = (rel_rmse(&got, &want), rel_rmse(&got_box, &want_box));
+        let got = f64s(&render(&gpu, &scene, &map, s, 40).frame.pixels);
+        let e = metrics::image_errors(&got, &want, &covered, SIZE as usize, 0.05);
+        let (raw, boxed) = (e.rel_rmse, e.rel_rmse_box3.unwrap());
         println!(
             "{}: N = 40 rel. RMSE {raw:.4}, after a 3×3 box filter (of both) {boxed:.4} ({:.2}× left)",
             s.name(),

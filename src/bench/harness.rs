@@ -710,7 +710,8 @@ fn run_case(
         .get(&ref_id)
         .ok_or_else(|| Error::InvalidArgument("reference missing".into()))?;
     let x = rgb(&first.frame);
-    let errors = metrics::errors(&x, reference, &covered, suite.threshold);
+    let errors =
+        metrics::image_errors(&x, reference, &covered, case.size as usize, suite.threshold);
     let gpu_stats = Stats::of(&gpu);
     let (flops_per_pixel, fraction_of_peak) = match case.strategy {
         Some(strategy) if !point => {

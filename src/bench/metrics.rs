@@ -27,6 +27,11 @@ pub struct Errors {
     pub threshold: f64,
     /// Covered pixels.
     pub pixels: usize,
+    /// Relative RMSE after a 3×3 box filter of both images ([`box3_rel_rmse`]): noise
+    /// averages away, a bias shared by neighbours stays. `None` where the image's
+    /// width was not known (results written before this figure existed).
+    #[serde(default)]
+    pub rel_rmse_box3: Option<f64>,
 }
 
 /// A pixel's relative error (see [`Errors::frac_above`]).
@@ -69,7 +74,74 @@ pub fn errors(x: &[[f64; 3]], reference: &[[f64; 3]], covered: &[bool], threshol
         frac_above: above as f64 / n.max(1) as f64,
         threshold,
         pixels: n,
+        rel_rmse_box3: None,
     }
+}
+
+/// [`errors`] of an image `width` pixels wide, with [`Errors::rel_rmse_box3`].
+pub fn image_errors(
+    x: &[[f64; 3]],
+    reference: &[[f64; 3]],
+    covered: &[bool],
+    width: usize,
+    threshold: f64,
+) -> Errors {
+    Errors {
+        rel_rmse_box3: Some(box3_rel_rmse(x, reference, covered, width)),
+        ..errors(x, reference, covered, threshold)
+    }
+}
+
+/// The mean of `img` over the covered pixels of the 3×3 neighbourhood of pixel `i`
+/// (itself covered) in an image `width` pixels wide.
+fn box3_at(img: &[[f64; 3]], covered: &[bool], width: usize, i: usize) -> [f64; 3] {
+    let (x, y) = ((i % width) as isize, (i / width) as isize);
+    let height = (img.len() / width) as isize;
+    let (mut sum, mut n) = ([0.0; 3], 0.0);
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            let (u, v) = (x + dx, y + dy);
+            if u < 0 || v < 0 || u >= width as isize || v >= height {
+                continue;
+            }
+            let j = (v * width as isize + u) as usize;
+            if covered[j] {
+                for k in 0..3 {
+                    sum[k] += img[j][k];
+                }
+                n += 1.0;
+            }
+        }
+    }
+    sum.map(|s| s / n)
+}
+
+/// Relative RMSE sqrt(Σ (x̄ − r̄)² / Σ r̄²) over the covered pixels after a 3×3 box
+/// filter of the estimate and of the reference (x̄, r̄: the means over the covered
+/// pixels of each 3×3 neighbourhood, so the background never leaks in). Per-pixel
+/// noise that is independent between neighbours falls by up to 3× (1/√9); a bias
+/// that neighbours share stays, so its ratio to `rel_rmse` tells noise from bias.
+pub fn box3_rel_rmse(
+    x: &[[f64; 3]],
+    reference: &[[f64; 3]],
+    covered: &[bool],
+    width: usize,
+) -> f64 {
+    if width == 0 {
+        return f64::NAN;
+    }
+    let (mut se, mut sr) = (0.0, 0.0);
+    for i in (0..x.len().min(reference.len()).min(covered.len())).filter(|&i| covered[i]) {
+        let (a, r) = (
+            box3_at(x, covered, width, i),
+            box3_at(reference, covered, width, i),
+        );
+        for k in 0..3 {
+            se += (a[k] - r[k]).powi(2);
+            sr += r[k] * r[k];
+        }
+    }
+    (se / sr.max(f64::MIN_POSITIVE)).sqrt()
 }
 
 /// Median, spread and the raw values of repeated measurements (ms).
@@ -135,6 +207,42 @@ mod tests {
         assert_eq!(e.frac_above, 0.5);
         assert!(e.psnr_db.is_some_and(|p| p > 20.0 && p.is_finite()));
         assert_eq!(errors(&r, &r, &[true; 3], 0.05).psnr_db, None);
+    }
+
+    #[test]
+    fn box_filter_removes_noise_and_keeps_a_constant_bias() {
+        // 3×3 image, reference 1 everywhere; a fourth column is background holding
+        // garbage that must not leak into the filter.
+        let w = 4;
+        let covered: Vec<bool> = (0..12).map(|i| i % w != 3).collect();
+        let reference: Vec<[f64; 3]> = (0..12)
+            .map(|i| if i % w == 3 { [0.0; 3] } else { [1.0; 3] })
+            .collect();
+        let with = |f: &dyn Fn(usize, usize) -> f64| -> Vec<[f64; 3]> {
+            (0..12)
+                .map(|i| match (i % w, i / w) {
+                    (3, _) => [1e3; 3],
+                    (x, y) => [f(x, y); 3],
+                })
+                .collect()
+        };
+        // Checkerboard noise ±0.1: raw rel. RMSE 0.1. After the box filter the corners'
+        // (2 + and 2 − of 4) and edges' (3 and 3 of 6) means are exact, the centre's is
+        // 1 + 0.1 (5 − 4)/9: rel. RMSE sqrt((0.1/9)² / 9) = 0.1/27.
+        let d = 0.1;
+        let noisy = with(&|x, y| if (x + y) % 2 == 0 { 1.0 + d } else { 1.0 - d });
+        let raw = image_errors(&noisy, &reference, &covered, w, 0.05);
+        assert!((raw.rel_rmse - d).abs() < 1e-12, "{raw:?}");
+        let boxed = raw.rel_rmse_box3.unwrap();
+        assert!((boxed - d / 27.0).abs() < 1e-12, "{boxed}");
+        // A constant bias of 0.1 survives the filter whole.
+        let biased = with(&|_, _| 1.0 + d);
+        let b = image_errors(&biased, &reference, &covered, w, 0.05);
+        assert!((b.rel_rmse - d).abs() < 1e-12 && (b.rel_rmse_box3.unwrap() - d).abs() < 1e-12);
+        assert_eq!(
+            errors(&biased, &reference, &covered, 0.05).rel_rmse_box3,
+            None
+        );
     }
 
     #[test]

@@ -52,6 +52,8 @@ pub fn strategy_color(strategy: Option<Strategy>) -> RGBColor {
         Some(Strategy::Grid) => RGBColor(230, 140, 0),
         Some(Strategy::Mc) => RGBColor(210, 30, 30),
         Some(Strategy::Fis) => RGBColor(30, 90, 220),
+        Some(Strategy::FisAniso) => RGBColor(190, 40, 150),
+        Some(Strategy::FisShared) => RGBColor(140, 90, 30),
         Some(Strategy::Mis) => RGBColor(20, 150, 60),
         Some(Strategy::Split) => RGBColor(0, 150, 160),
         None => RGBColor(140, 60, 170),

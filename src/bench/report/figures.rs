@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
 
+use super::fis::{self, FisSection};
 use super::{default_bias, find, groups, io};
 use crate::bench::harness::{group_key, CaseResult, Images, Results};
 use crate::bench::plot::{self, Chart, Series};
@@ -21,7 +22,8 @@ pub struct Figure {
     pub path: String,
     /// What it shows.
     pub caption: String,
-    /// Which kind: `pareto`, `error_vs_n`, `anisotropy`, `lod_bias`, `grid`.
+    /// Which kind: `pareto`, `error_vs_n`, `anisotropy`, `lod_bias`, `fis_pareto`
+    /// ([`fis::FIGURE_KIND`]), `grid`.
     pub kind: &'static str,
     /// A detail that `docs/results.md` leaves to the run's output (error-vs-N plots,
     /// grids of fewer than three strategies).
@@ -144,6 +146,7 @@ pub fn write(results: &Results, images: &Images, out: &Path) -> Result<Vec<Figur
     let mut figures = strategy_plots(results, out)?;
     figures.extend(anisotropy_plots(results, out)?);
     figures.extend(lod_bias_plots(results, out)?);
+    figures.extend(fis_plots(results, out)?);
     figures.extend(grids(results, images, out)?);
     Ok(figures)
 }
@@ -168,6 +171,10 @@ fn strategy_plots(results: &Results, out: &Path) -> Result<Vec<Figure>> {
             format!("Error against GPU time, {key}; points labelled with N"),
         )
         .x("GPU time, ms (median)", true);
+        // The FIS section's matrices show their own figures in docs/results.md.
+        if owned(&cases) {
+            pareto = pareto.detail();
+        }
         let mut vs_n = Plot::new(
             "error_vs_n",
             &key,
@@ -210,6 +217,92 @@ fn strategy_plots(results: &Results, out: &Path) -> Result<Vec<Figure>> {
         }
         figures.push(pareto.pareto_front().draw(out)?);
         figures.push(vs_n.draw(out)?);
+    }
+    Ok(figures)
+}
+
+/// Whether a group belongs to the FIS section ([`fis::owns`]).
+fn owned(cases: &[&CaseResult]) -> bool {
+    cases.iter().any(|c| fis::owns(&c.matrix))
+}
+
+/// The FIS section's figures: per map of its variants matrix, error against GPU time
+/// for one lobe ([`FisSection::figure_lobe`]), a line per variant through its N, the
+/// FIS strategies' biases in lighter shades of the strategy's colour.
+fn fis_plots(results: &Results, out: &Path) -> Result<Vec<Figure>> {
+    let Some(f) = FisSection::of(results) else {
+        return Ok(Vec::new());
+    };
+    let Some(lobe) = f.figure_lobe() else {
+        return Ok(Vec::new());
+    };
+    let mut figures = Vec::new();
+    for map in &f.maps {
+        let name = format!("{} / {map} / {lobe}", fis::VARIANTS);
+        let mut p = Plot::new(
+            fis::FIGURE_KIND,
+            &name,
+            format!("FIS variants, error vs GPU time: {map} / {lobe}"),
+            format!(
+                "Error against GPU time of each FIS variant (b: lod bias), `mc` and `mis`, {map} map, {lobe}; points labelled with N"
+            ),
+        )
+        .x("GPU time, ms (median)", true);
+        for v in &f.variants {
+            let pts: Vec<(f64, f64, Option<String>)> = f
+                .samples
+                .iter()
+                .filter_map(|&n| f.case(map, &lobe, *v, n))
+                .map(|c| {
+                    (
+                        c.gpu_ms.median,
+                        c.errors.rel_rmse,
+                        Some(c.samples.to_string()),
+                    )
+                })
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            // The k-th bias of a strategy, lightened towards white by a third per step.
+            let k = f
+                .variants
+                .iter()
+                .filter(|w| w.strategy == v.strategy)
+                .position(|w| w == v)
+                .unwrap_or(0);
+            let RGBColor(r, g, b) = plot::strategy_color(Some(v.strategy));
+            let mix = |c: u8| (f64::from(c) + (255.0 - f64::from(c)) * k as f64 / 3.0) as u8;
+            let name = match v.bias {
+                Some(b) => format!("{} b {b}", v.strategy.name()),
+                None => v.strategy.name().to_string(),
+            };
+            p.line(name, RGBColor(mix(r), mix(g), mix(b)), pts);
+        }
+        figures.push(p.pareto_front().draw(out)?);
+    }
+    // The lod bias's justification: geometric-mean error against bias, a line per
+    // (strategy, N).
+    if !f.biases.is_empty() {
+        let pairs = f.biases.iter().map(|b| b.pairs).max().unwrap_or(0);
+        let mut p = Plot::new(
+            fis::FIGURE_KIND,
+            &format!("{} lod bias", fis::VARIANTS),
+            "FIS variants: geometric-mean error vs lod bias".into(),
+            format!(
+                "Geometric mean of the rel. RMSE over {pairs} (map, lobe) pairs against the lod bias, per FIS strategy and N"
+            ),
+        )
+        .x("lod bias", false);
+        for (i, b) in f.biases.iter().enumerate() {
+            let pts = b.means.iter().map(|&(x, y)| (f64::from(x), y)).collect();
+            p.points(
+                format!("{} N={}", b.strategy.name(), b.samples),
+                plot::palette(i),
+                pts,
+            );
+        }
+        figures.push(p.draw(out)?);
     }
     Ok(figures)
 }
@@ -277,6 +370,9 @@ fn lod_bias_plots(results: &Results, out: &Path) -> Result<Vec<Figure>> {
             format!("FIS error against lod bias, {key}"),
         )
         .x("lod bias", false);
+        if owned(&cases) {
+            p = p.detail();
+        }
         for (i, (n, pts)) in by_n.into_iter().enumerate() {
             p.points(format!("fis N={n}"), plot::palette(i), pts);
         }
@@ -313,7 +409,7 @@ fn grids(results: &Results, images: &Images, out: &Path) -> Result<Vec<Figure>> 
             path: f,
             caption: format!("Reference and each strategy, with per-pixel error maps: {key}"),
             kind: "grid",
-            detail: g.cases.len() < 3,
+            detail: g.cases.len() < 3 || key.starts_with(&format!("{} / ", fis::VARIANTS)),
         });
     }
     for ((matrix, lighting, brdf), mut grids) in sweeps {

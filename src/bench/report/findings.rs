@@ -146,7 +146,11 @@ impl<'a> Findings<'a> {
     pub fn of(results: &'a Results) -> Findings<'a> {
         let params = Params::of(results);
         let focus = params.focus_samples;
-        let gs = groups(results);
+        // The FIS variants' matrices have their own section (super::fis).
+        let gs: Vec<(String, Vec<&CaseResult>)> = groups(results)
+            .into_iter()
+            .filter(|(_, cases)| cases.iter().all(|c| !super::fis::owns(&c.matrix)))
+            .collect();
         // FIS at exactly the focus N in the same matrix, lighting and BRDF as `c`.
         let fis_at_focus = |c: &CaseResult| {
             results.cases.iter().find(|d| {
@@ -531,13 +535,14 @@ impl<'a> Findings<'a> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::bench::harness::{Machine, SuiteInfo};
     use crate::bench::metrics::{Errors, Stats};
     use crate::brdf::BrdfKind;
 
-    fn case(strategy: Strategy, samples: u32, ms: f64, rel_rmse: f64) -> CaseResult {
+    /// A case of matrix `m`, studio, ggx_aniso (the other figures zero or absent).
+    pub(crate) fn case(strategy: Strategy, samples: u32, ms: f64, rel_rmse: f64) -> CaseResult {
         let errors = Errors {
             rmse: rel_rmse,
             rel_mse: rel_rmse * rel_rmse,
@@ -547,6 +552,7 @@ mod tests {
             frac_above: 0.0,
             threshold: 0.05,
             pixels: 100,
+            rel_rmse_box3: None,
         };
         CaseResult {
             index: 0,
@@ -581,7 +587,8 @@ mod tests {
         }
     }
 
-    fn results(focus_samples: u32) -> Results {
+    /// Four cases (mc and fis at two N each) of a run with `focus_samples`.
+    pub(crate) fn results(focus_samples: u32) -> Results {
         Results {
             schema: 1,
             suite: SuiteInfo {

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 
 use super::findings::Findings;
+use super::fis::FisSection;
 use super::tables::{cases_table, setup_table};
 use super::Figure;
 use crate::bench::harness::{CaseResult, Results};
@@ -61,10 +62,11 @@ fn reference_note(results: &Results) -> String {
     )
 }
 
-/// The figures, each as its caption and the image at `prefix` + its path.
+/// The figures, each as its caption and the image at `prefix` + its path (except the
+/// FIS section's, which it shows itself).
 fn figure_list(figures: &[Figure], prefix: &str) -> String {
     let mut s = String::new();
-    for f in figures {
+    for f in figures.iter().filter(|f| f.kind != super::fis::FIGURE_KIND) {
         let _ = writeln!(s, "{}\n\n![{}]({prefix}{})\n", f.caption, f.caption, f.path);
     }
     s
@@ -102,6 +104,9 @@ pub fn report(results: &Results, figures: &[Figure], figure_prefix: &str) -> Str
     }
     let _ = writeln!(s, "{}\n", method(results));
     let _ = writeln!(s, "## Findings\n\n{}", Findings::of(results).markdown());
+    if let Some(f) = FisSection::of(results) {
+        let _ = writeln!(s, "{}", f.markdown(figures, figure_prefix));
+    }
     let _ = writeln!(s, "## Figures\n");
     s.push_str(&figure_list(figures, figure_prefix));
     let _ = writeln!(s, "## Setup times\n\n{}", setup_table(results));
@@ -142,6 +147,9 @@ pub fn docs(results: &Results, figures: &[Figure], figure_prefix: &str, command:
          [bench.md](bench.md).\n"
     );
     let _ = writeln!(s, "## Findings\n\n{}", Findings::of(results).markdown());
+    if let Some(f) = FisSection::of(results) {
+        let _ = writeln!(s, "{}", f.markdown(figures, figure_prefix));
+    }
     let _ = writeln!(s, "## Figures\n");
     s.push_str(&figure_list(figures, figure_prefix));
     let _ = writeln!(s, "## Setup times\n\n{}", setup_table(results));

@@ -1,12 +1,14 @@
 //! What a suite run leaves under `--out`, one module per product: [`tables`]
 //! (`results.csv` and the Markdown tables), [`figures`] (`plots/*.png`, `grids/*.png`),
-//! [`findings`] (what the run shows, each computed once), [`markdown`] (`report.md`
+//! [`findings`] (what the run shows, each computed once), [`fis`] (the FIS variants'
+//! section), [`markdown`] (`report.md`
 //! and, with `--write-docs`, `docs/results.md`), [`html`] (`index.html`) and
 //! [`compare`] (`--compare`: this run against an earlier one).
 
 pub mod compare;
 pub mod figures;
 pub mod findings;
+pub mod fis;
 pub mod html;
 pub mod markdown;
 pub mod tables;

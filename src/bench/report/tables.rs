@@ -35,6 +35,7 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
         "rmse",
         "rel_mse",
         "rel_rmse",
+        "rel_rmse_box3",
         "reference_noise",
         "psnr_db",
         "max_abs",
@@ -75,6 +76,7 @@ pub fn write_csv(results: &Results, path: &Path) -> Result<()> {
             format!("{}", e.rmse),
             format!("{}", e.rel_mse),
             format!("{}", e.rel_rmse),
+            opt(e.rel_rmse_box3),
             opt(c.reference_noise),
             opt(e.psnr_db),
             format!("{}", e.max_abs),
@@ -106,14 +108,14 @@ pub fn n_text(c: &CaseResult) -> String {
 /// The table of every case.
 pub fn cases_table(cases: &[&CaseResult]) -> String {
     let mut s = String::from(
-        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | % of peak | bound by | % of it | predicted ms | RMSE | rel. MSE | rel. RMSE | ref. noise (⚠: rel. RMSE < 2×) | PSNR dB | max abs | frac > thr |\n\
-         |---|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| matrix | lighting | BRDF | strategy | N | bias | GPU ms (median) | min–max | wall ms | % of peak | bound by | % of it | predicted ms | RMSE | rel. MSE | rel. RMSE | rel. RMSE 3×3 box | ref. noise (⚠: rel. RMSE < 2×) | PSNR dB | max abs | frac > thr |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for c in cases {
         let e = &c.errors;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2}–{:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
             c.matrix,
             c.lighting,
             c.brdf_label,
@@ -133,6 +135,7 @@ pub fn cases_table(cases: &[&CaseResult]) -> String {
             sig(e.rmse),
             sig(e.rel_mse),
             sig(e.rel_rmse),
+            e.rel_rmse_box3.map_or("–".into(), sig),
             // The reference's own noise: an error below twice it is not resolved.
             c.reference_noise.map_or("–".into(), |n| if e.rel_rmse < 2.0 * n {
                 format!("{} ⚠", sig(n))
