@@ -17,7 +17,8 @@ use crate::{Error, Result};
 
 /// The built-in `quick` suite: well under a minute on 2 cores with lavapipe.
 pub const QUICK: &str = include_str!("suites/quick.toml");
-/// The built-in `full` suite, behind `docs/results.md`: under 10 minutes.
+/// The built-in `full` suite, behind `docs/results.md`: about 33 minutes on 2 loaded
+/// cores (docs/bench.md).
 pub const FULL: &str = include_str!("suites/full.toml");
 
 /// The built-in `env` suite (`burnish bench env`): the environment strategies × N on
