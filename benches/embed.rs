@@ -59,6 +59,7 @@ fn bench(c: &mut Criterion) {
         tangent: target(&gbuffer.tangent, usage),
         material: target(&gbuffer.material, usage),
         output: target(&output, usage),
+        pixel_material: None,
     };
     let mut desc = PassDesc::new(&scene);
     desc.timestamps = true;

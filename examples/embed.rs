@@ -809,6 +809,7 @@ fn run_on(host: &Host, frames: u32, width: u32, height: u32) -> Result<EmbedRun>
                 tangent: t.target(read_only, general),
                 material: m.target(read_only, general),
                 output: slot.output.target(vk::ImageLayout::UNDEFINED, general),
+                pixel_material: None,
             };
             pass.record(&ctx, slot.cmd, u64::from(f), &targets, None)?;
 

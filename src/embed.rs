@@ -153,6 +153,17 @@ pub struct FrameTargets {
     pub material: TargetImage,
     /// The shaded radiance (`R32G32B32A32_SFLOAT`), every pixel written.
     pub output: TargetImage,
+    /// The G-buffer's optional per-pixel material images (base, mra), both
+    /// [`PIXEL_MATERIAL_FORMAT`] = `R16G16B16A16_SFLOAT` with [`INPUT_USAGE`], of the
+    /// frame's extent, laid out as [`crate::gbuffer`]'s table says: base = linear
+    /// base colour rgb, a = occlusion (1 + strength·(R − 1)); mra = metallic,
+    /// roughness (glTF's, before squaring), anisotropy strength, a = 1 where the
+    /// pixel's material is glTF metallic-roughness (its `ggx_aniso` entry's parameters
+    /// are then replaced per pixel), 0 where the material table applies. `None`: the
+    /// material table alone (1×1 placeholders are bound). The first frame recorded with
+    /// (or without) them after the other kind replans and compiles the variants, like
+    /// a first environment strategy.
+    pub pixel_material: Option<(TargetImage, TargetImage)>,
 }
 
 const TARGET_NAMES: [&str; 5] = [
@@ -162,6 +173,11 @@ const TARGET_NAMES: [&str; 5] = [
     "caller.material",
     "caller.output",
 ];
+
+const PIXEL_TARGET_NAMES: [&str; 2] = ["caller.pixel_base", "caller.pixel_mra"];
+
+/// Format of both per-pixel material images ([`FrameTargets::pixel_material`]).
+pub const PIXEL_MATERIAL_FORMAT: raw::Format = crate::gbuffer::PIXEL_MATERIAL_FORMAT;
 
 impl FrameTargets {
     fn all(&self) -> [&TargetImage; 5] {
@@ -174,8 +190,15 @@ impl FrameTargets {
         ]
     }
 
+    /// The per-pixel material images, if given.
+    fn pixel(&self) -> impl Iterator<Item = &TargetImage> {
+        self.pixel_material.iter().flat_map(|(b, m)| [b, m])
+    }
+
     /// burnish's own G-buffer ([`GBuffer::new`]) and output image ([`Image::new_2d`])
     /// as the targets ([`TargetImage::of_image`]).
+    /// The G-buffer's per-pixel material images, if it has them, are the
+    /// [`FrameTargets::pixel_material`].
     pub fn of_images(gbuffer: &GBuffer, output: &Image) -> FrameTargets {
         FrameTargets {
             position: TargetImage::of_image(&gbuffer.position),
@@ -183,17 +206,28 @@ impl FrameTargets {
             tangent: TargetImage::of_image(&gbuffer.tangent),
             material: TargetImage::of_image(&gbuffer.material),
             output: TargetImage::of_image(output),
+            pixel_material: gbuffer.pixel_material().map(|p| {
+                (
+                    TargetImage::of_image(&p.base),
+                    TargetImage::of_image(&p.mra),
+                )
+            }),
         }
     }
 
     /// Checks formats, extents, usage flags and layouts; names the first bad image.
     pub fn check(&self, width: u32, height: u32) -> Result<()> {
-        for (i, (t, name)) in self.all().into_iter().zip(TARGET_NAMES).enumerate() {
+        let named = self
+            .all()
+            .into_iter()
+            .zip(TARGET_NAMES)
+            .chain(self.pixel().zip(PIXEL_TARGET_NAMES));
+        for (i, (t, name)) in named.enumerate() {
             let output = i == 4;
-            let (format, usage) = if output {
-                (OUTPUT_FORMAT, OUTPUT_USAGE)
-            } else {
-                (GBUFFER_FORMATS[i], INPUT_USAGE)
+            let (format, usage) = match i {
+                4 => (OUTPUT_FORMAT, OUTPUT_USAGE),
+                0..=3 => (GBUFFER_FORMATS[i], INPUT_USAGE),
+                _ => (PIXEL_MATERIAL_FORMAT, INPUT_USAGE),
             };
             let bad = |what: String| Err(Error::InvalidArgument(format!("{name}: {what}")));
             if t.format != format {
@@ -320,7 +354,7 @@ pub(crate) fn prepare_plan(ctx: &Context, plan: &FramePlan, pipes: &Pipelines) -
                     )
                 })?;
                 for d in &p.dispatches {
-                    pass.prepare(ctx, d.brdf, d.tiled)?;
+                    pass.prepare_with(ctx, d.brdf, d.tiled, plan.pixel_material)?;
                 }
             }
         }
@@ -484,12 +518,14 @@ pub(crate) fn record_pass(
 /// The plan of a frame of `scene` lit by an environment with `env` if given:
 /// [`FramePlan::with_mode`], with the direct pass's uber dispatches built as `uber`
 /// (the default variant unless a renderer's direct source says otherwise), so the
-/// executor looks every pipeline up by the plan alone.
+/// executor looks every pipeline up by the plan alone; with `pixel_material` when the
+/// frame's G-buffer has the per-pixel material images.
 pub(crate) fn plan_frame(
     scene: &Scene,
     env: Option<&EnvSettings>,
     mode: PlanMode,
     uber: &Variant,
+    pixel_material: bool,
 ) -> FramePlan {
     let mut plan = FramePlan::with_mode(scene, env, mode);
     if *uber != Variant::default() {
@@ -503,7 +539,7 @@ pub(crate) fn plan_frame(
             }
         }
     }
-    plan
+    plan.with_pixel_material(pixel_material)
 }
 
 /// How a [`ShadingPass`] starts out.
@@ -600,6 +636,8 @@ pub struct ShadingPass {
     mode: PlanMode,
     /// The variant of the direct pass's uber dispatch ([`plan_frame`]).
     uber_variant: Variant,
+    /// Frames come with the per-pixel material images ([`FrameTargets::pixel_material`]).
+    pixel_material: bool,
     plan: FramePlan,
     gpu_materials: Vec<GpuMaterial>,
     gpu_lights: Vec<GpuLight>,
@@ -636,6 +674,7 @@ impl ShadingPass {
             environment: None,
             mode: desc.mode,
             uber_variant: Variant::default(),
+            pixel_material: false,
             version: 1,
             slots: Vec::new(),
             caller_env: None,
@@ -687,6 +726,7 @@ impl ShadingPass {
             self.environment.as_ref(),
             self.mode,
             &self.uber_variant,
+            self.pixel_material,
         );
         prepare_plan(ctx, &plan, &self.pipelines())?;
         self.plan = plan;
@@ -712,6 +752,7 @@ impl ShadingPass {
             environment: None,
             mode,
             uber_variant: Variant::default(),
+            pixel_material: false,
             version: 1,
             slots: Vec::new(),
             caller_env: None,
@@ -723,11 +764,26 @@ impl ShadingPass {
         &self.cache
     }
 
-    /// Sets how the direct pass is built and its uber variant (takes effect at the
-    /// next [`ShadingPass::configure`]).
-    pub(crate) fn set_build(&mut self, mode: PlanMode, uber: Variant) {
+    /// Sets how the direct pass is built, its uber variant and whether frames have the
+    /// per-pixel material images (takes effect at the next [`ShadingPass::configure`]).
+    pub(crate) fn set_build(&mut self, mode: PlanMode, uber: Variant, pixel_material: bool) {
         self.mode = mode;
         self.uber_variant = uber;
+        self.pixel_material = pixel_material;
+    }
+
+    /// Replans for frames with (`on`) or without the per-pixel material images when
+    /// that changes (compiling the variants on first use).
+    fn use_pixel_material(&mut self, ctx: &Context, on: bool) -> Result<()> {
+        if self.pixel_material == on {
+            return Ok(());
+        }
+        self.pixel_material = on;
+        if let Err(e) = self.replan(ctx) {
+            self.pixel_material = !on;
+            return Err(e);
+        }
+        Ok(())
     }
 
     /// The environment passes created so far.
@@ -752,7 +808,13 @@ impl ShadingPass {
         scene: &Scene,
         env: Option<EnvSettings>,
     ) -> Result<()> {
-        let plan = plan_frame(scene, env.as_ref(), self.mode, &self.uber_variant);
+        let plan = plan_frame(
+            scene,
+            env.as_ref(),
+            self.mode,
+            &self.uber_variant,
+            self.pixel_material,
+        );
         self.environment = env;
         prepare_plan(ctx, &plan, &self.pipelines())?;
         self.plan = plan;
@@ -882,6 +944,7 @@ impl ShadingPass {
                 "this pass has no frame slots to record into".into(),
             ));
         }
+        self.use_pixel_material(ctx, targets.pixel_material.is_some())?;
         let slot_index = (frame % self.slots.len() as u64) as usize;
         self.sync_slot(ctx, slot_index)?;
         let slot = &self.slots[slot_index];
@@ -959,6 +1022,7 @@ impl ShadingPass {
                 "this pass has no frame slots to record into".into(),
             ));
         }
+        self.use_pixel_material(ctx, targets.pixel_material.is_some())?;
         let slot_index = (frame % self.slots.len() as u64) as usize;
         self.sync_slot(ctx, slot_index)?;
         if let Some(b) = &mut self.caller_env {
@@ -1003,12 +1067,25 @@ impl ShadingPass {
         let image = |t: &TargetImage, name: &'static str| {
             Image::borrowed(t.image, t.view, t.format, w, h, name)
         };
-        let gbuffer = GBuffer::from_images(
+        let mut gbuffer = GBuffer::from_images(
             image(&targets.position, TARGET_NAMES[0]),
             image(&targets.normal, TARGET_NAMES[1]),
             image(&targets.tangent, TARGET_NAMES[2]),
             image(&targets.material, TARGET_NAMES[3]),
         )?;
+        if targets.pixel_material.is_some() != self.plan.pixel_material {
+            return Err(Error::InvalidArgument(format!(
+                "the frame plan is for frames {} the per-pixel material images, the targets {} them",
+                if self.plan.pixel_material { "with" } else { "without" },
+                if targets.pixel_material.is_some() { "have" } else { "lack" },
+            )));
+        }
+        if let Some((base, mra)) = &targets.pixel_material {
+            gbuffer.set_pixel_material(Some(crate::gbuffer::PixelMaterial {
+                base: image(base, PIXEL_TARGET_NAMES[0]),
+                mra: image(mra, PIXEL_TARGET_NAMES[1]),
+            }))?;
+        }
         let output = image(&targets.output, TARGET_NAMES[4]);
         let mut view = self.scene.view();
         view.accumulate = env.is_some() as u32;
@@ -1109,7 +1186,7 @@ fn transition(ctx: &Context, cmd: raw::CommandBuffer, targets: &FrameTargets, di
         | raw::AccessFlags::SHADER_WRITE
         | raw::AccessFlags::TRANSFER_WRITE;
     let caller_access = raw::AccessFlags::MEMORY_READ | raw::AccessFlags::MEMORY_WRITE;
-    let barriers = targets.all().map(|t| {
+    let barrier = |t: &TargetImage| {
         let (old, new, src, dst) = match dir {
             Direction::In => (
                 t.layout,
@@ -1139,7 +1216,15 @@ fn transition(ctx: &Context, cmd: raw::CommandBuffer, targets: &FrameTargets, di
                 base_array_layer: 0,
                 layer_count: 1,
             })
-    });
+    };
+    // The five targets, then the per-pixel images if given; no allocation per frame.
+    let mut barriers = [raw::ImageMemoryBarrier::default(); 7];
+    let mut n = 0;
+    for t in targets.all().into_iter().chain(targets.pixel()) {
+        barriers[n] = barrier(t);
+        n += 1;
+    }
+    let barriers = &barriers[..n];
     let (src_stage, dst_stage) = match dir {
         Direction::In => (raw::PipelineStageFlags::ALL_COMMANDS, burnish_stages),
         Direction::Out => (burnish_stages, raw::PipelineStageFlags::ALL_COMMANDS),
@@ -1154,7 +1239,7 @@ fn transition(ctx: &Context, cmd: raw::CommandBuffer, targets: &FrameTargets, di
             raw::DependencyFlags::empty(),
             &[],
             &[],
-            &barriers,
+            barriers,
         );
     }
 }

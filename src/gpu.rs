@@ -434,6 +434,11 @@ pub const RASTER_ROW_MR_UV1: u32 = 1 << 4;
 pub const RASTER_ROW_OCCLUSION_MAP: u32 = 1 << 5;
 /// Per-draw table flag: the occlusion texture reads UV set 1.
 pub const RASTER_ROW_OCCLUSION_UV1: u32 = 1 << 6;
+/// Binding of the optional per-pixel base colour image ([`crate::gbuffer::PixelMaterial`])
+/// in every shading pass (`shaders/include/shading.glsl`); 0–11 are the passes' own.
+pub const PIXEL_BASE_BINDING: u32 = 12;
+/// Binding of the optional per-pixel metallic / roughness / anisotropy image.
+pub const PIXEL_MRA_BINDING: u32 = 13;
 /// The raster pass's push constants pack the material id (the low
 /// `RASTER_MATERIAL_BITS` bits) with the `RASTER_*` flags above it: push constants are
 /// 128 bytes on lavapipe.
@@ -516,6 +521,12 @@ pub fn glsl_layout() -> String {
             RASTER_OCCLUSION_TEXTURE_BINDING,
         ),
         ("RASTER_DRAW_TABLE_BINDING", RASTER_DRAW_TABLE_BINDING),
+        ("PIXEL_BASE_BINDING", PIXEL_BASE_BINDING),
+        ("PIXEL_MRA_BINDING", PIXEL_MRA_BINDING),
+        (
+            "PER_PIXEL_MATERIAL_CONSTANT_ID",
+            crate::shader::PER_PIXEL_CONSTANT_ID,
+        ),
     ] {
         s.push_str(&format!("#define {name} {value}\n"));
     }

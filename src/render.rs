@@ -15,7 +15,7 @@ use crate::env::reference::{ReferenceImage, ReferenceSum};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::raster::{Mesh, RasterGBufferPass, RasterGeometry, RasterTargets};
-use crate::gbuffer::{CpuGBuffer, GBuffer};
+use crate::gbuffer::{CpuGBuffer, GBuffer, PixelMaterial};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
 use crate::pass::tiles::TileCounts;
@@ -158,7 +158,7 @@ impl Renderer {
 
     /// The plan of a frame of `scene` (lit by an environment with `env` if given).
     pub fn plan(&self, scene: &Scene, env: Option<&EnvSettings>) -> FramePlan {
-        embed::plan_frame(scene, env, self.mode, &self.uber_variant)
+        embed::plan_frame(scene, env, self.mode, &self.uber_variant, false)
     }
 
     /// Pipelines compiled so far: the G-buffer generator, the tile binning passes, and
@@ -183,16 +183,19 @@ impl Renderer {
         )
     }
 
-    /// Sets the pass up for a frame of `scene` with `env`: plan, and the pipelines
-    /// the plan needs compiled.
+    /// Sets the pass up for a frame of `scene` with `env` over `gbuffer` (its per-pixel
+    /// material images, if any, choose the per-pixel variants): plan, and the
+    /// pipelines the plan needs compiled.
     fn configure(
         &self,
         ctx: &Context,
         pass: &mut ShadingPass,
         scene: &Scene,
         env: Option<EnvSettings>,
+        gbuffer: Option<&GBuffer>,
     ) -> Result<()> {
-        pass.set_build(self.mode, self.uber_variant.clone());
+        let pixel = gbuffer.is_some_and(|g| g.pixel_material().is_some());
+        pass.set_build(self.mode, self.uber_variant.clone(), pixel);
         pass.configure(ctx, scene, env)
     }
 
@@ -310,7 +313,13 @@ impl Renderer {
         };
         check_device_limits(ctx, w, h)?;
         let mut pass = self.pass.borrow_mut();
-        self.configure(ctx, &mut pass, &sized, env.map(|e| e.settings))?;
+        self.configure(
+            ctx,
+            &mut pass,
+            &sized,
+            env.map(|e| e.settings),
+            Some(gbuffer),
+        )?;
         let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
@@ -469,7 +478,7 @@ impl Renderer {
         settings.validate()?;
         check_device_limits(ctx, w, h)?;
         let mut pass = self.pass.borrow_mut();
-        self.configure(ctx, &mut pass, scene, Some(settings))?;
+        self.configure(ctx, &mut pass, scene, Some(settings), source)?;
         let plan = pass.plan();
         if let Some(g) = source {
             if (g.width(), g.height()) != (w, h) {
@@ -712,7 +721,7 @@ impl Renderer {
         env: Option<Environment>,
     ) -> Result<MeshFrame> {
         scene.validate()?;
-        let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
+        let gbuffer = mesh_gbuffer(ctx, scene, mesh)?;
         let result = (|| {
             let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
             let mut rendered = self.shade_gbuffer(ctx, scene, &gbuffer, env)?;
@@ -743,7 +752,7 @@ impl Renderer {
         progress: &mut dyn FnMut(u32),
     ) -> Result<(MeshFrame, Option<Vec<[f32; 3]>>)> {
         scene.validate()?;
-        let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
+        let gbuffer = mesh_gbuffer(ctx, scene, mesh)?;
         let result = (|| {
             let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
             let (rendered, stderr) =
@@ -761,7 +770,24 @@ impl Renderer {
     }
 }
 
-/// Draws `mesh` into `gbuffer` with the raster G-buffer pass; its GPU time in ns.
+/// The G-buffer of a frame of `mesh`: with the per-pixel material images when a draw
+/// needs them ([`Mesh::needs_pixel_material`]), so that frame's shading runs the
+/// per-pixel variants.
+fn mesh_gbuffer(ctx: &Context, scene: &Scene, mesh: &Mesh) -> Result<GBuffer> {
+    let mut gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
+    if mesh.needs_pixel_material() {
+        let pixel = PixelMaterial::new(ctx, scene.width, scene.height)
+            .and_then(|p| gbuffer.set_pixel_material(Some(p)));
+        if let Err(e) = pixel {
+            gbuffer.destroy(ctx);
+            return Err(e);
+        }
+    }
+    Ok(gbuffer)
+}
+
+/// Draws `mesh` into `gbuffer` (and its per-pixel material images, if it has them)
+/// with the raster G-buffer pass; its GPU time in ns.
 fn rasterize(
     ctx: &Context,
     raster: &RasterGBufferPass,
@@ -777,7 +803,15 @@ fn rasterize(
                 .one_shot("raster", |cmd| {
                     timer.reset(ctx, cmd);
                     timer.write(ctx, cmd, 0)?;
-                    raster.record(ctx, cmd, &geometry, &scene.camera, &targets, gbuffer)?;
+                    raster.record_with_material(
+                        ctx,
+                        cmd,
+                        &geometry,
+                        &scene.camera,
+                        &targets,
+                        gbuffer,
+                        gbuffer.pixel_material(),
+                    )?;
                     timer.write(ctx, cmd, 1)
                 })
                 .and_then(|_| timer.elapsed_ns(ctx, 0, 1));

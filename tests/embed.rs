@@ -241,6 +241,7 @@ impl Rig {
             tangent: i[2].target(input_layout, general),
             material: i[3].target(input_layout, general),
             output: i[4].target(vk::ImageLayout::UNDEFINED, general),
+            pixel_material: None,
         }
     }
 

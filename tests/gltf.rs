@@ -664,6 +664,20 @@ fn sample_models_render_validation_clean_and_match_their_golden_images() {
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
         }
+        // Base colour, metallic-roughness, occlusion and anisotropy-strength textures
+        // are shaded now: no warning says they are ignored (the Barn Lamp and
+        // AnisotropyStrengthTest have them).
+        assert!(
+            loaded.warnings.iter().all(|w| !w.contains("ignored")),
+            "{name}: {:?}",
+            loaded.warnings
+        );
+        if name.starts_with("AnisotropyBarnLamp") || name.starts_with("AnisotropyStrengthTest") {
+            assert!(
+                loaded.mesh.needs_pixel_material(),
+                "{name}: its textures vary its parameters"
+            );
+        }
         if name.starts_with("AnisotropyBarnLamp") {
             assert!(
                 loaded
@@ -1872,4 +1886,282 @@ fn raster_pass_writes_per_pixel_material_parameters() {
         "extras material marked per-pixel"
     );
     raster.destroy(&gpu);
+}
+
+/// A metallic-roughness plane (plane_doc's geometry and camera) whose base colour and
+/// metallic-roughness textures are `base` and `mr` (left and right texels), lit by
+/// `lights` from `light_node`.
+fn textured_plane(
+    dir: &Path,
+    name: &str,
+    base: ([u8; 4], [u8; 4]),
+    mr: ([u8; 4], [u8; 4]),
+    lights: Value,
+    light_node: Value,
+) -> PathBuf {
+    let half = |l: [u8; 4], r: [u8; 4]| png_data_uri(16, 16, move |x| if x < 8 { l } else { r });
+    let (bin, mut doc) = plane_doc(lights, light_node);
+    doc["images"] = json!([{"uri": half(base.0, base.1)}, {"uri": half(mr.0, mr.1)}]);
+    doc["textures"] = json!([{"source": 0}, {"source": 1}]);
+    doc["materials"] = json!([{
+        "pbrMetallicRoughness": {
+            "baseColorTexture": {"index": 0},
+            "metallicFactor": 1.0,
+            "roughnessFactor": 1.0,
+            "metallicRoughnessTexture": {"index": 1}
+        }
+    }]);
+    write_glb(dir, name, doc, &bin)
+}
+
+/// The f64 ggx_aniso material the glTF mapping gives a texel pair (glTF 2.0 appendix B,
+/// KHR_materials_anisotropy with strength 0): kd = base (1 − metallic), f0 =
+/// mix(0.04, base, metallic), α = roughness², from the linearized base colour and the
+/// metallic-roughness texel's B (metallic) and G (roughness).
+fn gltf_material(base: [u8; 4], mr: [u8; 4]) -> Material {
+    let b = DVec3::new(
+        srgb_linear(base[0]),
+        srgb_linear(base[1]),
+        srgb_linear(base[2]),
+    );
+    let (metallic, roughness) = (mr[2] as f64 / 255.0, mr[1] as f64 / 255.0);
+    let mut m = Material::new(BrdfKind::GgxAniso);
+    let alpha = (roughness * roughness).max(1e-3);
+    m.params.alpha_x = alpha;
+    m.params.alpha_y = alpha;
+    m.params.kd = b * (1.0 - metallic);
+    m.params.f0 = DVec3::splat(0.04).lerp(b, metallic);
+    m
+}
+
+#[test]
+fn base_colour_and_roughness_textures_shade_per_pixel() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let size = 64u32;
+    // Base colour: two colours, dielectric (B = 0), roughness 0.5 on both halves,
+    // under a white 1 lx directional light from l = (0, sin 60°, cos 60°) (as in the
+    // data: URI test); the camera looks straight down, wo = +Y.
+    let (base_l, base_r) = ([230u8, 120, 40, 255], [60u8, 180, 250, 255]);
+    let mr = [0u8, 128, 0, 255];
+    let tilt = -60f64.to_radians() / 2.0;
+    let path = textured_plane(
+        dir.path(),
+        "base",
+        (base_l, base_r),
+        (mr, mr),
+        json!([{"type": "directional", "intensity": 1.0}]),
+        json!({"rotation": [tilt.sin(), 0.0, 0.0, tilt.cos()],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    let loaded = load_sized(&path, size);
+    assert!(loaded.mesh.needs_pixel_material());
+    assert!(
+        loaded.warnings.iter().all(|w| !w.contains("ignored")),
+        "{:?}",
+        loaded.warnings
+    );
+    let plan = renderer
+        .plan(&loaded.scene, None)
+        .with_pixel_material(true)
+        .to_string();
+    assert!(
+        plan.contains("per-pixel material parameters (PER_PIXEL_MATERIAL = 1)"),
+        "{plan}"
+    );
+    let f = renderer
+        .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+        .unwrap();
+    let frame = &f.rendered.frame;
+    let mean = |c: usize, cols: std::ops::Range<u32>| {
+        let (mut s, mut n) = (0.0, 0);
+        for y in 8..56 {
+            for x in cols.clone() {
+                s += frame.pixels[(y * size + x) as usize][c] as f64;
+                n += 1;
+            }
+        }
+        s / n as f64
+    };
+    // Local frame: T = +X, B = w·cross(N, T) = −Z, N = +Y.
+    let wi = DVec3::new(0.0, -60f64.to_radians().cos(), 60f64.to_radians().sin());
+    let wo = DVec3::Z;
+    let mut specular_only = gltf_material(base_l, mr);
+    specular_only.params.kd = DVec3::ZERO;
+    let spec = specular_only.eval(wi, wo) * wi.z;
+    let mut diffuse = [[0.0; 3]; 2];
+    for (k, (cols, texel)) in [(8..24, base_l), (40..56, base_r)].into_iter().enumerate() {
+        let want = gltf_material(texel, mr).eval(wi, wo) * wi.z;
+        for c in 0..3 {
+            let got = mean(c, cols.clone());
+            println!(
+                "base colour half {k} channel {c}: {got:.6} (f64 BRDF {:.6})",
+                want[c]
+            );
+            assert!(
+                (got / want[c] - 1.0).abs() < 1e-3,
+                "half {k} channel {c}: {got} vs {}",
+                want[c]
+            );
+            diffuse[k][c] = got - spec[c];
+        }
+    }
+    // The diffuse parts (the specular one, the same f0 = 0.04 and α on both halves,
+    // taken off) are in the linearized texels' ratio.
+    for c in 0..3 {
+        let ratio = diffuse[0][c] / diffuse[1][c];
+        let want = srgb_linear(base_l[c]) / srgb_linear(base_r[c]);
+        println!("diffuse ratio channel {c}: {ratio:.5} (texels {want:.5})");
+        assert!(
+            (ratio / want - 1.0).abs() < 1e-3,
+            "channel {c}: {ratio} vs {want}"
+        );
+    }
+
+    // Roughness: a white metal (f0 = 1), roughness 0.25 on the left half and 0.6 on
+    // the right, under a 1 cd point light 1 above the seam: along the row under the
+    // light each half traces its own lobe.
+    let white = [255u8; 4];
+    let (smooth, rough) = ([0u8, 64, 255, 255], [0u8, 153, 255, 255]);
+    let path = textured_plane(
+        dir.path(),
+        "rough",
+        (white, white),
+        (smooth, rough),
+        json!([{"type": "point", "intensity": 1.0}]),
+        json!({"translation": [0.0, 1.0, 0.0],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    let loaded = load_sized(&path, size);
+    let f = renderer
+        .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+        .unwrap();
+    let (frame, g) = (&f.rendered.frame, &f.rendered.gbuffer);
+    let light = DVec3::new(0.0, 1.0, 0.0);
+    let row = size / 2;
+    // Radiance and the f64 BRDF's at pixel x of the row (texel boundary at x = 32).
+    let at = |x: u32| {
+        let i = (row * size + x) as usize;
+        let p = g.position[i];
+        let p = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+        let d = light - p;
+        let w = d.normalize();
+        let wi = DVec3::new(w.x, -w.z, w.y);
+        let texel = if x < size / 2 { smooth } else { rough };
+        let want = gltf_material(white, texel).eval(wi, DVec3::Z) * wi.z / d.length_squared();
+        (frame.pixels[i][0] as f64, want.x)
+    };
+    let mut worst: f64 = 0.0;
+    for x in (4..24).chain(40..60) {
+        let (got, want) = at(x);
+        worst = worst.max((got / want - 1.0).abs());
+    }
+    println!("roughness texture: worst relative error against the f64 BRDF {worst:.2e}");
+    assert!(worst < 5e-3, "worst relative error {worst}");
+    // The lobe's width: radiance 0.75 from the light's foot (20 pixels) over the
+    // radiance 0.25 from it (4 pixels off the seam's pixel), per half.
+    let spread = |near: u32, far: u32| at(far).0 / at(near).0;
+    let (smooth_spread, rough_spread) = (spread(27, 11), spread(36, 52));
+    let (smooth_want, rough_want) = (at(11).1 / at(27).1, at(52).1 / at(36).1);
+    println!(
+        "lobe spread (L at 0.75 / L at 0.25 from the light's foot): smooth {smooth_spread:.4} \
+         (f64 {smooth_want:.4}), rough {rough_spread:.4} (f64 {rough_want:.4})"
+    );
+    assert!(
+        rough_spread > 2.0 * smooth_spread,
+        "the rougher half's lobe is wider: {rough_spread} vs {smooth_spread}"
+    );
+    for (got, want) in [(smooth_spread, smooth_want), (rough_spread, rough_want)] {
+        assert!((got / want - 1.0).abs() < 1e-2, "{got} vs {want}");
+    }
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
+}
+
+#[test]
+fn embedded_pass_with_pixel_material_matches_the_renderer() {
+    use burnish::embed::{FrameTargets, PassDesc, ShadingPass};
+    use burnish::gbuffer::raster::{RasterGeometry, RasterTargets};
+    use burnish::gbuffer::{GBuffer, PixelMaterial};
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new();
+    let renderer = Renderer::new(&gpu).unwrap();
+    let raster = RasterGBufferPass::new(&gpu).unwrap();
+    let size = 48u32;
+    let tilt = -60f64.to_radians() / 2.0;
+    let path = textured_plane(
+        dir.path(),
+        "embed",
+        ([230u8, 120, 40, 255], [60u8, 180, 250, 255]),
+        ([0u8, 64, 255, 255], [0u8, 200, 0, 255]),
+        json!([{"type": "directional", "intensity": 1.0}, {"type": "point", "intensity": 2.0}]),
+        json!({"rotation": [tilt.sin(), 0.0, 0.0, tilt.cos()],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    let mut loaded = load_sized(&path, size);
+    loaded.scene.lights.push(burnish::scene::Light::Point {
+        position: DVec3::new(0.5, 1.0, 0.3),
+        intensity: DVec3::splat(2.0),
+    });
+    let want = renderer
+        .render_mesh(&gpu, &raster, &loaded.scene, &loaded.mesh, None)
+        .unwrap();
+    // The host's G-buffer with the per-pixel images, drawn by the raster pass, shaded
+    // through the embedding API.
+    let geometry = RasterGeometry::new(&gpu, &loaded.mesh).unwrap();
+    let targets = RasterTargets::new(&gpu, &raster, size, size).unwrap();
+    let mut gbuffer = GBuffer::new(&gpu, size, size).unwrap();
+    gbuffer
+        .set_pixel_material(Some(PixelMaterial::new(&gpu, size, size).unwrap()))
+        .unwrap();
+    let output = burnish::vk::Image::new_2d(
+        &gpu,
+        size,
+        size,
+        burnish::embed::OUTPUT_FORMAT,
+        "test.output",
+    )
+    .unwrap();
+    let mut pass = ShadingPass::new(&gpu, &PassDesc::new(&loaded.scene)).unwrap();
+    let frame_targets = FrameTargets::of_images(&gbuffer, &output);
+    assert!(frame_targets.pixel_material.is_some());
+    gpu.one_shot("embed", |cmd| {
+        raster.record_with_material(
+            &gpu,
+            cmd,
+            &geometry,
+            &loaded.scene.camera,
+            &targets,
+            &gbuffer,
+            gbuffer.pixel_material(),
+        )?;
+        pass.record(&gpu, cmd, 0, &frame_targets, None)
+    })
+    .unwrap();
+    assert!(pass.plan().pixel_material, "the plan follows the targets");
+    let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&output.download(&gpu).unwrap());
+    let differing = got
+        .iter()
+        .zip(&want.rendered.frame.pixels)
+        .filter(|(a, b)| a != b)
+        .count();
+    println!("embedded pass with pixel_material: {differing} pixels differ from the Renderer's");
+    assert_eq!(differing, 0);
+    // Without the images the same pass replans to the table's parameters.
+    let plain = FrameTargets {
+        pixel_material: None,
+        ..frame_targets
+    };
+    gpu.one_shot("embed.plain", |cmd| pass.record(&gpu, cmd, 1, &plain, None))
+        .unwrap();
+    assert!(!pass.plan().pixel_material);
+    pass.destroy(&gpu);
+    output.destroy(&gpu);
+    gbuffer.destroy(&gpu);
+    targets.destroy(&gpu);
+    geometry.destroy(&gpu);
+    raster.destroy(&gpu);
+    renderer.destroy(&gpu);
 }

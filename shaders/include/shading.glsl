@@ -3,9 +3,9 @@
 
 // What every shading pass shares: the G-buffer (bindings 0-3), the output radiance
 // image (4), the material table (5), the tile lists of the per-tile binning (6), the
-// choice of the pixel an invocation shades, and the per-pixel setup that turns a
-// G-buffer texel into a shading point, applying the invalid-pixel rules of
-// src/gbuffer/mod.rs in one place.
+// G-buffer's optional per-pixel material images (12, 13), the choice of the pixel an
+// invocation shades, and the per-pixel setup that turns a G-buffer texel into a
+// shading point, applying the invalid-pixel rules of src/gbuffer/mod.rs in one place.
 
 #include "gbuffer.glsl"
 #include "frame.glsl"
@@ -67,6 +67,62 @@ layout(constant_id = 2) const uint TANGENT_FRAME = 1u;
 // Specialization constant (naga override): 1 runs a variant specialized to one BRDF
 // over its kind's tile list, 0 over the whole image (src/shader/mod.rs, TILED_CONSTANT_ID).
 layout(constant_id = 1) const uint TILED = 0u;
+
+// Specialization constant (naga override; its id is generated from src/shader/mod.rs
+// PER_PIXEL_CONSTANT_ID): 1 reads the G-buffer's per-pixel material images where a
+// pixel is marked for them (pixel_material, occluded); 0 (the default) uses the
+// material table alone and never reads them.
+layout(constant_id = PER_PIXEL_MATERIAL_CONSTANT_ID) const uint PER_PIXEL_MATERIAL = 0u;
+
+// The optional per-pixel images (src/gbuffer/mod.rs, PixelMaterial; 1x1 placeholders
+// when the frame has none): linear base colour rgb and occlusion; metallic,
+// roughness, anisotropy strength and a = 1 where the pixel's material is glTF
+// metallic-roughness (0: its table entry applies).
+layout(set = 0, binding = PIXEL_BASE_BINDING, rgba16f) uniform readonly image2D g_pixel_base;
+layout(set = 0, binding = PIXEL_MRA_BINDING, rgba16f) uniform readonly image2D g_pixel_mra;
+
+// Whether pixel px takes its parameters from the per-pixel images.
+bool pixel_material_varies(ivec2 px) {
+    if (PER_PIXEL_MATERIAL == 0u) {
+        return false;
+    }
+    return imageLoad(g_pixel_mra, px).a > 0.5;
+}
+
+// The material of shading point s at pixel px: its table entry, with, where the pixel
+// is marked, the per-pixel parameters mapped as the loader maps a material's factors
+// (src/scene/gltf.rs metallic_roughness): glTF 2.0 appendix B, f0 = mix(0.04, base,
+// metallic), kd = base (1 - metallic); KHR_materials_anisotropy, alpha = roughness^2
+// (at least 1e-3), alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha.
+GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
+    GpuMaterial m = materials[s.material];
+    // The test is on the specialization constant alone, so the variant without the
+    // images is counted (src/shader/ops.rs) and compiled without this branch.
+    if (PER_PIXEL_MATERIAL != 0u) {
+        vec4 mra = imageLoad(g_pixel_mra, px);
+        if (mra.a > 0.5) {
+            vec3 base = imageLoad(g_pixel_base, px).rgb;
+            float alpha = max(mra.y * mra.y, 1.0e-3);
+            m.diffuse.rgb = base * (1.0 - mra.x);
+            m.specular.rgb = mix(vec3(0.04), base, mra.x);
+            m.alpha_x = mix(alpha, 1.0, mra.z * mra.z);
+            m.alpha_y = alpha;
+        }
+    }
+    return m;
+}
+
+// Environment (indirect) radiance l at pixel px times the pixel's occlusion (glTF 2.0
+// occlusionTexture: it applies to indirect light only, so the direct pass does not
+// call this). l unchanged without per-pixel parameters.
+vec3 occluded(vec3 l, ivec2 px) {
+    if (PER_PIXEL_MATERIAL != 0u) {
+        if (imageLoad(g_pixel_mra, px).a > 0.5) {
+            l *= imageLoad(g_pixel_base, px).a;
+        }
+    }
+    return l;
+}
 
 // The pixel this invocation shades, or ivec2(-1) if it has none.
 //

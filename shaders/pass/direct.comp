@@ -18,8 +18,8 @@ layout(push_constant) uniform Push { GpuView view; } pc;
 // overflow, and a light inside the surface illuminates nothing meaningful.
 const float MIN_LIGHT_DIST2 = 1.0e-12;
 
-vec3 shade(ShadingPoint s) {
-    GpuMaterial m = materials[s.material];
+vec3 shade(ShadingPoint s, ivec2 px) {
+    GpuMaterial m = pixel_material(s, px);
     vec3 radiance = vec3(0.0);
     for (uint i = 0u; i < pc.view.light_count; i++) {
         GpuLight light = lights[i];
@@ -58,7 +58,7 @@ void main() {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
-    vec4 value = s.state == SHADE_OK ? vec4(shade(s), 1.0) : unshaded_value(s);
+    vec4 value = s.state == SHADE_OK ? vec4(shade(s, px), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;
     }

@@ -20,17 +20,19 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
+    GpuMaterial m = pixel_material(s, px);
     uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
     // The first test is on the specialization constant alone, so the variants
     // without the set are counted (src/shader/ops.rs) without its branch.
     vec3 sum;
     if ((FIS_VARIANT & FIS_SET) == 0u) {
         sum = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
-    } else if (fis_set_used(kind)) {
+    } else if (fis_set_used(kind) && !pixel_material_varies(px)) {
+        // The set holds the table's parameters (pass/fis_set.comp): a pixel with its
+        // own generates its points, as the samplers outside the set do.
         sum = sum_set_samples(s, m, kind);
     } else {
         sum = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
     }
-    imageStore(out_radiance, px, vec4(sum / float(pc.p.samples), 1.0));
+    imageStore(out_radiance, px, vec4(occluded(sum / float(pc.p.samples), px), 1.0));
 }

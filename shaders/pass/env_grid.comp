@@ -18,6 +18,6 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
-    imageStore(out_radiance, px, vec4(grid_estimate(s, m, pc.p.samples), 1.0));
+    GpuMaterial m = pixel_material(s, px);
+    imageStore(out_radiance, px, vec4(occluded(grid_estimate(s, m, pc.p.samples), px), 1.0));
 }

@@ -17,6 +17,6 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
-    imageStore(out_radiance, px, vec4(sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, false) / float(pc.p.samples), 1.0));
+    GpuMaterial m = pixel_material(s, px);
+    imageStore(out_radiance, px, vec4(occluded(sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, false) / float(pc.p.samples), px), 1.0));
 }

@@ -17,7 +17,7 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
+    GpuMaterial m = pixel_material(s, px);
     vec3 l = sum_mis_samples(s, m, px, 0u, pc.p.samples, pc.p.samples) / float(pc.p.samples);
-    imageStore(out_radiance, px, vec4(l, 1.0));
+    imageStore(out_radiance, px, vec4(occluded(l, px), 1.0));
 }

@@ -135,7 +135,7 @@ void main() {
         imageStore(out_radiance, px, vec4(0.0, 0.0, 0.0, 1.0));
         return;
     }
-    GpuMaterial m = materials[s.material];
+    GpuMaterial m = pixel_material(s, px);
     float nv = clamp(s.wo.z, 1e-4, 1.0);
     Lobe l = lobe_of(m, nv);
     vec3 n = s.frame.n;
@@ -167,5 +167,5 @@ void main() {
     vec2 ab = textureLod(sampler2D(dfg_tex, dfg_smp), vec2(nv, rough), 0.0).rg;
     vec3 spec = pre * (l.f0 * ab.x + l.f90 * ab.y) * l.scale;
     vec3 diffuse = l.diffuse * irradiance(n) * INV_PI;
-    imageStore(out_radiance, px, vec4(spec + diffuse, 1.0));
+    imageStore(out_radiance, px, vec4(occluded(spec + diffuse, px), 1.0));
 }

@@ -22,11 +22,11 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
+    GpuMaterial m = pixel_material(s, px);
     // The replicate's rotation: pixel_seed hashes the pixel, so offset it per batch
     // (frames are far smaller than 65,536 rows).
     uint replicate = pc.p.first_sample / max(pc.p.samples, 1u);
     ivec2 seed_px = ivec2(px.x, px.y + int(replicate) * 65536);
     vec3 sum = sum_mis_samples(s, m, seed_px, 0u, pc.p.samples, pc.p.samples);
-    imageStore(out_radiance, px, vec4(sum, 1.0));
+    imageStore(out_radiance, px, vec4(occluded(sum, px), 1.0));
 }

@@ -64,12 +64,12 @@ void main() {
         imageStore(out_radiance, px, unshaded_value(s));
         return;
     }
-    GpuMaterial m = materials[s.material];
+    GpuMaterial m = pixel_material(s, px);
     vec3 l;
     if (pc.p.split_lights == 0u) {
         l = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true) / float(pc.p.samples);
     } else {
         l = split_estimate(s, m, px);
     }
-    imageStore(out_radiance, px, vec4(l, 1.0));
+    imageStore(out_radiance, px, vec4(occluded(l, px), 1.0));
 }

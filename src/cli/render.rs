@@ -358,19 +358,31 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
     let mode = PlanMode::from_name(&args.plan)?;
     if args.explain {
         let env = env_map.as_ref().map(|_| &settings);
-        let mut plan = FramePlan::with_mode(&scene, env, mode);
+        let pixel = loaded.mesh.needs_pixel_material();
+        let mut plan = FramePlan::with_mode(&scene, env, mode).with_pixel_material(pixel);
         plan.passes
             .retain(|p| p.kind != crate::plan::PassKind::AnalyticGBuffer);
         if let Some(note) = &split_note {
             plan.note_environment(note);
         }
         println!(
-            "raster G-buffer (pass/gbuffer_raster.vert + .frag): {} triangles in {} draws, \
-             {} materials, through {}; per-material parameters (textures not applied)",
+            "raster G-buffer (pass/gbuffer_raster.vert + {}): {} triangles in {} draws, \
+             {} materials, through {}; {}",
+            if pixel {
+                ".frag"
+            } else {
+                "gbuffer_raster_geometry.frag"
+            },
             loaded.mesh.indices.len() / 3,
             loaded.mesh.draws.len(),
             scene.materials.len(),
-            loaded.camera_note
+            loaded.camera_note,
+            if pixel {
+                "with the per-pixel material attachments (a draw has a base colour, \
+                 metallic-roughness, occlusion or anisotropy texture)"
+            } else {
+                "without the per-pixel material attachments (no draw's textures vary its parameters)"
+            }
         );
         print!("{plan}");
     }

@@ -10,9 +10,13 @@
 //!
 //!
 //! Two optional images hold per-pixel BRDF parameters of glTF metallic-roughness
-//! materials ([`PixelMaterial`], written by the raster pass, [`raster`]). The bindings
-//! are the ones planned for the shading passes' per-pixel variant
-//! (`docs/gltf.md`), which is not built yet: no shading pass reads them today.
+//! materials ([`PixelMaterial`], written by the raster pass, [`raster`];
+//! [`GBuffer::set_pixel_material`]). Every shading pass declares them at bindings 12
+//! and 13; its per-pixel variant (`PER_PIXEL_MATERIAL = 1`, chosen by the frame plan
+//! when the G-buffer has them) reads them where `pixel_mra.a = 1`, mapping them as
+//! the loader maps a material's factors (`pixel_material` in
+//! `shaders/include/shading.glsl`; occlusion scales the environment passes' result
+//! only). Without them, 1×1 placeholders are bound and never read.
 //!
 //! | binding | attribute | format | contents |
 //! |---|---|---|---|
@@ -60,6 +64,9 @@ pub struct GBuffer {
     pub tangent: Image,
     /// Material id (binding 3).
     pub material: Image,
+    /// The optional per-pixel material images (bindings 12–13), if this G-buffer has
+    /// them ([`GBuffer::set_pixel_material`]).
+    pixel: Option<PixelMaterial>,
     width: u32,
     height: u32,
 }
@@ -236,6 +243,7 @@ impl GBuffer {
             normal,
             tangent,
             material,
+            pixel: None,
             width,
             height,
         })
@@ -272,6 +280,7 @@ impl GBuffer {
             normal,
             tangent,
             material,
+            pixel: None,
             width,
             height,
         })
@@ -280,6 +289,39 @@ impl GBuffer {
     /// Width in pixels.
     pub fn width(&self) -> u32 {
         self.width
+    }
+
+    /// Gives the G-buffer its optional per-pixel material images (`None` takes them
+    /// away, returning them), checked to be of its extent and of
+    /// [`PIXEL_MATERIAL_FORMAT`]. The shading passes of a frame over a G-buffer with
+    /// them run their per-pixel variant (`PER_PIXEL_MATERIAL = 1`, [`crate::plan`]).
+    pub fn set_pixel_material(
+        &mut self,
+        pixel: Option<PixelMaterial>,
+    ) -> Result<Option<PixelMaterial>> {
+        if let Some(p) = &pixel {
+            for img in [&p.base, &p.mra] {
+                if (img.width(), img.height()) != (self.width, self.height)
+                    || img.format() != PIXEL_MATERIAL_FORMAT
+                {
+                    return Err(Error::InvalidArgument(format!(
+                        "per-pixel material image '{}' is {}x{} {:?}; expected {}x{} {PIXEL_MATERIAL_FORMAT:?}",
+                        img.name(),
+                        img.width(),
+                        img.height(),
+                        img.format(),
+                        self.width,
+                        self.height
+                    )));
+                }
+            }
+        }
+        Ok(std::mem::replace(&mut self.pixel, pixel))
+    }
+
+    /// The per-pixel material images, if the G-buffer has them.
+    pub fn pixel_material(&self) -> Option<&PixelMaterial> {
+        self.pixel.as_ref()
     }
 
     /// Height in pixels.
@@ -317,8 +359,11 @@ impl GBuffer {
         })
     }
 
-    /// Destroys the images, in reverse creation order.
+    /// Destroys the images (the per-pixel ones first, if any), in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        if let Some(p) = self.pixel {
+            p.destroy(ctx);
+        }
         self.material.destroy(ctx);
         self.tangent.destroy(ctx);
         self.normal.destroy(ctx);

@@ -54,6 +54,11 @@ use crate::{Error, Result};
 pub const VERTEX_SHADER: &str = "pass/gbuffer_raster.vert";
 /// The fragment shader of this pass.
 pub const FRAGMENT_SHADER: &str = "pass/gbuffer_raster.frag";
+/// Its variant without the per-pixel material attachments (the same source,
+/// `shaders/include/gbuffer_raster.glsl`, with `RASTER_GEOMETRY_ONLY`).
+pub const GEOMETRY_FRAGMENT_SHADER: &str = "pass/gbuffer_raster_geometry.frag";
+/// Colour attachments of the pipeline without the per-pixel material ones.
+const GEOMETRY_COLORS: usize = 4;
 
 const RGBA: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 const COLOR_FORMATS: [raw::Format; 6] = [
@@ -206,6 +211,24 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Whether a frame of this mesh needs the per-pixel material images
+    /// ([`super::PixelMaterial`]): some draw of a glTF metallic-roughness material
+    /// (the only ones marked for per-pixel parameters) has a base colour,
+    /// metallic-roughness or occlusion texture, or an anisotropy texture (whose B
+    /// scales a non-zero anisotropy strength). Without textures the factors are
+    /// constant over the draw and its material-table entry is already their mapping
+    /// (`metallic_roughness` in `src/scene/gltf.rs`), so nothing varies per pixel.
+    pub fn needs_pixel_material(&self) -> bool {
+        self.draws.iter().any(|d| {
+            d.factors.metallic_roughness
+                && d.index_count > 0
+                && (d.base_color.is_some()
+                    || d.metallic_roughness.is_some()
+                    || d.occlusion.is_some()
+                    || (d.anisotropy.is_some() && d.factors.anisotropy_strength > 0.0))
+        })
+    }
+
     /// Axis-aligned bounds of the vertices drawn (`None` for no triangles).
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut it = self.indices.iter().map(|&i| {
@@ -566,11 +589,14 @@ impl RasterGeometry {
     }
 }
 
-/// The pass's own render targets for one G-buffer extent.
+/// The pass's own render targets for one G-buffer extent: six colour attachments
+/// and depth, with a framebuffer for each pipeline (the one without the per-pixel
+/// material attachments uses the first four).
 pub struct RasterTargets {
     colors: Vec<Attachment>,
     depth: Attachment,
     framebuffer: Framebuffer,
+    geometry_framebuffer: Framebuffer,
 }
 
 impl RasterTargets {
@@ -607,11 +633,28 @@ impl RasterTargets {
             }
         };
         let refs: Vec<&Attachment> = colors.iter().collect();
-        match Framebuffer::new(ctx, &pass.pipeline, &refs, &depth, "raster.framebuffer") {
-            Ok(framebuffer) => Ok(RasterTargets {
+        let framebuffers =
+            Framebuffer::new(ctx, &pass.pipeline, &refs, &depth, "raster.framebuffer").and_then(
+                |full| match Framebuffer::new(
+                    ctx,
+                    &pass.geometry,
+                    &refs[..GEOMETRY_COLORS],
+                    &depth,
+                    "raster.geometry_framebuffer",
+                ) {
+                    Ok(geometry) => Ok((full, geometry)),
+                    Err(e) => {
+                        full.destroy(ctx);
+                        Err(e)
+                    }
+                },
+            );
+        match framebuffers {
+            Ok((framebuffer, geometry_framebuffer)) => Ok(RasterTargets {
                 colors,
                 depth,
                 framebuffer,
+                geometry_framebuffer,
             }),
             Err(e) => {
                 depth.destroy(ctx);
@@ -621,24 +664,29 @@ impl RasterTargets {
         }
     }
 
-    /// Destroys the framebuffer, then the attachments in reverse creation order.
+    /// Destroys the framebuffers, then the attachments in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        self.geometry_framebuffer.destroy(ctx);
         self.framebuffer.destroy(ctx);
         self.depth.destroy(ctx);
         self.colors.into_iter().rev().for_each(|a| a.destroy(ctx));
     }
 }
 
-/// The raster pass's pipeline.
+/// The raster pass's pipelines: with the per-pixel material attachments, and without
+/// them (for frames without [`PixelMaterial`] images: two fewer colour attachments,
+/// and no base colour, metallic-roughness or occlusion texture read).
 pub struct RasterGBufferPass {
     pipeline: GraphicsPipeline,
+    geometry: GraphicsPipeline,
 }
 
 impl RasterGBufferPass {
-    /// Compiles both stages through naga and builds the pipeline.
+    /// Compiles the stages through naga and builds both pipelines.
     pub fn new(ctx: &Context) -> Result<RasterGBufferPass> {
         let vertex = shader::compile(VERTEX_SHADER, &Default::default())?;
         let fragment = shader::compile(FRAGMENT_SHADER, &Default::default())?;
+        let geometry_fragment = shader::compile(GEOMETRY_FRAGMENT_SHADER, &Default::default())?;
         let f = raw::Format::R32G32B32_SFLOAT;
         let attributes = [
             VertexAttribute {
@@ -665,26 +713,40 @@ impl RasterGBufferPass {
         // One entry per fragment binding, in binding order: true = sampled image.
         let mut fragment_images = [true; 7];
         fragment_images[RASTER_SAMPLER_BINDING as usize] = false;
-        let pipeline = GraphicsPipeline::new(
+        let desc = GraphicsDesc {
+            name: "gbuffer_raster",
+            vertex: &vertex,
+            fragment: &fragment,
+            vertex_stride: std::mem::size_of::<Vertex>() as u32,
+            attributes: &attributes,
+            color_formats: &COLOR_FORMATS,
+            depth_format: DEPTH_FORMAT,
+            push_constant_size: std::mem::size_of::<RasterPush>() as u32,
+            fragment_images: &fragment_images,
+        };
+        let pipeline = GraphicsPipeline::new(ctx, &desc)?;
+        let geometry = GraphicsPipeline::new(
             ctx,
             &GraphicsDesc {
-                name: "gbuffer_raster",
-                vertex: &vertex,
-                fragment: &fragment,
-                vertex_stride: std::mem::size_of::<Vertex>() as u32,
-                attributes: &attributes,
-                color_formats: &COLOR_FORMATS,
-                depth_format: DEPTH_FORMAT,
-                push_constant_size: std::mem::size_of::<RasterPush>() as u32,
-                fragment_images: &fragment_images,
+                name: "gbuffer_raster_geometry",
+                fragment: &geometry_fragment,
+                color_formats: &COLOR_FORMATS[..GEOMETRY_COLORS],
+                ..desc
             },
-        )?;
-        Ok(RasterGBufferPass { pipeline })
+        );
+        match geometry {
+            Ok(geometry) => Ok(RasterGBufferPass { pipeline, geometry }),
+            Err(e) => {
+                pipeline.destroy(ctx);
+                Err(e)
+            }
+        }
     }
 
     /// Records the drawing of `geometry` seen by `camera` into `gbuffer` (whose images
     /// are in GENERAL and stay there; earlier compute/transfer work on them is waited
-    /// for, and later compute/transfer work sees the result).
+    /// for, and later compute/transfer work sees the result), with the pipeline without
+    /// the per-pixel material attachments.
     pub fn record(
         &self,
         ctx: &Context,
@@ -698,7 +760,9 @@ impl RasterGBufferPass {
     }
 
     /// [`RasterGBufferPass::record`], also filling the optional per-pixel material
-    /// images `pixel` (same extent, GENERAL, like the G-buffer's) when given.
+    /// images `pixel` (same extent, GENERAL, like the G-buffer's) when given: then
+    /// with the pipeline that writes them (six colour attachments), else with the one
+    /// without ([`Mesh::needs_pixel_material`] says when a frame needs them).
     #[allow(clippy::too_many_arguments)]
     pub fn record_with_material(
         &self,
@@ -722,7 +786,11 @@ impl RasterGBufferPass {
             }
         }
         let (w, h) = (gbuffer.width(), gbuffer.height());
-        if targets.framebuffer.extent()
+        let (pipeline, framebuffer) = match pixel {
+            Some(_) => (&self.pipeline, &targets.framebuffer),
+            None => (&self.geometry, &targets.geometry_framebuffer),
+        };
+        if framebuffer.extent()
             != (raw::Extent2D {
                 width: w,
                 height: h,
@@ -730,7 +798,7 @@ impl RasterGBufferPass {
         {
             return Err(Error::InvalidArgument(format!(
                 "raster targets are {:?}, the G-buffer {w}x{h}",
-                targets.framebuffer.extent()
+                framebuffer.extent()
             )));
         }
         let (near, far) = depth_range(camera, geometry.bounds);
@@ -739,7 +807,13 @@ impl RasterGBufferPass {
         let f4 = |v: [f32; 4]| raw::ClearValue {
             color: raw::ClearColorValue { float32: v },
         };
-        let clears = [
+        let depth_clear = raw::ClearValue {
+            depth_stencil: raw::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        };
+        let all_clears = [
             f4([0.0; 4]),
             f4([0.0; 4]),
             f4([0.0; 4]),
@@ -751,23 +825,29 @@ impl RasterGBufferPass {
             // No material parameters, a = 0: the table's entry (background anyway).
             f4([0.0; 4]),
             f4([0.0; 4]),
-            raw::ClearValue {
-                depth_stencil: raw::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            },
+            depth_clear,
         ];
-        let extent = targets.framebuffer.extent();
+        let geometry_clears = [
+            all_clears[0],
+            all_clears[1],
+            all_clears[2],
+            all_clears[3],
+            depth_clear,
+        ];
+        let clears: &[raw::ClearValue] = match pixel {
+            Some(_) => &all_clears,
+            None => &geometry_clears,
+        };
+        let extent = framebuffer.extent();
         let area = raw::Rect2D {
             offset: raw::Offset2D { x: 0, y: 0 },
             extent,
         };
         let begin = raw::RenderPassBeginInfo::default()
-            .render_pass(self.pipeline.render_pass())
-            .framebuffer(targets.framebuffer.raw())
+            .render_pass(pipeline.render_pass())
+            .framebuffer(framebuffer.raw())
             .render_area(area)
-            .clear_values(&clears);
+            .clear_values(clears);
         let viewport = raw::Viewport {
             x: 0.0,
             y: 0.0,
@@ -781,7 +861,7 @@ impl RasterGBufferPass {
         // vertex count in `RasterGeometry::new`.
         unsafe {
             device.cmd_begin_render_pass(cmd, &begin, raw::SubpassContents::INLINE);
-            device.cmd_bind_pipeline(cmd, raw::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
+            device.cmd_bind_pipeline(cmd, raw::PipelineBindPoint::GRAPHICS, pipeline.raw());
             device.cmd_set_viewport(cmd, 0, &[viewport]);
             device.cmd_set_scissor(cmd, 0, &[area]);
             device.cmd_bind_vertex_buffers(cmd, 0, &[geometry.vertices.raw()], &[0]);
@@ -829,7 +909,7 @@ impl RasterGBufferPass {
             ];
             bound.sort_by_key(|b| b.0);
             let images = bound.map(|b| b.1);
-            self.pipeline.push_textures(ctx, cmd, &images, &[sampler])?;
+            pipeline.push_textures(ctx, cmd, &images, &[sampler])?;
             let mut flags = if d.double_sided {
                 RASTER_DOUBLE_SIDED
             } else {
@@ -867,7 +947,7 @@ impl RasterGBufferPass {
             unsafe {
                 device.cmd_push_constants(
                     cmd,
-                    self.pipeline.layout(),
+                    pipeline.layout(),
                     raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT,
                     0,
                     bytemuck::bytes_of(&push),
@@ -997,8 +1077,9 @@ impl RasterGBufferPass {
         Ok(())
     }
 
-    /// Destroys the pipeline.
+    /// Destroys the pipelines, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        self.geometry.destroy(ctx);
         self.pipeline.destroy(ctx);
     }
 }

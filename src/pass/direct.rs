@@ -12,11 +12,13 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/direct.comp";
 
-/// The shading slots 0–6, then the lights and the factored BRDF's table.
-pub(crate) const BINDINGS: [BindingKind; 9] = super::shading_layout(&[
-    BindingKind::StorageBuffer, // 7: lights
-    BindingKind::StorageBuffer, // 8: factor table (src/brdf/factorized.rs)
-]);
+/// The shading slots 0–6, then the lights and the factored BRDF's table, then the
+/// per-pixel material images at 12–13 ([`super::with_pixel_slots`]).
+pub(crate) const BINDINGS: [BindingKind; 14] =
+    super::with_pixel_slots(super::shading_layout::<9>(&[
+        BindingKind::StorageBuffer, // 7: lights
+        BindingKind::StorageBuffer, // 8: factor table (src/brdf/factorized.rs)
+    ]));
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuView>() as u32;
@@ -36,18 +38,12 @@ pub(crate) fn record_with(
     output: &Image,
     coverage: Coverage<'_>,
 ) -> Result<()> {
-    let [p, n, t, m, o, mats, bins] = super::shading_slots(gbuffer, tables, tiles, output);
-    let bindings = [
-        p,
-        n,
-        t,
-        m,
-        o,
-        mats,
-        bins,
+    let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
+    bindings.extend([
         Binding::Buffer(&tables.lights),
         Binding::Buffer(&tables.factor),
-    ];
+    ]);
+    super::push_pixel_bindings(&mut bindings, gbuffer, tables);
     super::dispatch_shading(
         pipeline,
         ctx,

@@ -241,32 +241,34 @@ impl EnvSettings {
 
 /// The shading slots 0–6, then the map, its sampling table and the factored BRDF's
 /// table.
-const BINDINGS: [BindingKind; 11] = super::shading_layout(&[
+/// Slot 11 is a placeholder, 12–13 the per-pixel material images
+/// ([`super::with_pixel_slots`], as in every layout below).
+const BINDINGS: [BindingKind; 14] = super::with_pixel_slots(super::shading_layout::<11>(&[
     BindingKind::SampledImage,  // 7: environment map, all levels
     BindingKind::Sampler,       // 8: its sampler
     BindingKind::StorageBuffer, // 9: its importance-sampling table (mis, reference)
     BindingKind::StorageBuffer, // 10: factor table (src/brdf/factorized.rs)
-]);
+]));
 
 /// The FIS strategies (`env_fis.comp`, `fis_set.comp`): [`BINDINGS`], then 11 the
 /// shared sample set.
-const FIS_BINDINGS: [BindingKind; 12] = super::shading_layout(&[
+const FIS_BINDINGS: [BindingKind; 14] = super::with_pixel_slots(super::shading_layout::<12>(&[
     BindingKind::SampledImage,
     BindingKind::Sampler,
     BindingKind::StorageBuffer,
     BindingKind::StorageBuffer,
     BindingKind::StorageBuffer,
-]);
+]));
 
 /// `split`: 7 the residual, 8 the sampler, 9 the lights' table, 10 the factor table
 /// (as for every strategy), 11 the light map.
-const SPLIT_BINDINGS: [BindingKind; 12] = super::shading_layout(&[
+const SPLIT_BINDINGS: [BindingKind; 14] = super::with_pixel_slots(super::shading_layout::<12>(&[
     BindingKind::SampledImage,
     BindingKind::Sampler,
     BindingKind::StorageBuffer,
     BindingKind::StorageBuffer,
     BindingKind::SampledImage,
-]);
+]));
 
 /// One strategy's pass: its uber pipeline, and the variants specialized to one BRDF
 /// that planned frames ask for (compiled on first use, kept in a [`VariantCache`]).
@@ -399,6 +401,19 @@ impl EnvironmentPass {
     /// Compiles the variant for `kind` (`None`: the uber variant), tiled or not,
     /// unless it is compiled already.
     pub fn prepare(&self, ctx: &Context, kind: Option<BrdfKind>, tiled: bool) -> Result<()> {
+        self.prepare_with(ctx, kind, tiled, false)
+    }
+
+    /// [`EnvironmentPass::prepare`], for frames with the per-pixel material images
+    /// when `per_pixel` ([`super::pixel_variant`]; the shared set's pass has no such
+    /// variant: it writes the table's parameters).
+    pub fn prepare_with(
+        &self,
+        ctx: &Context,
+        kind: Option<BrdfKind>,
+        tiled: bool,
+        per_pixel: bool,
+    ) -> Result<()> {
         let variant = match kind {
             Some(k) => specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
             None => self.uber.clone(),
@@ -408,8 +423,15 @@ impl EnvironmentPass {
             self.pipelines
                 .ensure(ctx, FIS_SET_SHADER, &variant, bindings, push)?;
         }
+        let variant = super::pixel_variant(variant, per_pixel);
         if self.pipelines.contains(self.strategy.shader(), &variant) {
             return Ok(());
+        }
+        if self.fixed && kind.is_none() && per_pixel {
+            return Err(Error::InvalidArgument(format!(
+                "the '{}' pass was built from given SPIR-V and has no per-pixel material variant",
+                self.strategy.name()
+            )));
         }
         if let (true, Some(k)) = (self.fixed, kind) {
             return Err(Error::InvalidArgument(format!(
@@ -491,12 +513,15 @@ impl EnvironmentPass {
     ) -> Result<()> {
         settings.validate()?;
         let variant = self.variant(&coverage);
+        // Frames whose G-buffer has the per-pixel images run the variant reading them.
+        let pixel_variant =
+            super::pixel_variant(variant.clone(), gbuffer.pixel_material().is_some());
         let pipeline = self
             .pipelines
-            .get(self.strategy.shader(), &variant)
+            .get(self.strategy.shader(), &pixel_variant)
             .ok_or_else(|| {
                 Error::InvalidArgument(format!(
-                    "the '{}' pass has no pipeline for {variant:?} (call prepare first)",
+                    "the '{}' pass has no pipeline for {pixel_variant:?} (call prepare first)",
                     self.strategy.name()
                 ))
             })?;
@@ -575,6 +600,7 @@ impl EnvironmentPass {
         if let Some(set) = &self.set {
             bindings.push(Binding::Buffer(set));
         }
+        super::push_pixel_bindings(&mut bindings, gbuffer, tables);
         let n = self.layout().0.len();
         let fits = settings.samples <= FIS_SET_CAPACITY / material_count.max(1);
         if self.uses_set() && fits {

@@ -12,7 +12,7 @@ pub mod tiles;
 use crate::brdf::{BrdfKind, Material};
 use crate::gpu::{GpuLight, GpuMaterial, ToGpu};
 use crate::scene::Light;
-use crate::shader::{Variant, BRDF_CONSTANT_ID, TILED_CONSTANT_ID};
+use crate::shader::{Variant, BRDF_CONSTANT_ID, PER_PIXEL_CONSTANT_ID, TILED_CONSTANT_ID};
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, MemoryLocation};
 use crate::Result;
 
@@ -36,6 +36,18 @@ pub fn shading_variant(brdf: Option<BrdfKind>, tiled: bool) -> Variant {
     }
 }
 
+/// `variant` with `PER_PIXEL_MATERIAL = 1` ([`PER_PIXEL_CONSTANT_ID`]) when `on`:
+/// the shading variant of a frame whose G-buffer has the per-pixel material images
+/// ([`crate::gbuffer::PixelMaterial`]); unchanged otherwise, so the frames without
+/// them run the committed default variants.
+pub fn pixel_variant(variant: Variant, on: bool) -> Variant {
+    if on {
+        variant.with(PER_PIXEL_CONSTANT_ID, 1)
+    } else {
+        variant
+    }
+}
+
 /// The per-frame tables the shading passes read: materials, lights and the factored
 /// BRDFs' tables.
 pub struct SceneTables {
@@ -46,6 +58,9 @@ pub struct SceneTables {
     /// The factored BRDFs' words ([`crate::brdf::factorized::pack`]) when a material is
     /// [`BrdfKind::Factorized`](crate::brdf::BrdfKind), else a placeholder.
     pub factor: Buffer,
+    /// 1×1 stand-ins bound at slots 12–13 when a frame's G-buffer has no per-pixel
+    /// material images (never read then: `PER_PIXEL_MATERIAL = 0`).
+    pub pixel_placeholder: crate::gbuffer::PixelMaterial,
 }
 
 /// The material table and the factor-table words of `materials`: the maps of every
@@ -94,15 +109,26 @@ impl SceneTables {
                 return Err(e);
             }
         };
+        let pixel_placeholder = match crate::gbuffer::PixelMaterial::new(ctx, 1, 1) {
+            Ok(p) => p,
+            Err(e) => {
+                factor.destroy(ctx);
+                lights.destroy(ctx);
+                materials.destroy(ctx);
+                return Err(e);
+            }
+        };
         Ok(SceneTables {
             materials,
             lights,
             factor,
+            pixel_placeholder,
         })
     }
 
-    /// Frees the buffers, in reverse creation order.
+    /// Frees the images and buffers, in reverse creation order.
     pub fn destroy(self, ctx: &Context) {
+        self.pixel_placeholder.destroy(ctx);
         self.factor.destroy(ctx);
         self.lights.destroy(ctx);
         self.materials.destroy(ctx);
@@ -243,6 +269,48 @@ pub(crate) const fn shading_layout<const M: usize>(extra: &[BindingKind]) -> [Bi
         i += 1;
     }
     out
+}
+
+/// Slot of the first per-pixel material image ([`crate::gpu::PIXEL_BASE_BINDING`]);
+/// the mra image follows it.
+const PIXEL_SLOT: usize = crate::gpu::PIXEL_BASE_BINDING as usize;
+const _: () = assert!(crate::gpu::PIXEL_MRA_BINDING as usize == PIXEL_SLOT + 1);
+
+/// A shading pass's layout `layout` (slots 0 to N − 1, N ≤ 12), then storage-buffer
+/// placeholders up to slot 11 (bound to the factor table, never read), then the
+/// per-pixel material images at 12–13 ([`crate::gpu::PIXEL_BASE_BINDING`]), which
+/// every shading pass declares (`shaders/include/shading.glsl`): naga keeps them in
+/// the SPIR-V of the variant that does not read them, behind a constant-false branch.
+pub(crate) const fn with_pixel_slots<const N: usize>(
+    layout: [BindingKind; N],
+) -> [BindingKind; PIXEL_SLOT + 2] {
+    assert!(N <= PIXEL_SLOT, "a pass's own slots must end before 12");
+    let mut out = [BindingKind::StorageBuffer; PIXEL_SLOT + 2];
+    let mut i = 0;
+    while i < N {
+        out[i] = layout[i];
+        i += 1;
+    }
+    out[PIXEL_SLOT] = BindingKind::StorageImage;
+    out[PIXEL_SLOT + 1] = BindingKind::StorageImage;
+    out
+}
+
+/// Appends to a pass's `bindings` (slots 0 to N − 1) the placeholders and the two
+/// per-pixel images of [`with_pixel_slots`]: the G-buffer's own, or the tables' 1×1
+/// stand-ins.
+pub(crate) fn push_pixel_bindings<'a>(
+    bindings: &mut Vec<Binding<'a>>,
+    gbuffer: &'a crate::gbuffer::GBuffer,
+    tables: &'a SceneTables,
+) {
+    while bindings.len() < PIXEL_SLOT {
+        bindings.push(Binding::Buffer(&tables.factor));
+    }
+    let pixel = gbuffer
+        .pixel_material()
+        .unwrap_or(&tables.pixel_placeholder);
+    bindings.extend([Binding::Image(&pixel.base), Binding::Image(&pixel.mra)]);
 }
 
 /// The resources of slots 0–6 ([`SHADING_BINDINGS`]), as an array: binding them

@@ -65,8 +65,9 @@
 //! (146%), Ward–GMD (9.5%) and Ashikhmin–Shirley (41%, Schlick-weighted lobe and a
 //! coupled diffuse term) have their own normalizations.
 //!
-//! Bindings: 0–5 as in `shaders/include/shading.glsl`, then the radiance chain (6) and
-//! its sampler (7), the DFG table (8) and its sampler (9), the SH9 buffer (10).
+//! Bindings: 0–6 as in `shaders/include/shading.glsl`, then the radiance chain (7) and
+//! its sampler (8), the DFG table (9) and its sampler (10), the SH9 buffer (11), the
+//! per-pixel material images (12, 13).
 
 use crate::env::prefilter::Prefiltered;
 use crate::gbuffer::GBuffer;
@@ -80,13 +81,14 @@ use crate::Result;
 pub const SHADER: &str = "pass/env_prefiltered.comp";
 
 /// The shading slots 0–6, then the split-sum tables.
-pub(crate) const BINDINGS: [BindingKind; 12] = super::shading_layout(&[
-    BindingKind::SampledImage,  // 7: prefiltered radiance chain
-    BindingKind::Sampler,       // 8: its sampler
-    BindingKind::SampledImage,  // 9: DFG table
-    BindingKind::Sampler,       // 10: its sampler
-    BindingKind::StorageBuffer, // 11: SH9 irradiance
-]);
+pub(crate) const BINDINGS: [BindingKind; 14] =
+    super::with_pixel_slots(super::shading_layout::<12>(&[
+        BindingKind::SampledImage,  // 7: prefiltered radiance chain
+        BindingKind::Sampler,       // 8: its sampler
+        BindingKind::SampledImage,  // 9: DFG table
+        BindingKind::Sampler,       // 10: its sampler
+        BindingKind::StorageBuffer, // 11: SH9 irradiance
+    ]));
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuPrefilteredParams>() as u32;
@@ -123,6 +125,7 @@ pub(crate) fn record_with(
         Binding::Sampler(&prefiltered.dfg_sampler),
         Binding::Buffer(&prefiltered.irradiance),
     ]);
+    super::push_pixel_bindings(&mut bindings, gbuffer, tables);
     super::dispatch_shading(
         pipeline,
         ctx,

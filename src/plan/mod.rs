@@ -122,6 +122,11 @@ pub struct FramePlan {
     pub mode: PlanMode,
     /// The passes, in recording order.
     pub passes: Vec<PlannedPass>,
+    /// The frame's G-buffer has the per-pixel material images
+    /// ([`crate::gbuffer::PixelMaterial`]): every shading dispatch runs with
+    /// `PER_PIXEL_MATERIAL = 1` ([`FramePlan::with_pixel_material`]). The built-in
+    /// scenes never set it.
+    pub pixel_material: bool,
 }
 
 pub use crate::pass::shading_variant;
@@ -290,7 +295,30 @@ impl FramePlan {
                 reason,
             });
         }
-        FramePlan { mode, passes }
+        FramePlan {
+            mode,
+            passes,
+            pixel_material: false,
+        }
+    }
+
+    /// This plan for a G-buffer with the per-pixel material images when `on` (else
+    /// unchanged: plans start without them): every environment and direct dispatch
+    /// gets `PER_PIXEL_MATERIAL = 1` ([`crate::pass::pixel_variant`]).
+    pub fn with_pixel_material(mut self, on: bool) -> FramePlan {
+        if on && !self.pixel_material {
+            self.pixel_material = true;
+            for p in self
+                .passes
+                .iter_mut()
+                .filter(|p| matches!(p.kind, PassKind::Environment(_) | PassKind::Direct))
+            {
+                for d in &mut p.dispatches {
+                    d.variant = crate::pass::pixel_variant(d.variant.clone(), true);
+                }
+            }
+        }
+        self
     }
 
     /// Appends `note` to the environment pass's reason (e.g. [`resolve_split`]'s).
@@ -419,6 +447,17 @@ impl fmt::Display for FramePlan {
             "frame plan ({}): {} pass(es)",
             self.mode.name(),
             self.passes.len()
+        )?;
+        writeln!(
+            f,
+            "material parameters: {}",
+            if self.pixel_material {
+                "per-pixel material parameters (PER_PIXEL_MATERIAL = 1): the G-buffer's \
+                 pixel_base and pixel_mra images, where a pixel's material is glTF \
+                 metallic-roughness"
+            } else {
+                "per-material parameters (the material table)"
+            }
         )?;
         for (i, p) in self.passes.iter().enumerate() {
             let name = match p.kind {

@@ -55,9 +55,10 @@
 //! metallicRoughnessTexture, occlusionTexture (with its `strength`) and the anisotropy
 //! texture's strength (B) are decoded too and, with the material's factors, written by
 //! the raster pass into the optional per-pixel G-buffer images
-//! ([`crate::gbuffer::PixelMaterial`]); **not shaded yet** (the per-pixel shading
-//! variant is not built), so one warning per file says they are ignored and the
-//! factors are used; emissive is not read. A missing or undecodable image gets one
+//! ([`crate::gbuffer::PixelMaterial`]), which the shading passes' per-pixel variant
+//! reads (`PER_PIXEL_MATERIAL = 1`, [`crate::plan`]; occlusion scales environment
+//! light only). Emissive is not read (one warning per file that has an emissive
+//! texture). A missing or undecodable image gets one
 //! warning naming it (the Barn Lamp's missing base colour image included) and is not
 //! applied: the material's factors stand in for it.
 //!
@@ -507,11 +508,11 @@ fn check_textures(cx: &Ctx, doc: &gltf::Document, images: &Images, warnings: &mu
     if used.is_empty() {
         return;
     }
-    warnings.push(format!(
-        "{file}: only normal textures and the anisotropy texture's direction are applied: \
-         base colour, metallic-roughness, occlusion and emissive textures and the \
-         anisotropy texture's strength (blue) are ignored (their factors alone are used)"
-    ));
+    if doc.materials().any(|m| m.emissive_texture().is_some()) {
+        warnings.push(format!(
+            "{file}: emissive textures are not read (burnish shades reflected light only)"
+        ));
+    }
     let mut seen = vec![false; doc.images().len()];
     for (image, user) in used {
         if std::mem::replace(&mut seen[image], true) {

@@ -47,6 +47,7 @@ pub const PASSES: &[&str] = &[
     "bench/roofline_transcendental.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",
+    "pass/gbuffer_raster_geometry.frag",
 ];
 
 /// Path of the committed SPIR-V of a pass's default variant, relative to the repository
@@ -77,3 +78,11 @@ pub const TILED_CONSTANT_ID: u32 = 1;
 /// shading frame from the normal alone (the tangent is not read), for a variant whose
 /// materials are all isotropic; 1 (the default) uses the G-buffer's tangent.
 pub const TANGENT_CONSTANT_ID: u32 = 2;
+
+/// `constant_id` of `PER_PIXEL_MATERIAL` in `shaders/include/shading.glsl` (emitted
+/// into `layout.glsl` as a macro, [`crate::gpu::glsl_layout`]): 1 reads the glTF
+/// metallic-roughness parameters of the G-buffer's optional per-pixel images
+/// ([`crate::gbuffer::PixelMaterial`]) where a pixel is marked for them; 0 (the
+/// default) uses the material table alone. 3 is `FIS_VARIANT`'s
+/// ([`crate::pass::environment::FIS_CONSTANT_ID`]).
+pub const PER_PIXEL_CONSTANT_ID: u32 = 4;

@@ -25,6 +25,7 @@ shader_table!(
     "include/env_lighting.glsl",
     "include/env_mis.glsl",
     "include/fis_set.glsl",
+    "include/gbuffer_raster.glsl",
     "brdf/lambert.glsl",
     "brdf/phong.glsl",
     "brdf/blinn_phong.glsl",
@@ -60,6 +61,7 @@ shader_table!(
     "pass/roofline_fma.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",
+    "pass/gbuffer_raster_geometry.frag",
 );
 
 /// Looks up a shader file by its path relative to `shaders/`.
