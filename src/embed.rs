@@ -1119,8 +1119,8 @@ impl ShadingPass {
         {
             // Grown past the slot's tables: reallocate them, once (the slot is free by
             // the frames-in-flight rule).
-            let tables = SceneTables::new(ctx, &self.scene.materials, &self.scene.lights)?;
-            std::mem::replace(&mut slot.tables, tables).destroy(ctx);
+            slot.tables
+                .replace(ctx, &self.scene.materials, &self.scene.lights)?;
             slot.material_capacity = self.gpu_materials.len();
             slot.light_capacity = self.gpu_lights.len();
         } else {

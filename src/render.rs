@@ -711,7 +711,9 @@ pub struct MeshFrame {
 impl Renderer {
     /// Renders `mesh` (world-space triangles, e.g. a glTF scene's) with `scene`'s camera,
     /// materials and lights: the raster G-buffer pass, then the same shading passes as
-    /// every other frame, lit also by `env` if given.
+    /// every other frame, lit also by `env` if given. With the per-pixel material
+    /// images (and the shading variants reading them) when the mesh needs them
+    /// ([`Mesh::needs_pixel_material`]).
     pub fn render_mesh(
         &self,
         ctx: &Context,
@@ -720,8 +722,24 @@ impl Renderer {
         mesh: &Mesh,
         env: Option<Environment>,
     ) -> Result<MeshFrame> {
+        self.render_mesh_with(ctx, raster, scene, mesh, env, mesh.needs_pixel_material())
+    }
+
+    /// [`Renderer::render_mesh`] with the per-pixel material images or without them as
+    /// `pixel_material` says, whatever the mesh needs (without them its textures'
+    /// parameters are not applied: the material table's are), to compare the two on
+    /// one geometry (`burnish bench gltf`).
+    pub fn render_mesh_with(
+        &self,
+        ctx: &Context,
+        raster: &RasterGBufferPass,
+        scene: &Scene,
+        mesh: &Mesh,
+        env: Option<Environment>,
+        pixel_material: bool,
+    ) -> Result<MeshFrame> {
         scene.validate()?;
-        let gbuffer = mesh_gbuffer(ctx, scene, mesh)?;
+        let gbuffer = mesh_gbuffer(ctx, scene, pixel_material)?;
         let result = (|| {
             let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
             let mut rendered = self.shade_gbuffer(ctx, scene, &gbuffer, env)?;
@@ -752,7 +770,7 @@ impl Renderer {
         progress: &mut dyn FnMut(u32),
     ) -> Result<(MeshFrame, Option<Vec<[f32; 3]>>)> {
         scene.validate()?;
-        let gbuffer = mesh_gbuffer(ctx, scene, mesh)?;
+        let gbuffer = mesh_gbuffer(ctx, scene, mesh.needs_pixel_material())?;
         let result = (|| {
             let raster_ns = rasterize(ctx, raster, scene, mesh, &gbuffer)?;
             let (rendered, stderr) =
@@ -770,12 +788,12 @@ impl Renderer {
     }
 }
 
-/// The G-buffer of a frame of `mesh`: with the per-pixel material images when a draw
-/// needs them ([`Mesh::needs_pixel_material`]), so that frame's shading runs the
-/// per-pixel variants.
-fn mesh_gbuffer(ctx: &Context, scene: &Scene, mesh: &Mesh) -> Result<GBuffer> {
+/// The G-buffer of a frame of a mesh: with the per-pixel material images when
+/// `pixel_material` (a draw needs them, [`Mesh::needs_pixel_material`]), so that
+/// frame's shading runs the per-pixel variants.
+fn mesh_gbuffer(ctx: &Context, scene: &Scene, pixel_material: bool) -> Result<GBuffer> {
     let mut gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
-    if mesh.needs_pixel_material() {
+    if pixel_material {
         let pixel = PixelMaterial::new(ctx, scene.width, scene.height)
             .and_then(|p| gbuffer.set_pixel_material(Some(p)));
         if let Err(e) = pixel {

@@ -1706,9 +1706,20 @@ fn bench_gltf_times_the_raster_pass_and_each_strategy() {
         (Some(2), Some(1))
     );
     let cases = report["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 2);
-    for (case, name) in cases.iter().zip(["mc", "fis"]) {
+    assert_eq!(
+        cases.len(),
+        4,
+        "per-material and per-pixel for each strategy"
+    );
+    let rows = [
+        ("mc", "per-material"),
+        ("mc", "per-pixel"),
+        ("fis", "per-material"),
+        ("fis", "per-pixel"),
+    ];
+    for (case, (name, parameters)) in cases.iter().zip(rows) {
         assert_eq!(case["strategy"], name);
+        assert_eq!(case["parameters"], parameters);
         for stage in ["raster", "shading", "frame"] {
             let runs = case[stage]["runs"].as_array().unwrap();
             assert_eq!(
@@ -1724,8 +1735,19 @@ fn bench_gltf_times_the_raster_pass_and_each_strategy() {
         }
         // The printed table has the strategy's row with its raster median.
         let row = format!(
-            "| {name} | {:.1} (",
+            "| {name} | {parameters} | {:.1} (",
             case["raster"]["median"].as_f64().unwrap()
+        );
+        assert!(stdout.contains(&row), "{row} in {stdout}");
+    }
+    // And the ratios of the medians, per strategy.
+    for pair in cases.chunks_exact(2) {
+        let m = |c: &Value, stage: &str| c[stage]["median"].as_f64().unwrap();
+        let row = format!(
+            "| {} | {:.3} | {:.3} |",
+            pair[0]["strategy"].as_str().unwrap(),
+            m(&pair[1], "raster") / m(&pair[0], "raster"),
+            m(&pair[1], "shading") / m(&pair[0], "shading")
         );
         assert!(stdout.contains(&row), "{row} in {stdout}");
     }

@@ -2,8 +2,11 @@
 //! raster G-buffer pass ([`crate::gbuffer::raster`]) and the shading passes per
 //! environment strategy, GPU timestamps, the median of `runs` frames after a warm-up.
 //!
-//! The per-pixel material variant is not built yet (docs/gltf.md), so there is no
-//! per-pixel against per-material row.
+//! Each strategy has two rows on the same geometry: per-material (the raster pipeline
+//! without the per-pixel material attachments, the shading variants with
+//! `PER_PIXEL_MATERIAL = 0`: the material table's parameters) and per-pixel (the
+//! attachments written, `PER_PIXEL_MATERIAL = 1`), their frames alternating so both see
+//! the same machine load.
 
 use std::path::PathBuf;
 
@@ -38,11 +41,13 @@ pub struct GltfBenchConfig {
     pub runs: usize,
 }
 
-/// One strategy's times (ms).
+/// One strategy's times (ms), per-material or per-pixel.
 #[derive(Clone, Debug, Serialize)]
 pub struct GltfCase {
     /// The strategy.
     pub strategy: String,
+    /// `per-material` or `per-pixel` ([`PARAMETERS`]).
+    pub parameters: String,
     /// Raster G-buffer pass (draws and the copies into the G-buffer).
     pub raster: Stats,
     /// Shading passes.
@@ -74,9 +79,13 @@ pub struct GltfBenchReport {
     pub cases: Vec<GltfCase>,
 }
 
-/// Renders the file's frame `runs + 1` times per strategy (lit by the map alone, as
-/// `burnish render FILE --env MAP` with a file without lights) and keeps the GPU times
-/// of the last `runs`.
+/// The two ways a case's frame gets its material parameters, in row order: the
+/// material table alone, or the per-pixel images.
+pub const PARAMETERS: [&str; 2] = ["per-material", "per-pixel"];
+
+/// Renders the file's frame `runs + 1` times per strategy and per [`PARAMETERS`]
+/// (alternating, lit by the map alone, as `burnish render FILE --env MAP` with a file
+/// without lights) and keeps the GPU times of the last `runs`.
 pub fn run(
     ctx: &Context,
     cfg: &GltfBenchConfig,
@@ -120,23 +129,34 @@ pub fn run(
                 map: &map,
                 settings: EnvSettings::new(strategy, cfg.samples),
             };
-            let mut times = Vec::new();
+            let mut times = [Vec::new(), Vec::new()];
             let timed = (0..=cfg.runs).try_for_each(|_| {
-                let f =
-                    renderer.render_mesh(ctx, &raster, &loaded.scene, &loaded.mesh, Some(env))?;
-                times.push((f.raster_ns * 1e-6, f.rendered.frame.shading_ns * 1e-6));
+                for (pixel, t) in times.iter_mut().enumerate() {
+                    let f = renderer.render_mesh_with(
+                        ctx,
+                        &raster,
+                        &loaded.scene,
+                        &loaded.mesh,
+                        Some(env),
+                        pixel == 1,
+                    )?;
+                    t.push((f.raster_ns * 1e-6, f.rendered.frame.shading_ns * 1e-6));
+                }
                 Ok::<(), Error>(())
             });
             renderer.destroy(ctx);
             timed?;
-            // The first frame compiles and warms up.
-            let t = &times[1..];
-            cases.push(GltfCase {
-                strategy: strategy.name().to_string(),
-                raster: Stats::of(&t.iter().map(|x| x.0).collect::<Vec<_>>()),
-                shading: Stats::of(&t.iter().map(|x| x.1).collect::<Vec<_>>()),
-                frame: Stats::of(&t.iter().map(|x| x.0 + x.1).collect::<Vec<_>>()),
-            });
+            for (times, parameters) in times.iter().zip(PARAMETERS) {
+                // The first frame compiles and warms up.
+                let t = &times[1..];
+                cases.push(GltfCase {
+                    strategy: strategy.name().to_string(),
+                    parameters: parameters.to_string(),
+                    raster: Stats::of(&t.iter().map(|x| x.0).collect::<Vec<_>>()),
+                    shading: Stats::of(&t.iter().map(|x| x.1).collect::<Vec<_>>()),
+                    frame: Stats::of(&t.iter().map(|x| x.0 + x.1).collect::<Vec<_>>()),
+                });
+            }
         }
         Ok(cases)
     })();
@@ -156,12 +176,15 @@ pub fn run(
 }
 
 impl GltfBenchReport {
-    /// The table: per strategy, median (min–max) ms of each stage and the frame.
+    /// The table: per strategy and [`PARAMETERS`], median (min–max) ms of each stage
+    /// and the frame, then the per-pixel / per-material ratios of the medians.
     pub fn markdown(&self) -> String {
         let mut s = format!(
             "{} ({} triangles, {} draws) at {}×{}, lit by {} alone, N = {}; GPU timestamps, \
-             median (min–max) of {} frames after a warm-up, ms.\n\n\
-             | strategy | raster G-buffer | shading | whole frame |\n|---|---:|---:|---:|\n",
+             median (min–max) of {} frames after a warm-up, ms; per-material and per-pixel \
+             frames alternate.\n\n\
+             | strategy | parameters | raster G-buffer | shading | whole frame |\n\
+             |---|---|---:|---:|---:|\n",
             self.file,
             self.triangles,
             self.draws,
@@ -174,11 +197,26 @@ impl GltfBenchReport {
         let cell = |x: &Stats| format!("{:.1} ({:.1}–{:.1})", x.median, x.min, x.max);
         for c in &self.cases {
             s.push_str(&format!(
-                "| {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} |\n",
                 c.strategy,
+                c.parameters,
                 cell(&c.raster),
                 cell(&c.shading),
                 cell(&c.frame)
+            ));
+        }
+        s.push_str(
+            "\nper-pixel / per-material, ratio of the medians:\n\n\
+             | strategy | raster G-buffer | shading | whole frame |\n|---|---:|---:|---:|\n",
+        );
+        for pair in self.cases.chunks_exact(2) {
+            let r = |f: fn(&GltfCase) -> &Stats| f(&pair[1]).median / f(&pair[0]).median;
+            s.push_str(&format!(
+                "| {} | {:.3} | {:.3} | {:.3} |\n",
+                pair[0].strategy,
+                r(|c| &c.raster),
+                r(|c| &c.shading),
+                r(|c| &c.frame)
             ));
         }
         s

@@ -38,12 +38,27 @@ pub(crate) fn record_with(
     output: &Image,
     coverage: Coverage<'_>,
 ) -> Result<()> {
-    let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);
-    bindings.extend([
+    // An array, not a Vec: recording a frame allocates nothing (tests/embed.rs).
+    let [p, n, t, m, o, mats, bins] = super::shading_slots(gbuffer, tables, tiles, output);
+    let [base, mra] = super::pixel_slots(gbuffer, tables);
+    // Slots 9–11: placeholders (with_pixel_slots).
+    let unused = Binding::Buffer(&tables.factor);
+    let bindings = [
+        p,
+        n,
+        t,
+        m,
+        o,
+        mats,
+        bins,
         Binding::Buffer(&tables.lights),
         Binding::Buffer(&tables.factor),
-    ]);
-    super::push_pixel_bindings(&mut bindings, gbuffer, tables);
+        unused,
+        unused,
+        unused,
+        base,
+        mra,
+    ];
     super::dispatch_shading(
         pipeline,
         ctx,

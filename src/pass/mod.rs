@@ -85,8 +85,51 @@ pub(crate) fn material_tables(materials: &[Material]) -> Result<(Vec<GpuMaterial
 }
 
 impl SceneTables {
-    /// Uploads a material table and a light list.
+    /// Uploads a material table and a light list, and creates the per-pixel
+    /// placeholders (which records and submits their layout transition: not while the
+    /// caller records into a command buffer of the same queue; see
+    /// [`SceneTables::replace`]).
     pub fn new(ctx: &Context, materials: &[Material], lights: &[Light]) -> Result<SceneTables> {
+        let (materials, lights, factor) = Self::buffers(ctx, materials, lights)?;
+        let pixel_placeholder = match crate::gbuffer::PixelMaterial::new(ctx, 1, 1) {
+            Ok(p) => p,
+            Err(e) => {
+                factor.destroy(ctx);
+                lights.destroy(ctx);
+                materials.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(SceneTables {
+            materials,
+            lights,
+            factor,
+            pixel_placeholder,
+        })
+    }
+
+    /// Replaces the material table and light list with new buffers of `materials` and
+    /// `lights` (the old ones destroyed; the placeholders kept). Submits nothing, so
+    /// it may run while a frame is recorded.
+    pub fn replace(
+        &mut self,
+        ctx: &Context,
+        materials: &[Material],
+        lights: &[Light],
+    ) -> Result<()> {
+        let (materials, lights, factor) = Self::buffers(ctx, materials, lights)?;
+        std::mem::replace(&mut self.factor, factor).destroy(ctx);
+        std::mem::replace(&mut self.lights, lights).destroy(ctx);
+        std::mem::replace(&mut self.materials, materials).destroy(ctx);
+        Ok(())
+    }
+
+    /// The material, light and factor buffers.
+    fn buffers(
+        ctx: &Context,
+        materials: &[Material],
+        lights: &[Light],
+    ) -> Result<(Buffer, Buffer, Buffer)> {
         let (m, words) = material_tables(materials)?;
         let mut l: Vec<GpuLight> = lights.iter().map(|l| l.to_gpu()).collect();
         if l.is_empty() {
@@ -109,21 +152,7 @@ impl SceneTables {
                 return Err(e);
             }
         };
-        let pixel_placeholder = match crate::gbuffer::PixelMaterial::new(ctx, 1, 1) {
-            Ok(p) => p,
-            Err(e) => {
-                factor.destroy(ctx);
-                lights.destroy(ctx);
-                materials.destroy(ctx);
-                return Err(e);
-            }
-        };
-        Ok(SceneTables {
-            materials,
-            lights,
-            factor,
-            pixel_placeholder,
-        })
+        Ok((materials, lights, factor))
     }
 
     /// Frees the images and buffers, in reverse creation order.
@@ -307,10 +336,19 @@ pub(crate) fn push_pixel_bindings<'a>(
     while bindings.len() < PIXEL_SLOT {
         bindings.push(Binding::Buffer(&tables.factor));
     }
+    bindings.extend(pixel_slots(gbuffer, tables));
+}
+
+/// The resources of slots 12–13: the G-buffer's per-pixel material images, or the
+/// tables' 1×1 stand-ins.
+pub(crate) fn pixel_slots<'a>(
+    gbuffer: &'a crate::gbuffer::GBuffer,
+    tables: &'a SceneTables,
+) -> [Binding<'a>; 2] {
     let pixel = gbuffer
         .pixel_material()
         .unwrap_or(&tables.pixel_placeholder);
-    bindings.extend([Binding::Image(&pixel.base), Binding::Image(&pixel.mra)]);
+    [Binding::Image(&pixel.base), Binding::Image(&pixel.mra)]
 }
 
 /// The resources of slots 0–6 ([`SHADING_BINDINGS`]), as an array: binding them
