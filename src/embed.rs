@@ -44,13 +44,14 @@
 //! ([`TargetImage::final_layout`]). `record` checks every format, extent and usage
 //! flag before recording anything ([`Error::InvalidArgument`] naming the image) and
 //! then records:
-//! - one barrier moving all five images to `GENERAL`, from `ALL_COMMANDS` /
+//! - one barrier moving all five images (seven with the optional per-pixel material
+//!   images, [`FrameTargets::pixel_material`]) to `GENERAL`, from `ALL_COMMANDS` /
 //!   `MEMORY_WRITE` (whatever the caller did before, e.g. the G-buffer writes, is
 //!   complete and visible) to the compute and transfer stages. The inputs may arrive
 //!   in any defined layout (`GENERAL`, `SHADER_READ_ONLY_OPTIMAL`, ...); the output
 //!   may be `UNDEFINED`, since every pixel is overwritten;
 //! - the frame's passes, as the [`FramePlan`] lists them;
-//! - one barrier moving all five to their final layouts, making burnish's writes
+//! - one barrier moving them all to their final layouts, making burnish's writes
 //!   visible to `ALL_COMMANDS` / `MEMORY_READ | MEMORY_WRITE`.
 //!
 //! The caller needs no barrier of its own around burnish's pass.

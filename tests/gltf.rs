@@ -2149,6 +2149,16 @@ fn embedded_pass_with_pixel_material_matches_the_renderer() {
     let mut pass = ShadingPass::new(&gpu, &PassDesc::new(&loaded.scene)).unwrap();
     let frame_targets = FrameTargets::of_images(&gbuffer, &output);
     assert!(frame_targets.pixel_material.is_some());
+    // A per-pixel image of the wrong format is an error naming it.
+    let bad = FrameTargets {
+        pixel_material: Some((frame_targets.output, frame_targets.output)),
+        ..frame_targets
+    };
+    let e = bad.check(size, size).unwrap_err().to_string();
+    assert!(
+        e.contains("caller.pixel_base") && e.contains("R16G16B16A16_SFLOAT"),
+        "{e}"
+    );
     gpu.one_shot("embed", |cmd| {
         raster.record_with_material(
             &gpu,
