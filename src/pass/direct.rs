@@ -12,11 +12,13 @@ use crate::Result;
 /// The shader file of this pass.
 pub const SHADER: &str = "pass/direct.comp";
 
-/// The shading slots 0–6, then the lights and the factored BRDF's table.
-pub(crate) const BINDINGS: [BindingKind; 9] = super::shading_layout(&[
-    BindingKind::StorageBuffer, // 7: lights
-    BindingKind::StorageBuffer, // 8: factor table (src/brdf/factorized.rs)
-]);
+/// The shading slots 0–6, then the lights and the factored BRDF's table, then the
+/// per-pixel material images at 12–13 ([`super::with_pixel_slots`]).
+pub(crate) const BINDINGS: [BindingKind; 14] =
+    super::with_pixel_slots(super::shading_layout::<9>(&[
+        BindingKind::StorageBuffer, // 7: lights
+        BindingKind::StorageBuffer, // 8: factor table (src/brdf/factorized.rs)
+    ]));
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuView>() as u32;
@@ -36,7 +38,11 @@ pub(crate) fn record_with(
     output: &Image,
     coverage: Coverage<'_>,
 ) -> Result<()> {
+    // An array, not a Vec: recording a frame allocates nothing (tests/embed.rs).
     let [p, n, t, m, o, mats, bins] = super::shading_slots(gbuffer, tables, tiles, output);
+    let [base, mra] = super::pixel_slots(gbuffer, tables);
+    // Slots 9–11: placeholders (with_pixel_slots).
+    let unused = Binding::Buffer(&tables.factor);
     let bindings = [
         p,
         n,
@@ -47,6 +53,11 @@ pub(crate) fn record_with(
         bins,
         Binding::Buffer(&tables.lights),
         Binding::Buffer(&tables.factor),
+        unused,
+        unused,
+        unused,
+        base,
+        mra,
     ];
     super::dispatch_shading(
         pipeline,
