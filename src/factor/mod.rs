@@ -304,6 +304,22 @@ struct Row {
 }
 
 impl Row {
+    /// acc += w t (tᵀ v), t the 12 taps of [`Row::taps`]: the normal matrix's product,
+    /// one pair at a time. Written out per cell (one slice of the 2 × 2 vertices each,
+    /// weights computed in registers) since it is half of a solve's time (profile in
+    /// docs/factorization.md).
+    #[inline(always)]
+    fn apply(&self, n: usize, v: &[f64], acc: &mut [f64]) {
+        let nn = n * n;
+        let [a, b, c] = &self.cells;
+        let (ba, bb, bc) = (a.base as usize, b.base as usize, c.base as usize + nn);
+        let (wa, wb, wc) = (bilinear(a), bilinear(b), bilinear(c));
+        let ws = self.w * (gather(v, ba, n, &wa) + gather(v, bb, n, &wb) + gather(v, bc, n, &wc));
+        scatter(acc, ba, n, &wa, ws);
+        scatter(acc, bb, n, &wb, ws);
+        scatter(acc, bc, n, &wc, ws);
+    }
+
     /// The 12 (unknown, weight) taps: ln p at ωi and ωo, ln q (offset `nn`) at ωh.
     fn taps(&self, n: usize) -> [(usize, f64); 12] {
         let nn = n * n;
@@ -318,6 +334,30 @@ impl Row {
     }
 }
 
+/// A cell's four bilinear weights, in the order of [`param::Cell::taps`].
+#[inline(always)]
+fn bilinear(c: &param::Cell) -> [f64; 4] {
+    let (fx, fy) = (c.fx, c.fy);
+    [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy]
+}
+
+/// Σ w_k v at the cell's four vertices (lower-left `b`, grid width `n`).
+#[inline(always)]
+fn gather(v: &[f64], b: usize, n: usize, w: &[f64; 4]) -> f64 {
+    let s = &v[b..b + n + 2];
+    w[0] * s[0] + w[1] * s[1] + w[2] * s[n] + w[3] * s[n + 1]
+}
+
+/// acc += x w_k at the cell's four vertices.
+#[inline(always)]
+fn scatter(acc: &mut [f64], b: usize, n: usize, w: &[f64; 4], x: f64) {
+    let s = &mut acc[b..b + n + 2];
+    s[0] += x * w[0];
+    s[1] += x * w[1];
+    s[n] += x * w[2];
+    s[n + 1] += x * w[3];
+}
+
 /// Maps up to this size get the band-Cholesky preconditioner (its factorization costs
 /// N² · (2N)² / 2 multiply-adds per map: 0.5·10⁹ at 128², 8.6·10⁹ at 256²); larger
 /// ones fall back to Jacobi.
@@ -328,11 +368,14 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
     opt.check()?;
     let n = opt.size;
     let nn = n * n;
+    let mut spans = Spans::new();
     let pairs = fit_pairs(opt.pair_count(), opt.seed);
+    spans.mark("pairs");
     let f: Vec<f64> = pairs
         .par_iter()
         .map(|&(wi, wo)| source.eval(wi, wo))
         .collect();
+    spans.mark("brdf evaluation");
     if let Some(bad) = f.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
         return Err(Error::InvalidArgument(format!(
             "cannot factor {}: it returned {bad} (a BRDF value must be finite and ≥ 0)",
@@ -363,7 +406,8 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
     let w_mean = samples.iter().map(|r| r.w).sum::<f64>() / samples.len() as f64;
     samples.iter_mut().for_each(|r| r.w /= w_mean);
 
-    let (x, o) = solve(&samples, opt);
+    spans.mark("samples");
+    let (x, o) = solve(&samples, opt, &mut spans);
     let (mut ln_p, mut ln_q) = (x[..nn].to_vec(), x[nn..].to_vec());
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (mp, mq) = (max(&ln_p), max(&ln_q));
@@ -387,7 +431,7 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
 }
 
 /// The least-squares solve: [ln p | ln q] (before the gauge) and CG's outcome.
-fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
+fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, solver::Outcome) {
     let (n, tol) = (opt.size, opt.tolerance);
     let nn = n * n;
     let mut x = vec![0.0; 2 * nn];
@@ -401,6 +445,7 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
             }
         })
         .collect();
+    spans.mark("rows");
     let smooth_terms = 4 * n * n.saturating_sub(2);
     let lambda = if smooth_terms > 0 {
         opt.smoothness * rows.len() as f64 / smooth_terms as f64
@@ -409,18 +454,15 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
     };
     // Contiguous parts, a few per thread: one accumulator each, summed at the end.
     let part = rows.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+    let (t_apply, t_prec) = (std::cell::Cell::new(0.0), std::cell::Cell::new(0.0));
     let apply = |v: &[f64], out: &mut [f64]| {
+        let t = Instant::now();
         let acc = rows
             .par_chunks(part)
             .map(|rs| {
                 let mut acc = vec![0.0; 2 * nn];
                 for r in rs {
-                    let t = r.taps(n);
-                    let s: f64 = t.iter().map(|&(k, w)| w * v[k]).sum();
-                    let ws = r.w * s;
-                    for &(k, w) in &t {
-                        acc[k] += ws * w;
-                    }
+                    r.apply(n, v, &mut acc);
                 }
                 acc
             })
@@ -433,6 +475,7 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
             );
         out.copy_from_slice(&acc);
         smooth_apply(v, out, n, lambda);
+        t_apply.set(t_apply.get() + t.elapsed().as_secs_f64());
     };
     let mut b = vec![0.0; 2 * nn];
     for (r, s) in rows.iter().zip(samples) {
@@ -457,12 +500,15 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
             },
             || Coarse::new(samples, n, opt.smoothness),
         );
+        spans.mark("preconditioner setup");
         let precondition = |r: &[f64], z: &mut [f64]| {
+            let t = Instant::now();
             let (zp, zq) = z.split_at_mut(nn);
             rayon::join(|| mp.solve(&r[..nn], zp), || mq.solve(&r[nn..], zq));
             if let Some(c) = &coarse {
                 c.add_correction(r, z);
             }
+            t_prec.set(t_prec.get() + t.elapsed().as_secs_f64());
         };
         solver::pcg_with(apply, precondition, &b, &mut x, tol, opt.max_iterations)
     } else {
@@ -475,8 +521,45 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
         smooth_diag(&mut diag, n, lambda);
         solver::pcg(apply, &diag, &b, &mut x, tol, opt.max_iterations)
     };
+    spans.mark(&format!(
+        "CG, {} iterations (products {:.2} s, preconditioner {:.2} s)",
+        o.iterations,
+        t_apply.get(),
+        t_prec.get()
+    ));
     (x, o)
 }
+
+/// Wall-clock spans of [`factor`], printed to stderr when `BURNISH_FACTOR_PROFILE` is set
+/// (how the solver's time was profiled, docs/factorization.md).
+struct Spans {
+    on: bool,
+    t: Instant,
+}
+
+impl Spans {
+    fn new() -> Spans {
+        Spans {
+            on: std::env::var_os("BURNISH_FACTOR_PROFILE").is_some(),
+            t: Instant::now(),
+        }
+    }
+
+    fn mark(&mut self, what: &str) {
+        if self.on {
+            eprintln!("factor: {what}: {:.3} s", self.t.elapsed().as_secs_f64());
+            self.t = Instant::now();
+        }
+    }
+}
+
+/// How far (in rows of the half square, i.e. cells) p's block reaches from a vertex's
+/// mirror image R k: a pair whose ωo lies within about this many cells of R ωi keeps
+/// its p(ωi)–p(ωo) coupling. 1 (half-bandwidth 4H + 3) until the highlight pairs of
+/// Ward–GMD, which spread over more cells as N grows, were measured: 433 CG iterations
+/// at 128² with 1, 266 with 2, 233 with 3, 229 with 6, at a factorization cost of
+/// N² bw² / 2 (docs/factorization.md).
+const MIRROR_ROWS: usize = 2;
 
 /// One map's preconditioner block: a band matrix over the map's vertices in the order
 /// `pos`, Cholesky-factored.
@@ -487,9 +570,10 @@ fn solve(samples: &[Sample], opt: &Options) -> (Vec<f64>, solver::Outcome) {
 /// - p (`mirror` true): vertex k and its mirror R k = N² − 1 − k (the direction rotated
 ///   by π about the normal, c → −c) side by side: position 2 (i·H + j) + layer on the
 ///   half square j < H = ⌈N/2⌉ (layer 1 holds R of the upper half), i slow, so a cell,
-///   a second difference and the mirror cell all lie within 4H + 3. Each pair adds
-///   w (a + b)(a + b)ᵀ of its ωi and ωo taps when that fits the band (ωo within about
-///   a cell of R ωi, as for the highlight's pairs), else w a aᵀ + w b bᵀ. Couplings
+///   a second difference and the mirror cell all lie within 4H + 3; the half-bandwidth
+///   is 2H ([`MIRROR_ROWS`] + 1) + 3. Each pair adds w (a + b)(a + b)ᵀ of its ωi and ωo
+///   taps when that fits the band (ωo within about [`MIRROR_ROWS`] cells of R ωi, as for
+///   the highlight's pairs), else w a aᵀ + w b bᵀ. Couplings
 ///   across the fold line j = H fall back to their diagonal
 ///   ([`solver::Band::add_outer`]).
 struct Block {
@@ -509,7 +593,7 @@ impl Block {
                     2 * ((v % n) * h + v / n) + layer
                 })
                 .collect();
-            (pos, 2 * n * h, 4 * h + 3)
+            (pos, 2 * n * h, 2 * h * (MIRROR_ROWS + 1) + 3)
         } else {
             ((0..nn).collect(), nn, 2 * n)
         };
