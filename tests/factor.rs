@@ -379,15 +379,17 @@ fn cli_writes_the_maps_scale_and_error() {
 
 /// The band/two-level preconditioner of the solver (src/factor/mod.rs) on the case that
 /// made the Jacobi-preconditioned CG slow: Ward–GMD, whose weighted highlight pairs and
-/// steep horizon leave CG thousands of iterations at 128² (606 at 32² with Jacobi). The
-/// preconditioned solve must reach the same tolerance in at most 200 (measured 96).
+/// steep horizon leave CG thousands of iterations at 128² (1408 at 64² with Jacobi). At
+/// 64² the preconditioned solve must reach the same tolerance in at most 250: measured
+/// 224 with p's mirror band two rows wide, 268 with the one-row band it replaced, so a
+/// return to that fails here.
 #[test]
 fn preconditioned_cg_needs_few_iterations_for_ward_gmd() {
     let m = Material::new(BrdfKind::WardGmd);
-    let o = Options::new(32);
+    let o = Options::new(64);
     let f = factor::factor(&m, &o).unwrap();
     assert!(
-        f.residual <= o.tolerance && f.iterations <= 200,
+        f.residual <= o.tolerance && f.iterations <= 250,
         "{} iterations, residual {:e}",
         f.iterations,
         f.residual

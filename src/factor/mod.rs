@@ -672,18 +672,30 @@ impl Coarse {
         }
         let (nn, mc) = (n * n, nc * nc);
         let size = 2 * mc;
-        let mut a = solver::Band::new(size, size - 1);
-        for s in samples {
-            let cell = |w| param::cell(param::to_square(w), nc);
-            let [ta, tb, tc] = [cell(s.wi), cell(s.wo), cell(s.h)].map(|c| c.taps(nc));
-            let mut t = [(0usize, 0.0f64); 12];
-            for k in 0..4 {
-                t[k] = ta[k];
-                t[4 + k] = tb[k];
-                t[8 + k] = (tc[k].0 + mc, tc[k].1);
-            }
-            a.add_outer(&t, s.w);
-        }
+        // A few parts per thread, each summed into its own matrix (2 MB), then added.
+        let part = samples.len().div_ceil(2 * rayon::current_num_threads()).max(1);
+        let mut a = samples
+            .par_chunks(part)
+            .map(|ss| {
+                let mut a = solver::Band::new(size, size - 1);
+                for s in ss {
+                    let cell = |w| param::cell(param::to_square(w), nc);
+                    let [ta, tb, tc] = [cell(s.wi), cell(s.wo), cell(s.h)].map(|c| c.taps(nc));
+                    let mut t = [(0usize, 0.0f64); 12];
+                    for k in 0..4 {
+                        t[k] = ta[k];
+                        t[4 + k] = tb[k];
+                        t[8 + k] = (tc[k].0 + mc, tc[k].1);
+                    }
+                    a.add_outer(&t, s.w);
+                }
+                a
+            })
+            .reduce_with(|mut a, b| {
+                a.add_matrix(&b);
+                a
+            })
+            .unwrap_or_else(|| solver::Band::new(size, size - 1));
         let terms = 4 * nc * (nc - 2);
         let scale = ((nc - 1) as f64 / (n - 1) as f64).powi(4);
         let lambda = smoothness * samples.len() as f64 / terms as f64 * scale;
@@ -797,8 +809,9 @@ pub fn relative_error(source: &dyn Source, fact: &Factorization, pairs: usize) -
 pub const ERROR_PAIRS: usize = 1 << 18;
 
 // 02: the band-preconditioned solver (a different iterate within the same tolerance),
-// so a cache written by the Jacobi-preconditioned one is not reused.
-const MAGIC: &[u8; 8] = b"BRNFAC02";
+// so a cache written by the Jacobi-preconditioned one is not reused. 03: p's band two
+// mirror rows wide and the product summed per cell (again another iterate).
+const MAGIC: &[u8; 8] = b"BRNFAC03";
 
 /// The cache file of `source` under `opt` (`None` without a
 /// [`cache_dir`]).

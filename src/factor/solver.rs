@@ -132,9 +132,11 @@ impl Band {
     /// A_kk += w t_k², which keeps A positive semi-definite (what a preconditioner needs)
     /// at the price of the dropped couplings. Returns whether the whole product fitted.
     pub fn add_outer(&mut self, t: &[(usize, f64)], w: f64) -> bool {
-        let fits = t
+        // Every pair of indices is inside the band iff the extreme two are.
+        let (lo, hi) = t
             .iter()
-            .all(|&(a, _)| t.iter().all(|&(b, _)| self.in_band(a, b)));
+            .fold((usize::MAX, 0), |(lo, hi), &(k, _)| (lo.min(k), hi.max(k)));
+        let fits = t.is_empty() || self.in_band(lo, hi);
         if fits {
             for (x, &(ka, va)) in t.iter().enumerate() {
                 self.add(ka, ka, w * va * va);
@@ -164,6 +166,12 @@ impl Band {
             let k = self.at(i, j);
             self.a[k] += v;
         }
+    }
+
+    /// A += B, B of the same order and half-bandwidth (before either is factored).
+    pub fn add_matrix(&mut self, b: &Band) {
+        debug_assert!(self.n == b.n && self.bw == b.bw);
+        self.a.iter_mut().zip(&b.a).for_each(|(x, y)| *x += y);
     }
 
     /// The matrix's order n.
@@ -239,11 +247,12 @@ impl Band {
     }
 }
 
-/// Σ a_k b_k with four partial sums, so that it vectorizes (the Cholesky's and the
-/// solve's inner loop).
+/// Σ a_k b_k with eight partial sums, so that it vectorizes and the additions' latency
+/// overlaps (the Cholesky's and the solve's inner loop, most of the factorization's
+/// setup time).
 fn dot4<A: Copy + Into<f64>>(a: &[A], b: &[f64]) -> f64 {
-    let mut s = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let mut s = [0.0; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let tail: f64 = ca
         .remainder()
         .iter()
@@ -251,11 +260,11 @@ fn dot4<A: Copy + Into<f64>>(a: &[A], b: &[f64]) -> f64 {
         .map(|(&x, y)| x.into() * y)
         .sum();
     for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
+        for k in 0..8 {
             s[k] += x[k].into() * y[k];
         }
     }
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail
 }
 
 #[cfg(test)]
