@@ -338,7 +338,12 @@ impl Row {
 #[inline(always)]
 fn bilinear(c: &param::Cell) -> [f64; 4] {
     let (fx, fy) = (c.fx, c.fy);
-    [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy]
+    [
+        (1.0 - fx) * (1.0 - fy),
+        fx * (1.0 - fy),
+        (1.0 - fx) * fy,
+        fx * fy,
+    ]
 }
 
 /// Σ w_k v at the cell's four vertices (lower-left `b`, grid width `n`).
@@ -359,8 +364,8 @@ fn scatter(acc: &mut [f64], b: usize, n: usize, w: &[f64; 4], x: f64) {
 }
 
 /// Maps up to this size get the band-Cholesky preconditioner (its factorization costs
-/// N² · (2N)² / 2 multiply-adds per map: 0.5·10⁹ at 128², 8.6·10⁹ at 256²); larger
-/// ones fall back to Jacobi.
+/// N² bw² / 2 multiply-adds per map, bw ≈ 2N for q and 3N for p: 1.7·10⁹ together at
+/// 128², 2.8·10¹⁰ at 256²); larger ones fall back to Jacobi.
 pub const BAND_MAX: usize = 256;
 
 /// Factors `source` (see the module docs); no cache.
@@ -673,7 +678,10 @@ impl Coarse {
         let (nn, mc) = (n * n, nc * nc);
         let size = 2 * mc;
         // A few parts per thread, each summed into its own matrix (2 MB), then added.
-        let part = samples.len().div_ceil(2 * rayon::current_num_threads()).max(1);
+        let part = samples
+            .len()
+            .div_ceil(2 * rayon::current_num_threads())
+            .max(1);
         let mut a = samples
             .par_chunks(part)
             .map(|ss| {
