@@ -272,8 +272,8 @@ gpu_struct! {
         heuristic: u32 => "uint",
         /// `split`: light samples of the `samples` (the rest are BRDF samples).
         light_samples: u32 => "uint",
-        /// `split`: 1 when the map was split into lights and a residual, else 0 (the
-        /// pass is then plain `fis`).
+        /// `split`: 2 (per-pixel light sampler) or 1 (the lights' table) when the map was
+        /// split into lights and a residual, else 0 (the pass is then plain `fis`).
         split_lights: u32 => "uint",
         /// Padding.
         pad0: u32 => "uint",

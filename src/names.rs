@@ -114,6 +114,7 @@ mod tests {
                 "fis_shared",
                 "mis",
                 "split",
+                "split_table",
                 "reference"
             ]
         );

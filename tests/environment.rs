@@ -123,7 +123,7 @@ fn furnace_case(strategy: Strategy) -> (u32, f64) {
             (256, 0.02)
         }
         Strategy::Grid => (4096, 0.06),
-        Strategy::Reference | Strategy::Prefiltered | Strategy::Split => {
+        Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(
                 "the reference, prefiltering and split (tests/split.rs) have their own tests"
             )

@@ -366,3 +366,176 @@ fn plan_picks_split_only_with_bright_regions() {
         (mis, None)
     );
 }
+
+/// Where split's error comes from (docs/split.md, "Diagnosis"): the same pass run with
+/// one part zeroed, against that part's own converged reference. GGX αx 0.05 αy 0.3 on
+/// the 2° sun over patches, 64×64, as in `split_beats_fis_and_mis_on_the_sun_map`.
+#[test]
+fn split_error_by_part() {
+    use burnish::env::GpuEnvMap;
+    let gpu = Gpu::new();
+    let map = EnvMap::synthetic_sun_sky().unwrap();
+    let s = EnvSplit::build(&map).unwrap().unwrap();
+    let scene = sphere(ggx(0.05, 0.3), 64);
+    let zero = EnvMap::constant([0.0; 3], map.width(), map.height()).unwrap();
+    let reference_of = |m: &EnvMap| {
+        let env = GpuEnvironment::upload(&gpu, m).unwrap();
+        let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+        let r = renderer
+            .render_reference(&gpu, &scene, &env, 16384, 4096)
+            .unwrap();
+        renderer.destroy(&gpu);
+        env.destroy(&gpu);
+        r
+    };
+    let full_ref = reference_of(&map);
+    let light_ref = reference_of(&s.light_map);
+    let residual_ref = reference_of(&s.residual);
+    let mut env = GpuEnvironment::upload(&gpu, &map).unwrap();
+    let mut out = Vec::new();
+    for part in ["full", "lights", "residual"] {
+        let mut split = env.split.take().unwrap();
+        let reference = match part {
+            "lights" => {
+                std::mem::replace(&mut split.residual, GpuEnvMap::upload(&gpu, &zero).unwrap())
+                    .destroy(&gpu);
+                &light_ref
+            }
+            "residual" => {
+                std::mem::replace(&mut split.lights, GpuEnvMap::upload(&gpu, &zero).unwrap())
+                    .destroy(&gpu);
+                &residual_ref
+            }
+            _ => &full_ref,
+        };
+        env.split = Some(split);
+        let errs: Vec<(u32, f64, f64)> = [4, 16, 40, 160]
+            .iter()
+            .map(|&n| {
+                let r = render(&gpu, &scene, &env, Strategy::Split, n);
+                let sq = |x: &Rendered, y: &Rendered| -> f64 {
+                    x.frame
+                        .pixels
+                        .iter()
+                        .zip(&y.frame.pixels)
+                        .zip(&y.gbuffer.material)
+                        .filter(|(_, &id)| id != BACKGROUND_ID)
+                        .map(|((a, b), _)| (0..3).map(|c| (a[c] as f64 - b[c] as f64).powi(2)).sum::<f64>())
+                        .sum()
+                };
+                // Absolute squared error relative to the full image's Σ ref², so the
+                // parts' shares add (nearly: the cross term) to the full error.
+                let norm: f64 = full_ref
+                    .frame
+                    .pixels
+                    .iter()
+                    .zip(&full_ref.gbuffer.material)
+                    .filter(|(_, &id)| id != BACKGROUND_ID)
+                    .map(|(a, _)| (0..3).map(|c| (a[c] as f64).powi(2)).sum::<f64>())
+                    .sum();
+                (n, rel_rmse(&r, reference), (sq(&r, reference) / norm).sqrt())
+            })
+            .collect();
+        println!("{part}: (N, rel. RMSE against its own reference, RMSE / full reference's RMS) {errs:?}");
+        out.push(errs);
+        if part == "lights" {
+            let mut split = env.split.take().unwrap();
+            std::mem::replace(&mut split.residual, GpuEnvMap::upload(&gpu, &s.residual).unwrap())
+                .destroy(&gpu);
+            env.split = Some(split);
+        }
+    }
+    env.destroy(&gpu);
+}
+
+/// The per-pixel light sampler (`LightCells`, the CPU twin of
+/// `shaders/include/split_lights.glsl`) draws directions with the density its pdf
+/// states, for per-pixel weights that vary over four orders of magnitude and are 0 in
+/// some blocks (the defensive share keeps those reachable): χ² over 2×2 sub-rectangles
+/// of every bilinear patch of positive mass (expected: the sampler's mass there, a
+/// bilinear function's mean over a rectangle being its value at the centre), on the 2°
+/// sun (one patch per block) and on a 6° sun (blocks of several patches).
+#[test]
+fn per_pixel_light_sampler_passes_chi2_against_its_pdf() {
+    use burnish::env::split::{LightCells, MAX_CELLS};
+    let six = EnvMap::sun(
+        256,
+        128,
+        DVec3::new(-0.4, 0.5, 0.7),
+        6f64.to_radians(),
+        [5e3; 3],
+        [0.1; 3],
+    )
+    .unwrap();
+    for (name, map, block) in [
+        ("2° sun", EnvMap::synthetic_sun_sky().unwrap(), 1),
+        ("6° sun", six, 2),
+    ] {
+        let s = EnvSplit::build(&map).unwrap().unwrap();
+        let lc = LightCells::build(&s.light_map);
+        let (w, h) = (s.light_map.width(), s.light_map.height());
+        assert!(lc.cells.len() <= MAX_CELLS && lc.is_compact());
+        assert_eq!(lc.block, block, "{name}");
+        // A lobe-like weight: large towards `axis`, 0 for a third of the blocks.
+        let axis = lc.centre(lc.cells[0].0, lc.cells[0].1);
+        let weights: Vec<f64> = lc
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let d = lc.centre(c.0, c.1);
+                if k % 3 == 2 {
+                    0.0
+                } else {
+                    (2000.0 * (d.dot(axis) - 1.0)).exp().max(1e-4)
+                }
+            })
+            .collect();
+        let p = lc.probabilities(&weights);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let patches = lc.patches();
+        let samples = 400_000usize;
+        let mut expected = vec![0.0; patches.len() * 4];
+        for (k, &(i, j)) in patches.iter().enumerate() {
+            for q in 0..4 {
+                let (u0, v0) = (0.5 * (q % 2) as f64, 0.5 * (q / 2) as f64);
+                expected[4 * k + q] = samples as f64
+                    * lc.patch_mass(&weights, i, j, [u0, u0 + 0.5], [v0, v0 + 0.5]);
+            }
+        }
+        let total: f64 = expected.iter().sum::<f64>() / samples as f64;
+        assert!((total - 1.0).abs() < 1e-9, "{name}: the patches' masses sum to {total}");
+        let mut observed = vec![0usize; patches.len() * 4];
+        let mut rng = common::Rng::new(16);
+        let mut pdf_err = 0.0f64;
+        for _ in 0..samples {
+            let (d, pdf) = lc.sample(&weights, DVec2::new(rng.uniform(), rng.uniform()));
+            let uv = burnish::env::direction_to_uv(d);
+            let (x, y) = (uv.x * w as f64 - 0.5, uv.y * h as f64 - 0.5);
+            let i = (x.floor() as i64).rem_euclid(w as i64) as u32;
+            let j = y.floor() as u32;
+            let k = patches
+                .iter()
+                .position(|&c| c == (i, j))
+                .expect("a sample outside the lights' patches");
+            let q = usize::from(x - x.floor() >= 0.5) + 2 * usize::from(y - y.floor() >= 0.5);
+            observed[4 * k + q] += 1;
+            pdf_err = pdf_err.max((pdf - lc.pdf(&weights, d)).abs() / pdf);
+        }
+        let (chi2, dof, pv, impossible) = pooled::pooled_chi2(&expected, &observed);
+        println!(
+            "{name}: per-pixel light sampler, {} blocks of {}² patches, χ² {chi2:.1}, dof {dof}, p {pv:.3}; pdf mismatch {pdf_err:.1e}",
+            lc.cells.len(),
+            lc.block
+        );
+        assert_eq!(impossible, 0, "{name}");
+        assert!(pv > 0.01, "{name}: χ² rejects the sampler: p = {pv}");
+        assert!(pdf_err < 1e-6, "{name}: {pdf_err}");
+        let wrong: Vec<f64> = expected
+            .iter()
+            .enumerate()
+            .map(|(i, e)| e * if (i / 4) % 2 == 0 { 1.05 } else { 0.95 })
+            .collect();
+        assert!(pooled::pooled_chi2(&wrong, &observed).2 < 1e-3, "{name}");
+    }
+}

@@ -54,6 +54,7 @@ pub fn strategy_color(strategy: Option<Strategy>) -> RGBColor {
         Some(Strategy::Fis) => RGBColor(30, 90, 220),
         Some(Strategy::Mis) => RGBColor(20, 150, 60),
         Some(Strategy::Split) => RGBColor(0, 150, 160),
+        Some(Strategy::SplitTable) => RGBColor(120, 200, 210),
         None => RGBColor(140, 60, 170),
         Some(_) => RGBColor(100, 100, 100),
     }

@@ -175,12 +175,40 @@ pub struct GpuSplit {
     pub residual: GpuEnvMap,
     /// The light map (read at level 0).
     pub lights: GpuEnvMap,
-    /// The light map's bilinear-footprint sampling table.
+    /// The light map's bilinear-footprint sampling table, followed by the cells of the
+    /// per-pixel sampler (`shaders/include/split_lights.glsl`).
     pub light_sampling: crate::vk::Buffer,
     /// Fraction of the map's power in the lights (splits N, [`super::split::sample_counts`]).
     pub light_fraction: f64,
     /// Number of lights.
     pub light_count: usize,
+    /// Whether the lights fit the per-pixel product sampler
+    /// ([`super::split::LightCells::is_compact`]).
+    pub per_pixel: bool,
+}
+
+/// The light table's buffer: [`super::EnvSampling::upload`]'s header and table, then
+/// the cells of the per-pixel sampler ([`super::split::LightCells::floats`]).
+fn upload_light_table(
+    ctx: &Context,
+    table: &super::EnvSampling,
+    cells: &super::split::LightCells,
+) -> Result<crate::vk::Buffer> {
+    let header = crate::gpu::GpuEnvTableHeader {
+        width: table.width(),
+        height: table.height(),
+        uniform_fallback: u32::from(table.is_uniform_fallback()),
+        pad0: 0,
+    };
+    let mut bytes = bytemuck::bytes_of(&header).to_vec();
+    bytes.extend_from_slice(bytemuck::cast_slice(table.table()));
+    bytes.extend_from_slice(bytemuck::cast_slice(&cells.floats()));
+    crate::vk::Buffer::from_slice(
+        ctx,
+        &bytes,
+        crate::vk::raw::BufferUsageFlags::STORAGE_BUFFER,
+        "split light table",
+    )
 }
 
 impl GpuSplit {
@@ -194,13 +222,16 @@ impl GpuSplit {
                 return Err(e);
             }
         };
-        match super::EnvSampling::build_bilinear(&split.light_map).upload(ctx) {
+        let table = super::EnvSampling::build_bilinear(&split.light_map);
+        let cells = super::split::LightCells::build(&split.light_map);
+        match upload_light_table(ctx, &table, &cells) {
             Ok(light_sampling) => Ok(GpuSplit {
                 residual,
                 lights,
                 light_sampling,
                 light_fraction: split.light_fraction,
                 light_count: split.lights.len(),
+                per_pixel: cells.is_compact(),
             }),
             Err(e) => {
                 lights.destroy(ctx);

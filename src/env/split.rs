@@ -36,6 +36,7 @@
 //! in O(log) steps like the map's own.
 
 use super::{luminance, texel_solid_angle, EnvMap};
+use glam::DVec3;
 use crate::Result;
 
 /// Candidates are texels brighter than this multiple of the map's mean luminance.
@@ -287,6 +288,275 @@ impl EnvSplit {
             threshold: a.threshold,
         }))
     }
+}
+
+/// Most blocks of the per-pixel light sampler ([`LightCells`]; `SPLIT_MAX_CELLS` in
+/// `shaders/include/split_lights.glsl`).
+pub const MAX_CELLS: usize = 32;
+
+/// Largest block side of the per-pixel light sampler ([`LightCells::is_compact`]).
+pub const MAX_BLOCK: u32 = 4;
+
+/// The defensive share ε of the per-pixel light sampler ([`LightCells::probabilities`];
+/// `SPLIT_DEFENSIVE` in `shaders/include/split_lights.glsl`).
+pub const DEFENSIVE: f64 = 0.1;
+
+/// The light map's bilinear lookup as a sum of patches, grouped into at most
+/// [`MAX_CELLS`] blocks, for the per-pixel product sampler of `env_split.comp`
+/// (docs/split.md, "Per-pixel light sampling").
+///
+/// **Patches.** Between four texel centres the light map's bilinear lookup is one
+/// bilinear patch in (u, v) with the corners' luminances a, b, c, d; patch (i, j) spans
+/// u ∈ [(i + ½)/W, (i + 3⁄2)/W] (wrapping), v ∈ [(j + ½)/H, (j + 3⁄2)/H]. Its mass is
+/// M = (a + b + c + d)/4 (in units of 1/(W H)), S = Σ M over all patches. A patch is
+/// sampled exactly in proportion to its bilinear luminance (the v marginal and the u
+/// conditional are linear densities, inverted in closed form), so a light sample's
+/// L / pdf has none of the within-texel variation a piecewise-constant table leaves
+/// (a light of a few texels is mostly the bilinear skirt of its edges).
+///
+/// **Blocks.** `block` × `block` patches (the smallest power of two with at most
+/// [`MAX_CELLS`] blocks of positive mass P_B = Σ M / S). Per pixel, with f̂_B the mean
+/// over channels of f cos at the block's centre and Q = Σ P_B f̂_B, block B is drawn with
+/// p_B = P_B ((1 − ε) f̂_B / Q + ε) (ε = [`DEFENSIVE`]; p_B = P_B where Q = 0): a defensive
+/// mixture (Hesterberg 1995), so p_B > 0 wherever P_B > 0 whatever f̂ is at the centre.
+/// Then a patch with M / (S P_B), then a point in it. The density in (u, v) is
+/// p_B L̄(u, v) W H / (P_B S) for L̄ the bilinear luminance, and per steradian that over
+/// 2π² sin θ. The blocks are drawn by one stratified variable (i + ξ)/n_l with a
+/// per-pixel jitter ξ (Cranley–Patterson rotation), walked once through the cumulative
+/// p_B; its remainder, as a share of the patch, is the v-marginal variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightCells {
+    width: u32,
+    height: u32,
+    /// Luminance of every light-map texel.
+    lum: Vec<f64>,
+    /// Patches per block side (a power of two).
+    pub block: u32,
+    /// S: the sum of the patches' masses.
+    pub total: f64,
+    /// (block column, block row, P_B), row-major.
+    pub cells: Vec<(u32, u32, f64)>,
+    /// Whether no light texel lies in the first or last row (the lookup is clamped
+    /// there, not one bilinear patch).
+    interior: bool,
+}
+
+impl LightCells {
+    /// The patches and blocks of `light_map`.
+    pub fn build(light_map: &EnvMap) -> LightCells {
+        let (w, h) = (light_map.width(), light_map.height());
+        let lum: Vec<f64> = light_map.texels().iter().map(|&t| luminance(t)).collect();
+        let interior = (0..w).all(|x| lum[x as usize] == 0.0 && lum[((h - 1) * w + x) as usize] == 0.0);
+        let mut me = LightCells {
+            width: w,
+            height: h,
+            lum,
+            block: 1,
+            total: 0.0,
+            cells: Vec::new(),
+            interior,
+        };
+        let masses: Vec<f64> = (0..h.saturating_sub(1))
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .map(|(i, j)| me.mass(i, j))
+            .collect();
+        me.total = masses.iter().sum();
+        loop {
+            let b = me.block;
+            let (bw, bh) = (w.div_ceil(b), h.saturating_sub(1).div_ceil(b));
+            let mut p = vec![0.0f64; (bw * bh) as usize];
+            for (k, &m) in masses.iter().enumerate() {
+                let (i, j) = (k as u32 % w, k as u32 / w);
+                p[((j / b) * bw + i / b) as usize] += m;
+            }
+            me.cells = p
+                .iter()
+                .enumerate()
+                .filter(|(_, &q)| q > 0.0)
+                .map(|(k, &q)| (k as u32 % bw, k as u32 / bw, q / me.total))
+                .collect();
+            if me.cells.len() <= MAX_CELLS || b >= w.max(h) {
+                return me;
+            }
+            me.block *= 2;
+        }
+    }
+
+    fn texel(&self, x: u32, y: u32) -> f64 {
+        self.lum[(y * self.width + x % self.width) as usize]
+    }
+
+    fn corners(&self, i: u32, j: u32) -> [f64; 4] {
+        [
+            self.texel(i, j),
+            self.texel(i + 1, j),
+            self.texel(i, j + 1),
+            self.texel(i + 1, j + 1),
+        ]
+    }
+
+    fn mass(&self, i: u32, j: u32) -> f64 {
+        self.corners(i, j).iter().sum::<f64>() / 4.0
+    }
+
+    /// Whether the per-pixel sampler runs with these blocks: at most [`MAX_BLOCK`]²
+    /// patches each (its per-sample walk through a block stays short) and no light in
+    /// the first or last row; otherwise the pass samples the lights' table.
+    pub fn is_compact(&self) -> bool {
+        self.interior && self.block <= MAX_BLOCK && self.total > 0.0
+    }
+
+    /// The values appended to the light table's buffer (`split_lights.glsl`), f32:
+    /// count, block, W H / S, then per block its column, row, P_B and the offset (from
+    /// the start of these values) of its block² patch masses M / S, row-major (0 outside
+    /// the map). Integers are exact in f32.
+    pub fn floats(&self) -> Vec<f32> {
+        let (w, h, b) = (self.width, self.height, self.block);
+        let n = self.cells.len();
+        let mut out = vec![n as f32, b as f32, (f64::from(w) * f64::from(h) / self.total) as f32];
+        let mut masses = Vec::new();
+        for &(bx, by, p) in &self.cells {
+            out.extend([bx as f32, by as f32, p as f32, (3 + 4 * n + masses.len()) as f32]);
+            for j in by * b..(by + 1) * b {
+                for i in bx * b..(bx + 1) * b {
+                    let m = if i < w && j + 1 < h { self.mass(i, j) } else { 0.0 };
+                    masses.push((m / self.total) as f32);
+                }
+            }
+        }
+        out.extend(masses);
+        out
+    }
+
+    /// The centre direction of block (bx, by): the centre of its patches' rectangle.
+    pub fn centre(&self, bx: u32, by: u32) -> DVec3 {
+        let (w, h, b) = (self.width, self.height, self.block);
+        let nu = b.min(w - bx * b);
+        let nv = b.min(h - 1 - by * b);
+        super::uv_to_direction(glam::DVec2::new(
+            (f64::from(bx * b) + 0.5 + f64::from(nu) / 2.0) / f64::from(w),
+            (f64::from(by * b) + 0.5 + f64::from(nv) / 2.0) / f64::from(h),
+        ))
+    }
+
+    /// The pixel's block probabilities p_B for the weights f̂_B (one per block, ≥ 0).
+    pub fn probabilities(&self, weights: &[f64]) -> Vec<f64> {
+        let q: f64 = self.cells.iter().zip(weights).map(|(c, &f)| c.2 * f).sum();
+        self.cells
+            .iter()
+            .zip(weights)
+            .map(|(c, &f)| {
+                if q > 0.0 {
+                    c.2 * ((1.0 - DEFENSIVE) * f / q + DEFENSIVE)
+                } else {
+                    c.2
+                }
+            })
+            .collect()
+    }
+
+    /// Draws a direction from `u` ∈ [0, 1)² for the weights f̂_B: returns it and its
+    /// density (sr⁻¹). `u.x` picks the block, then the patch (row-major), its remainder
+    /// the patch's v; `u.y` its u.
+    pub fn sample(&self, weights: &[f64], u: glam::DVec2) -> (DVec3, f64) {
+        let (w, h, b) = (self.width, self.height, self.block);
+        let p = self.probabilities(weights);
+        let mut k = 0;
+        let mut acc = 0.0;
+        while k + 1 < p.len() && acc + p[k] <= u.x {
+            acc += p[k];
+            k += 1;
+        }
+        let (bx, by, pb) = self.cells[k];
+        let mut r = ((u.x - acc) / p[k]).clamp(0.0, 1.0) * pb;
+        let (mut pi, mut pj, mut pm) = (bx * b, by * b, 0.0);
+        'walk: for j in by * b..((by + 1) * b).min(h - 1) {
+            for i in bx * b..((bx + 1) * b).min(w) {
+                let m = self.mass(i, j) / self.total;
+                if m > 0.0 {
+                    (pi, pj, pm) = (i, j, m);
+                    if r < m {
+                        break 'walk;
+                    }
+                    r -= m;
+                }
+            }
+        }
+        let t = if pm > 0.0 { (r / pm).clamp(0.0, 1.0) } else { 0.5 };
+        let [a, bb, c, d] = self.corners(pi, pj);
+        let sv = sample_linear(t, a + bb, c + d);
+        let su = sample_linear(u.y, a * (1.0 - sv) + c * sv, bb * (1.0 - sv) + d * sv);
+        let uv = glam::DVec2::new(
+            (f64::from(pi) + 0.5 + su) / f64::from(w),
+            (f64::from(pj) + 0.5 + sv) / f64::from(h),
+        );
+        let dir = super::uv_to_direction(uv);
+        let bil = bilinear([a, bb, c, d], su, sv);
+        (dir, self.density(p[k] / pb, bil, uv.y))
+    }
+
+    fn density(&self, factor: f64, bilinear: f64, v: f64) -> f64 {
+        let uv = factor * bilinear * f64::from(self.width) * f64::from(self.height) / self.total;
+        uv / (2.0 * std::f64::consts::PI.powi(2) * (std::f64::consts::PI * v).sin())
+    }
+
+    /// The density of [`LightCells::sample`] at `d` for the weights f̂_B.
+    pub fn pdf(&self, weights: &[f64], d: DVec3) -> f64 {
+        let (w, h, b) = (self.width, self.height, self.block);
+        let uv = super::direction_to_uv(d);
+        let (x, y) = (uv.x * f64::from(w) - 0.5, uv.y * f64::from(h) - 0.5);
+        let (fi, fj) = (x.floor(), y.floor());
+        if fj < 0.0 || fj >= f64::from(h - 1) {
+            return 0.0;
+        }
+        let i = (fi as i64).rem_euclid(i64::from(w)) as u32;
+        let j = fj as u32;
+        let p = self.probabilities(weights);
+        self.cells
+            .iter()
+            .position(|c| (c.0, c.1) == (i / b, j / b))
+            .map_or(0.0, |k| {
+                let bil = bilinear(self.corners(i, j), x - fi, y - fj);
+                self.density(p[k] / self.cells[k].2, bil, uv.y)
+            })
+    }
+
+    /// The mass of the sub-rectangle [su0, su1] × [sv0, sv1] of patch (i, j) under the
+    /// sampler's density for the weights (for tests: a bilinear function's mean over a
+    /// rectangle is its value at the centre).
+    pub fn patch_mass(&self, weights: &[f64], i: u32, j: u32, su: [f64; 2], sv: [f64; 2]) -> f64 {
+        let b = self.block;
+        let p = self.probabilities(weights);
+        self.cells
+            .iter()
+            .position(|c| (c.0, c.1) == (i / b, j / b))
+            .map_or(0.0, |k| {
+                let bil = bilinear(self.corners(i, j), (su[0] + su[1]) / 2.0, (sv[0] + sv[1]) / 2.0);
+                p[k] / self.cells[k].2 * bil * (su[1] - su[0]) * (sv[1] - sv[0]) / self.total
+            })
+    }
+
+    /// The patches of positive mass, (column, row).
+    pub fn patches(&self) -> Vec<(u32, u32)> {
+        (0..self.height.saturating_sub(1))
+            .flat_map(|j| (0..self.width).map(move |i| (i, j)))
+            .filter(|&(i, j)| self.mass(i, j) > 0.0)
+            .collect()
+    }
+}
+
+/// The bilinear interpolation of corners [a (0,0), b (1,0), c (0,1), d (1,1)].
+fn bilinear([a, b, c, d]: [f64; 4], su: f64, sv: f64) -> f64 {
+    a * (1.0 - su) * (1.0 - sv) + b * su * (1.0 - sv) + c * (1.0 - su) * sv + d * su * sv
+}
+
+/// The inverse CDF at t of the density ∝ p0 (1 − s) + p1 s on [0, 1]:
+/// s = t (p0 + p1) / (p0 + √(p0² (1 − t) + p1² t)), stable for p0 ≈ p1 and p0 = 0.
+pub fn sample_linear(t: f64, p0: f64, p1: f64) -> f64 {
+    if p0 + p1 <= 0.0 {
+        return t;
+    }
+    (t * (p0 + p1) / (p0 + (p0 * p0 * (1.0 - t) + p1 * p1 * t).max(0.0).sqrt())).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]

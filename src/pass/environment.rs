@@ -11,6 +11,7 @@
 //! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation); for the samplers independent of wo the set's half vectors are computed once per material and frame (`shaders/pass/fis_set.comp`) | noise-free, structured bias |
 //! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
+//! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
 //!
 //! The FIS bias defaults to 0.5 ([`DEFAULT_LOD_BIAS`]), measured: over both maps, GGX
@@ -50,6 +51,9 @@ pub enum Strategy {
     Mis,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
     Split,
+    /// `split` with the lights sampled by their table, the same for every pixel (the
+    /// estimator before the per-pixel product sampler; docs/split.md).
+    SplitTable,
     /// The converged reference: progressive MIS, batch sums added in f64 on the host.
     Reference,
 }
@@ -58,7 +62,7 @@ crate::named!(Strategy, "strategy");
 
 impl Strategy {
     /// Every strategy.
-    pub const ALL: [Strategy; 9] = [
+    pub const ALL: [Strategy; 10] = [
         Strategy::Prefiltered,
         Strategy::Grid,
         Strategy::Mc,
@@ -67,6 +71,7 @@ impl Strategy {
         Strategy::FisShared,
         Strategy::Mis,
         Strategy::Split,
+        Strategy::SplitTable,
         Strategy::Reference,
     ];
 
@@ -88,7 +93,7 @@ impl Strategy {
             Strategy::Mc => "pass/env_mc.comp",
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => "pass/env_fis.comp",
             Strategy::Mis => "pass/env_mis.comp",
-            Strategy::Split => "pass/env_split.comp",
+            Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
     }
@@ -141,9 +146,17 @@ impl Strategy {
                  lobes about the mirror direction, tables) generate the same points per pixel",
             ),
             Strategy::Split => Some(
-                "the map's bright regions as lights, sampled by their own tables with MIS \
-                 (power heuristic) against the BRDF lobe; the residual by isotropic FIS \
-                 (FIS_VARIANT = 0); N split as docs/split.md says",
+                "the map's bright regions as lights, sampled per pixel in proportion to the \
+                 lobe's f cos at each of ≤ 32 blocks of light texels × the block's power \
+                 (stratified, with a 10% defensive share of the lights' table), MIS (power \
+                 heuristic) against the BRDF lobe; lights spread wider than blocks of 8×8 \
+                 texels: their table; the residual by isotropic FIS (FIS_VARIANT = 0); N \
+                 split as docs/split.md says",
+            ),
+            Strategy::SplitTable => Some(
+                "the map's bright regions as lights, sampled by their own table (the same \
+                 for every pixel) with MIS (power heuristic) against the BRDF lobe; the \
+                 residual by isotropic FIS (FIS_VARIANT = 0); N split as docs/split.md says",
             ),
             _ => None,
         }
@@ -363,7 +376,7 @@ impl EnvironmentPass {
                 &super::prefiltered::BINDINGS[..],
                 super::prefiltered::PUSH_SIZE,
             ),
-            Strategy::Split => (
+            Strategy::Split | Strategy::SplitTable => (
                 &SPLIT_BINDINGS[..],
                 std::mem::size_of::<GpuEnvParams>() as u32,
             ),
@@ -524,7 +537,7 @@ impl EnvironmentPass {
         let split = env
             .split
             .as_ref()
-            .filter(|_| self.strategy == Strategy::Split);
+            .filter(|_| matches!(self.strategy, Strategy::Split | Strategy::SplitTable));
         let light_samples = split.map_or(0, |s| {
             crate::env::split::sample_counts(settings.samples, s.light_fraction).1
         });
@@ -546,7 +559,14 @@ impl EnvironmentPass {
                 Heuristic::Power => 1,
             },
             light_samples,
-            split_lights: u32::from(split.is_some()),
+            // 2: the per-pixel product sampler, 1: the lights' table, 0: no lights.
+            split_lights: split.map_or(0, |s| {
+                if s.per_pixel && self.strategy == Strategy::Split {
+                    2
+                } else {
+                    1
+                }
+            }),
             pad0: 0,
             pad1: 0,
         };
@@ -566,7 +586,7 @@ impl EnvironmentPass {
                     Binding::Buffer(&env.sampling),
                     Binding::Buffer(&tables.factor),
                 ]);
-                if self.strategy == Strategy::Split {
+                if matches!(self.strategy, Strategy::Split | Strategy::SplitTable) {
                     // Bound but not read (no lights).
                     bindings.push(Binding::SampledImage(&env.map.image));
                 }

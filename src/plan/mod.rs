@@ -363,7 +363,7 @@ pub fn resolve_split(
     map: &crate::env::EnvMap,
 ) -> crate::Result<(EnvSettings, Option<String>)> {
     use crate::pass::environment::Strategy;
-    if settings.strategy != Strategy::Split {
+    if !matches!(settings.strategy, Strategy::Split | Strategy::SplitTable) {
         return Ok((settings, None));
     }
     let split = crate::env::EnvSplit::build(map)?;
@@ -383,7 +383,10 @@ pub fn resolve_split(
                 strategy: Strategy::Fis,
                 ..settings
             },
-            Some(format!("'split' asked for, plain 'fis' runs: {what}")),
+            Some(format!(
+                "'{}' asked for, plain 'fis' runs: {what}",
+                settings.strategy.name()
+            )),
         ),
     })
 }

@@ -25,6 +25,7 @@ shader_table!(
     "include/env_lighting.glsl",
     "include/env_mis.glsl",
     "include/fis_set.glsl",
+    "include/split_lights.glsl",
     "brdf/lambert.glsl",
     "brdf/phong.glsl",
     "brdf/blinn_phong.glsl",
