@@ -11,7 +11,7 @@ mod common;
 
 use burnish::bench::metrics;
 use burnish::brdf::{BrdfKind, Material};
-use burnish::env::split::{sample_counts, EnvSplit};
+use burnish::env::split::{sample_counts, sample_counts_per_pixel, EnvSplit};
 use burnish::env::{EnvMap, EnvSampling, GpuEnvironment};
 use burnish::gbuffer::BACKGROUND_ID;
 use burnish::pass::environment::{EnvSettings, Strategy};
@@ -84,12 +84,17 @@ fn assert_exact(name: &str, map: &EnvMap) -> Option<EnvSplit> {
             worst = worst.max(rel);
         }
     }
+    let cells = burnish::env::split::LightCells::build(&s.light_map);
     println!(
-        "{name}: {} light(s), {} texels, {:.4} of the power, threshold {:.3}; worst relative error of light + residual {worst:.2e}",
+        "{name}: {} light(s), {} texels, {:.4} of the power, threshold {:.3}; worst relative error of light + residual {worst:.2e}; per-pixel sampler: {} patches in {} blocks of {}², compact {}",
         s.lights.len(),
         s.lights.iter().map(|l| l.texels).sum::<usize>(),
         s.light_fraction,
-        s.threshold
+        s.threshold,
+        cells.patches().len(),
+        cells.cells.len(),
+        cells.block,
+        cells.is_compact()
     );
     assert!(worst <= 1e-6, "{name}: light + residual off by {worst:e}");
     split
@@ -130,6 +135,8 @@ fn split_is_exact_on_the_real_maps() {
         if name == "chinese_garden_1k.hdr" {
             let s = split.expect("chinese_garden's sun is a bright region");
             assert!(s.light_fraction > 0.2, "{}", s.light_fraction);
+            // Its sun runs the per-pixel sampler.
+            assert!(burnish::env::split::LightCells::build(&s.light_map).is_compact());
         }
     }
 }
@@ -299,16 +306,28 @@ fn split_beats_fis_and_mis_on_the_sun_map() {
         .unwrap();
     renderer.destroy(&gpu);
     let err = |s: Strategy, n: u32| rel_rmse(&render(&gpu, &scene, &env, s, n), &reference);
-    let (fis, mis) = (err(Strategy::Fis, 40), err(Strategy::Mis, 40));
+    let (fis, mis, table) = (
+        err(Strategy::Fis, 40),
+        err(Strategy::Mis, 40),
+        err(Strategy::SplitTable, 40),
+    );
     let split: Vec<(u32, f64)> = [4, 16, 40, 160]
         .iter()
         .map(|&n| (n, err(Strategy::Split, n)))
         .collect();
     println!(
-        "rel. RMSE at N = 40: fis {fis:.4}, mis {mis:.4}, split {:.4} ({:?} BRDF/light samples); split by N: {split:?}",
+        "rel. RMSE at N = 40: fis {fis:.4}, mis {mis:.4}, split_table {table:.4} ({:?} BRDF/light samples), split {:.4} ({:?}); split by N: {split:?}",
+        sample_counts(40, frac),
         split[2].1,
-        sample_counts(40, frac)
+        sample_counts_per_pixel(40, frac)
     );
+    // The per-pixel light sampler: ≥ 4× below the table's error at the same N.
+    assert!(
+        split[2].1 * 4.0 < table,
+        "split {} vs split_table {table}",
+        split[2].1
+    );
+    assert!(table < fis && table < mis * 1.05, "split_table {table}");
     assert!(split[2].1 < fis, "split {} vs fis {fis}", split[2].1);
     assert!(split[2].1 < mis, "split {} vs mis {mis}", split[2].1);
     for w in split.windows(2) {
@@ -348,7 +367,9 @@ fn plan_picks_split_only_with_bright_regions() {
     let note = note.unwrap();
     assert_eq!(s, asked);
     assert!(
-        note.contains("1 light(s)") && note.contains("5 BRDF sample(s)"),
+        note.contains("1 light(s)")
+            && note.contains("10 BRDF sample(s)")
+            && note.contains("per pixel in proportion to the lobe at 18 block(s) of 1²"),
         "{note}"
     );
     let mut plan = burnish::plan::FramePlan::new(&scene, Some(&s));
@@ -356,9 +377,24 @@ fn plan_picks_split_only_with_bright_regions() {
     let text = plan.to_string();
     println!("{text}");
     assert!(
-        text.contains("env_split.comp") && text.contains("35 light sample(s)"),
+        text.contains("env_split.comp") && text.contains("30 light sample(s)"),
         "{text}"
     );
+    // The table estimator, kept as `split_table`: the per-map split of N.
+    let table = EnvSettings::new(Strategy::SplitTable, 40);
+    let (s, note) = burnish::plan::resolve_split(table, &sun).unwrap();
+    let note = note.unwrap();
+    assert_eq!(s, table);
+    assert!(
+        note.contains("5 BRDF sample(s)")
+            && note.contains("35 light sample(s); light samples from the lights' table"),
+        "{note}"
+    );
+    let (s, note) = burnish::plan::resolve_split(table, &flat).unwrap();
+    assert_eq!(s, EnvSettings::new(Strategy::Fis, 40));
+    assert!(note
+        .unwrap()
+        .contains("'split_table' asked for, plain 'fis' runs"));
     // Other strategies are left alone.
     let mis = EnvSettings::new(Strategy::Mis, 40);
     assert_eq!(
@@ -367,9 +403,12 @@ fn plan_picks_split_only_with_bright_regions() {
     );
 }
 
-/// Where split's error comes from (docs/split.md, "Diagnosis"): the same pass run with
-/// one part zeroed, against that part's own converged reference. GGX αx 0.05 αy 0.3 on
-/// the 2° sun over patches, 64×64, as in `split_beats_fis_and_mis_on_the_sun_map`.
+/// Where split's error comes from (docs/split.md, "Diagnosis"): the pass run with one
+/// part of the split zeroed, against that part's own converged reference, for the
+/// lights' table (`split_table`) and the per-pixel sampler (`split`). GGX αx 0.05 αy 0.3
+/// on the 2° sun over patches, 64×64, as in `split_beats_fis_and_mis_on_the_sun_map`.
+/// Errors are RMSE over the full image's RMS, so the parts' squares add (but for the
+/// cross term) to the full error's square.
 #[test]
 fn split_error_by_part() {
     use burnish::env::GpuEnvMap;
@@ -389,63 +428,71 @@ fn split_error_by_part() {
         r
     };
     let full_ref = reference_of(&map);
-    let light_ref = reference_of(&s.light_map);
-    let residual_ref = reference_of(&s.residual);
-    let mut env = GpuEnvironment::upload(&gpu, &map).unwrap();
-    let mut out = Vec::new();
-    for part in ["full", "lights", "residual"] {
-        let mut split = env.split.take().unwrap();
-        let reference = match part {
-            "lights" => {
-                std::mem::replace(&mut split.residual, GpuEnvMap::upload(&gpu, &zero).unwrap())
-                    .destroy(&gpu);
-                &light_ref
-            }
-            "residual" => {
-                std::mem::replace(&mut split.lights, GpuEnvMap::upload(&gpu, &zero).unwrap())
-                    .destroy(&gpu);
-                &residual_ref
-            }
-            _ => &full_ref,
-        };
-        env.split = Some(split);
-        let errs: Vec<(u32, f64, f64)> = [4, 16, 40, 160]
+    let parts = [
+        ("lights", reference_of(&s.light_map)),
+        ("residual", reference_of(&s.residual)),
+    ];
+    let covered = |r: &Rendered| -> Vec<[f64; 3]> {
+        r.frame
+            .pixels
             .iter()
-            .map(|&n| {
-                let r = render(&gpu, &scene, &env, Strategy::Split, n);
-                let sq = |x: &Rendered, y: &Rendered| -> f64 {
-                    x.frame
-                        .pixels
-                        .iter()
-                        .zip(&y.frame.pixels)
-                        .zip(&y.gbuffer.material)
-                        .filter(|(_, &id)| id != BACKGROUND_ID)
-                        .map(|((a, b), _)| (0..3).map(|c| (a[c] as f64 - b[c] as f64).powi(2)).sum::<f64>())
-                        .sum()
-                };
-                // Absolute squared error relative to the full image's Σ ref², so the
-                // parts' shares add (nearly: the cross term) to the full error.
-                let norm: f64 = full_ref
-                    .frame
-                    .pixels
-                    .iter()
-                    .zip(&full_ref.gbuffer.material)
-                    .filter(|(_, &id)| id != BACKGROUND_ID)
-                    .map(|(a, _)| (0..3).map(|c| (a[c] as f64).powi(2)).sum::<f64>())
-                    .sum();
-                (n, rel_rmse(&r, reference), (sq(&r, reference) / norm).sqrt())
-            })
-            .collect();
-        println!("{part}: (N, rel. RMSE against its own reference, RMSE / full reference's RMS) {errs:?}");
-        out.push(errs);
-        if part == "lights" {
+            .zip(&r.gbuffer.material)
+            .filter(|(_, &id)| id != BACKGROUND_ID)
+            .map(|(p, _)| rgb(p))
+            .collect()
+    };
+    let norm: f64 = covered(&full_ref).iter().flatten().map(|v| v * v).sum();
+    let ns = [4, 16, 40, 160];
+    let mut errs = std::collections::HashMap::new();
+    for strategy in [Strategy::SplitTable, Strategy::Split] {
+        for (part, reference) in &parts {
+            let mut env = GpuEnvironment::upload(&gpu, &map).unwrap();
             let mut split = env.split.take().unwrap();
-            std::mem::replace(&mut split.residual, GpuEnvMap::upload(&gpu, &s.residual).unwrap())
-                .destroy(&gpu);
+            let slot = if *part == "lights" {
+                &mut split.residual
+            } else {
+                &mut split.lights
+            };
+            std::mem::replace(slot, GpuEnvMap::upload(&gpu, &zero).unwrap()).destroy(&gpu);
             env.split = Some(split);
+            let e: Vec<f64> = ns
+                .iter()
+                .map(|&n| {
+                    let r = render(&gpu, &scene, &env, strategy, n);
+                    let se: f64 = covered(&r)
+                        .iter()
+                        .zip(covered(reference))
+                        .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+                        .sum();
+                    (se / norm).sqrt()
+                })
+                .collect();
+            println!(
+                "{}, {part} alone: error at N = {ns:?}: {e:.4?}",
+                strategy.name()
+            );
+            errs.insert((strategy, *part), e);
+            env.destroy(&gpu);
         }
     }
-    env.destroy(&gpu);
+    let at40 = |s, p: &str| errs[&(s, p)][2];
+    // The table: the lights carry > 90% of the squared error at N = 40.
+    let (l, r) = (
+        at40(Strategy::SplitTable, "lights"),
+        at40(Strategy::SplitTable, "residual"),
+    );
+    assert!(
+        l * l > 0.9 * (l * l + r * r),
+        "split_table: lights {l}, residual {r}"
+    );
+    // The per-pixel sampler: the lights' error at N = 40 ≥ 5× lower than the table's;
+    // the residual's lower too (more BRDF samples); each part's error falls with N.
+    let lp = at40(Strategy::Split, "lights");
+    assert!(lp * 5.0 < l, "split's lights {lp} vs split_table's {l}");
+    assert!(at40(Strategy::Split, "residual") < r, "{errs:?}");
+    for e in errs.values() {
+        assert!(e.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
+    }
 }
 
 /// The per-pixel light sampler (`LightCells`, the CPU twin of
@@ -499,12 +546,15 @@ fn per_pixel_light_sampler_passes_chi2_against_its_pdf() {
         for (k, &(i, j)) in patches.iter().enumerate() {
             for q in 0..4 {
                 let (u0, v0) = (0.5 * (q % 2) as f64, 0.5 * (q / 2) as f64);
-                expected[4 * k + q] = samples as f64
-                    * lc.patch_mass(&weights, i, j, [u0, u0 + 0.5], [v0, v0 + 0.5]);
+                expected[4 * k + q] =
+                    samples as f64 * lc.patch_mass(&weights, i, j, [u0, u0 + 0.5], [v0, v0 + 0.5]);
             }
         }
         let total: f64 = expected.iter().sum::<f64>() / samples as f64;
-        assert!((total - 1.0).abs() < 1e-9, "{name}: the patches' masses sum to {total}");
+        assert!(
+            (total - 1.0).abs() < 1e-9,
+            "{name}: the patches' masses sum to {total}"
+        );
         let mut observed = vec![0usize; patches.len() * 4];
         let mut rng = common::Rng::new(16);
         let mut pdf_err = 0.0f64;

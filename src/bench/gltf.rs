@@ -88,7 +88,10 @@ pub fn run(
         ));
     }
     for s in &cfg.strategies {
-        if matches!(s, Strategy::Split | Strategy::SplitTable | Strategy::Reference) {
+        if matches!(
+            s,
+            Strategy::Split | Strategy::SplitTable | Strategy::Reference
+        ) {
             return Err(Error::InvalidArgument(format!(
                 "bench gltf times one-pass strategies; '{}' is not one",
                 s.name()

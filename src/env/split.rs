@@ -36,8 +36,8 @@
 //! in O(log) steps like the map's own.
 
 use super::{luminance, texel_solid_angle, EnvMap};
-use glam::DVec3;
 use crate::Result;
+use glam::DVec3;
 
 /// Candidates are texels brighter than this multiple of the map's mean luminance.
 pub const THRESHOLD_FACTOR: f64 = 16.0;
@@ -49,6 +49,8 @@ pub const MAX_LIGHTS: usize = 8;
 pub const MIN_LIGHT_POWER: f64 = 0.2;
 /// At least this fraction of a pixel's samples are BRDF samples (see [`sample_counts`]).
 pub const MIN_BRDF_FRACTION: f64 = 0.125;
+/// The same floor with the per-pixel light sampler ([`sample_counts_per_pixel`]).
+pub const MIN_BRDF_FRACTION_PER_PIXEL: f64 = 0.25;
 
 /// One light: a cluster of bright texels.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,8 +108,20 @@ pub fn describe(map: &EnvMap, split: Option<&EnvSplit>) -> String {
 /// samples, which serve both the residual (FIS) and the lights (the BRDF technique of
 /// their MIS). Returns (BRDF samples, light samples).
 pub fn sample_counts(samples: u32, light_fraction: f64) -> (u32, u32) {
+    split_counts(samples, light_fraction, MIN_BRDF_FRACTION)
+}
+
+/// [`sample_counts`] with the floor [`MIN_BRDF_FRACTION_PER_PIXEL`], for the per-pixel
+/// light sampler ([`LightCells`]): its light estimate is so much less noisy that the
+/// residual's FIS, which only BRDF samples serve, needs a larger share (measured,
+/// docs/split.md).
+pub fn sample_counts_per_pixel(samples: u32, light_fraction: f64) -> (u32, u32) {
+    split_counts(samples, light_fraction, MIN_BRDF_FRACTION_PER_PIXEL)
+}
+
+fn split_counts(samples: u32, light_fraction: f64, min_brdf_fraction: f64) -> (u32, u32) {
     let n = f64::from(samples);
-    let min_brdf = ((n * MIN_BRDF_FRACTION).ceil() as u32).max(1).min(samples);
+    let min_brdf = ((n * min_brdf_fraction).ceil() as u32).max(1).min(samples);
     let lights = ((n * light_fraction.clamp(0.0, 1.0)).round() as u32).min(samples - min_brdf);
     (samples - lights, lights)
 }
@@ -346,7 +360,8 @@ impl LightCells {
     pub fn build(light_map: &EnvMap) -> LightCells {
         let (w, h) = (light_map.width(), light_map.height());
         let lum: Vec<f64> = light_map.texels().iter().map(|&t| luminance(t)).collect();
-        let interior = (0..w).all(|x| lum[x as usize] == 0.0 && lum[((h - 1) * w + x) as usize] == 0.0);
+        let interior =
+            (0..w).all(|x| lum[x as usize] == 0.0 && lum[((h - 1) * w + x) as usize] == 0.0);
         let mut me = LightCells {
             width: w,
             height: h,
@@ -413,13 +428,26 @@ impl LightCells {
     pub fn floats(&self) -> Vec<f32> {
         let (w, h, b) = (self.width, self.height, self.block);
         let n = self.cells.len();
-        let mut out = vec![n as f32, b as f32, (f64::from(w) * f64::from(h) / self.total) as f32];
+        let mut out = vec![
+            n as f32,
+            b as f32,
+            (f64::from(w) * f64::from(h) / self.total) as f32,
+        ];
         let mut masses = Vec::new();
         for &(bx, by, p) in &self.cells {
-            out.extend([bx as f32, by as f32, p as f32, (3 + 4 * n + masses.len()) as f32]);
+            out.extend([
+                bx as f32,
+                by as f32,
+                p as f32,
+                (3 + 4 * n + masses.len()) as f32,
+            ]);
             for j in by * b..(by + 1) * b {
                 for i in bx * b..(bx + 1) * b {
-                    let m = if i < w && j + 1 < h { self.mass(i, j) } else { 0.0 };
+                    let m = if i < w && j + 1 < h {
+                        self.mass(i, j)
+                    } else {
+                        0.0
+                    };
                     masses.push((m / self.total) as f32);
                 }
             }
@@ -482,7 +510,11 @@ impl LightCells {
                 }
             }
         }
-        let t = if pm > 0.0 { (r / pm).clamp(0.0, 1.0) } else { 0.5 };
+        let t = if pm > 0.0 {
+            (r / pm).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
         let [a, bb, c, d] = self.corners(pi, pj);
         let sv = sample_linear(t, a + bb, c + d);
         let su = sample_linear(u.y, a * (1.0 - sv) + c * sv, bb * (1.0 - sv) + d * sv);
@@ -531,7 +563,11 @@ impl LightCells {
             .iter()
             .position(|c| (c.0, c.1) == (i / b, j / b))
             .map_or(0.0, |k| {
-                let bil = bilinear(self.corners(i, j), (su[0] + su[1]) / 2.0, (sv[0] + sv[1]) / 2.0);
+                let bil = bilinear(
+                    self.corners(i, j),
+                    (su[0] + su[1]) / 2.0,
+                    (sv[0] + sv[1]) / 2.0,
+                );
                 p[k] / self.cells[k].2 * bil * (su[1] - su[0]) * (sv[1] - sv[0]) / self.total
             })
     }
@@ -570,6 +606,10 @@ mod tests {
         assert_eq!(sample_counts(40, 0.0), (40, 0));
         assert_eq!(sample_counts(1, 0.99), (1, 0));
         assert_eq!(sample_counts(2, 0.99), (1, 1));
+        assert_eq!(sample_counts_per_pixel(40, 0.9), (10, 30));
+        assert_eq!(sample_counts_per_pixel(4, 0.9), (1, 3));
+        assert_eq!(sample_counts_per_pixel(40, 0.3), (28, 12));
+        assert_eq!(sample_counts_per_pixel(1, 0.9), (1, 0));
     }
 
     #[test]

@@ -538,8 +538,13 @@ impl EnvironmentPass {
             .split
             .as_ref()
             .filter(|_| matches!(self.strategy, Strategy::Split | Strategy::SplitTable));
+        let per_pixel = split.is_some_and(|s| s.per_pixel) && self.strategy == Strategy::Split;
         let light_samples = split.map_or(0, |s| {
-            crate::env::split::sample_counts(settings.samples, s.light_fraction).1
+            if per_pixel {
+                crate::env::split::sample_counts_per_pixel(settings.samples, s.light_fraction).1
+            } else {
+                crate::env::split::sample_counts(settings.samples, s.light_fraction).1
+            }
         });
         let params = GpuEnvParams {
             eye,
@@ -560,13 +565,11 @@ impl EnvironmentPass {
             },
             light_samples,
             // 2: the per-pixel product sampler, 1: the lights' table, 0: no lights.
-            split_lights: split.map_or(0, |s| {
-                if s.per_pixel && self.strategy == Strategy::Split {
-                    2
-                } else {
-                    1
-                }
-            }),
+            split_lights: match (split, per_pixel) {
+                (None, _) => 0,
+                (Some(_), false) => 1,
+                (Some(_), true) => 2,
+            },
             pad0: 0,
             pad1: 0,
         };

@@ -370,11 +370,29 @@ pub fn resolve_split(
     let what = crate::env::split::describe(map, split.as_ref());
     Ok(match split {
         Some(s) => {
-            let (b, l) = crate::env::split::sample_counts(settings.samples, s.light_fraction);
+            let cells = crate::env::split::LightCells::build(&s.light_map);
+            let per_pixel = settings.strategy == Strategy::Split && cells.is_compact();
+            let (b, l) = if per_pixel {
+                crate::env::split::sample_counts_per_pixel(settings.samples, s.light_fraction)
+            } else {
+                crate::env::split::sample_counts(settings.samples, s.light_fraction)
+            };
+            let how = if per_pixel {
+                format!(
+                    "light samples drawn per pixel in proportion to the lobe at {} block(s) of {}² bilinear patches × their power",
+                    cells.cells.len(),
+                    cells.block
+                )
+            } else if settings.strategy == Strategy::Split {
+                "light samples from the lights' table (the lights spread over more than 32 blocks of 4² patches, or touch a pole row)".into()
+            } else {
+                "light samples from the lights' table".into()
+            };
             (
                 settings,
                 Some(format!(
-                    "split: {what}; per pixel {b} BRDF sample(s) (FIS on the residual, MIS on the lights) + {l} light sample(s)"
+                    "{}: {what}; per pixel {b} BRDF sample(s) (FIS on the residual, MIS on the lights) + {l} light sample(s); {how}",
+                    settings.strategy.name()
                 )),
             )
         }
