@@ -146,12 +146,13 @@ impl Strategy {
                  lobes about the mirror direction, tables) generate the same points per pixel",
             ),
             Strategy::Split => Some(
-                "the map's bright regions as lights, sampled per pixel in proportion to the \
-                 lobe's f cos at each of ≤ 32 blocks of light texels × the block's power \
-                 (stratified, with a 10% defensive share of the lights' table), MIS (power \
-                 heuristic) against the BRDF lobe; lights spread wider than blocks of 8×8 \
-                 texels: their table; the residual by isotropic FIS (FIS_VARIANT = 0); N \
-                 split as docs/split.md says",
+                "the map's bright regions as lights, sampled per pixel: the light map's \
+                 bilinear patches in ≤ 32 blocks, a block drawn in proportion to its power × \
+                 the lobe's f cos at its centre (10% defensive share), a point in it in \
+                 proportion to the bilinear radiance, stratified; MIS (power heuristic) \
+                 against the BRDF lobe; lights needing blocks of more than 4×4 patches or \
+                 touching a pole row: their table; the residual by isotropic FIS \
+                 (FIS_VARIANT = 0); N split as docs/split.md says",
             ),
             Strategy::SplitTable => Some(
                 "the map's bright regions as lights, sampled by their own table (the same \
