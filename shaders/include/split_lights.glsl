@@ -11,6 +11,8 @@
 // masses). Needs env_sampling.glsl, the shading includes and light_tex / env_smp.
 
 const uint SPLIT_MAX_CELLS = 32u;
+// Largest block side (MAX_BLOCK in src/env/split.rs).
+const uint SPLIT_MAX_BLOCK = 4u;
 const float SPLIT_DEFENSIVE = 0.1;
 
 uint split_cells_base() {

@@ -131,9 +131,14 @@ vec3 split_product_estimate(ShadingPoint s, GpuMaterial m, ivec2 px) {
         uint pj = by * block;
         float pm = 0.0;
         bool found = false;
-        for (uint j = 0u; j < block && !found; j++) {
-            for (uint i2 = 0u; i2 < block && !found; i2++) {
-                float mass = env_table[off + j * block + i2];
+        // Constant trip counts (SPLIT_MAX_BLOCK): unrolled, so they do not count
+        // against llvmpipe's 65,535 loop iterations per invocation (see env_search).
+        for (uint j = 0u; j < SPLIT_MAX_BLOCK; j++) {
+            for (uint i2 = 0u; i2 < SPLIT_MAX_BLOCK; i2++) {
+                float mass = 0.0;
+                if (!found && j < block && i2 < block) {
+                    mass = env_table[off + j * block + i2];
+                }
                 if (mass > 0.0) {
                     pi = bx * block + i2;
                     pj = by * block + j;
