@@ -272,8 +272,8 @@ gpu_struct! {
         heuristic: u32 => "uint",
         /// `split`: light samples of the `samples` (the rest are BRDF samples).
         light_samples: u32 => "uint",
-        /// `split`: 1 when the map was split into lights and a residual, else 0 (the
-        /// pass is then plain `fis`).
+        /// `split`: 2 (per-pixel light sampler) or 1 (the lights' table) when the map was
+        /// split into lights and a residual, else 0 (the pass is then plain `fis`).
         split_lights: u32 => "uint",
         /// Padding.
         pad0: u32 => "uint",
@@ -523,6 +523,11 @@ pub fn glsl_layout() -> String {
         ("RASTER_DRAW_TABLE_BINDING", RASTER_DRAW_TABLE_BINDING),
         ("PIXEL_BASE_BINDING", PIXEL_BASE_BINDING),
         ("PIXEL_MRA_BINDING", PIXEL_MRA_BINDING),
+        // Specialization-constant ids, defined once in src/shader/mod.rs.
+        ("BRDF_ONLY_CONSTANT_ID", crate::shader::BRDF_CONSTANT_ID),
+        ("TILED_CONSTANT_ID", crate::shader::TILED_CONSTANT_ID),
+        ("TANGENT_FRAME_CONSTANT_ID", crate::shader::TANGENT_CONSTANT_ID),
+        ("FIS_VARIANT_CONSTANT_ID", crate::shader::FIS_CONSTANT_ID),
         (
             "PER_PIXEL_MATERIAL_CONSTANT_ID",
             crate::shader::PER_PIXEL_CONSTANT_ID,

@@ -11,7 +11,7 @@ mod common;
 
 use burnish::bench::metrics;
 use burnish::brdf::{BrdfKind, Material};
-use burnish::env::split::{sample_counts, EnvSplit};
+use burnish::env::split::{sample_counts, sample_counts_per_pixel, EnvSplit};
 use burnish::env::{EnvMap, EnvSampling, GpuEnvironment};
 use burnish::gbuffer::BACKGROUND_ID;
 use burnish::pass::environment::{EnvSettings, Strategy};
@@ -84,12 +84,17 @@ fn assert_exact(name: &str, map: &EnvMap) -> Option<EnvSplit> {
             worst = worst.max(rel);
         }
     }
+    let cells = burnish::env::split::LightCells::build(&s.light_map);
     println!(
-        "{name}: {} light(s), {} texels, {:.4} of the power, threshold {:.3}; worst relative error of light + residual {worst:.2e}",
+        "{name}: {} light(s), {} texels, {:.4} of the power, threshold {:.3}; worst relative error of light + residual {worst:.2e}; per-pixel sampler: {} patches in {} blocks of {}², compact {}",
         s.lights.len(),
         s.lights.iter().map(|l| l.texels).sum::<usize>(),
         s.light_fraction,
-        s.threshold
+        s.threshold,
+        cells.patches().len(),
+        cells.cells.len(),
+        cells.block,
+        cells.is_compact()
     );
     assert!(worst <= 1e-6, "{name}: light + residual off by {worst:e}");
     split
@@ -130,6 +135,8 @@ fn split_is_exact_on_the_real_maps() {
         if name == "chinese_garden_1k.hdr" {
             let s = split.expect("chinese_garden's sun is a bright region");
             assert!(s.light_fraction > 0.2, "{}", s.light_fraction);
+            // Its sun runs the per-pixel sampler.
+            assert!(burnish::env::split::LightCells::build(&s.light_map).is_compact());
         }
     }
 }
@@ -299,16 +306,28 @@ fn split_beats_fis_and_mis_on_the_sun_map() {
         .unwrap();
     renderer.destroy(&gpu);
     let err = |s: Strategy, n: u32| rel_rmse(&render(&gpu, &scene, &env, s, n), &reference);
-    let (fis, mis) = (err(Strategy::Fis, 40), err(Strategy::Mis, 40));
+    let (fis, mis, table) = (
+        err(Strategy::Fis, 40),
+        err(Strategy::Mis, 40),
+        err(Strategy::SplitTable, 40),
+    );
     let split: Vec<(u32, f64)> = [4, 16, 40, 160]
         .iter()
         .map(|&n| (n, err(Strategy::Split, n)))
         .collect();
     println!(
-        "rel. RMSE at N = 40: fis {fis:.4}, mis {mis:.4}, split {:.4} ({:?} BRDF/light samples); split by N: {split:?}",
+        "rel. RMSE at N = 40: fis {fis:.4}, mis {mis:.4}, split_table {table:.4} ({:?} BRDF/light samples), split {:.4} ({:?}); split by N: {split:?}",
+        sample_counts(40, frac),
         split[2].1,
-        sample_counts(40, frac)
+        sample_counts_per_pixel(40, frac)
     );
+    // The per-pixel light sampler: ≥ 4× below the table's error at the same N.
+    assert!(
+        split[2].1 * 4.0 < table,
+        "split {} vs split_table {table}",
+        split[2].1
+    );
+    assert!(table < fis && table < mis * 1.05, "split_table {table}");
     assert!(split[2].1 < fis, "split {} vs fis {fis}", split[2].1);
     assert!(split[2].1 < mis, "split {} vs mis {mis}", split[2].1);
     for w in split.windows(2) {
@@ -348,7 +367,9 @@ fn plan_picks_split_only_with_bright_regions() {
     let note = note.unwrap();
     assert_eq!(s, asked);
     assert!(
-        note.contains("1 light(s)") && note.contains("5 BRDF sample(s)"),
+        note.contains("1 light(s)")
+            && note.contains("10 BRDF sample(s)")
+            && note.contains("per pixel in proportion to the lobe at 18 block(s) of 1²"),
         "{note}"
     );
     let mut plan = burnish::plan::FramePlan::new(&scene, Some(&s));
@@ -356,13 +377,215 @@ fn plan_picks_split_only_with_bright_regions() {
     let text = plan.to_string();
     println!("{text}");
     assert!(
-        text.contains("env_split.comp") && text.contains("35 light sample(s)"),
+        text.contains("env_split.comp") && text.contains("30 light sample(s)"),
         "{text}"
     );
+    // The table estimator, kept as `split_table`: the per-map split of N.
+    let table = EnvSettings::new(Strategy::SplitTable, 40);
+    let (s, note) = burnish::plan::resolve_split(table, &sun).unwrap();
+    let note = note.unwrap();
+    assert_eq!(s, table);
+    assert!(
+        note.contains("5 BRDF sample(s)")
+            && note.contains("35 light sample(s); light samples from the lights' table"),
+        "{note}"
+    );
+    let (s, note) = burnish::plan::resolve_split(table, &flat).unwrap();
+    assert_eq!(s, EnvSettings::new(Strategy::Fis, 40));
+    assert!(note
+        .unwrap()
+        .contains("'split_table' asked for, plain 'fis' runs"));
     // Other strategies are left alone.
     let mis = EnvSettings::new(Strategy::Mis, 40);
     assert_eq!(
         burnish::plan::resolve_split(mis, &sun).unwrap(),
         (mis, None)
     );
+}
+
+/// Where split's error comes from (docs/split.md, "Diagnosis"): the pass run with one
+/// part of the split zeroed, against that part's own converged reference, for the
+/// lights' table (`split_table`) and the per-pixel sampler (`split`). GGX αx 0.05 αy 0.3
+/// on the 2° sun over patches, 64×64, as in `split_beats_fis_and_mis_on_the_sun_map`.
+/// Errors are RMSE over the full image's RMS, so the parts' squares add (but for the
+/// cross term) to the full error's square.
+#[test]
+fn split_error_by_part() {
+    use burnish::env::GpuEnvMap;
+    let gpu = Gpu::new();
+    let map = EnvMap::synthetic_sun_sky().unwrap();
+    let s = EnvSplit::build(&map).unwrap().unwrap();
+    let scene = sphere(ggx(0.05, 0.3), 64);
+    let zero = EnvMap::constant([0.0; 3], map.width(), map.height()).unwrap();
+    let reference_of = |m: &EnvMap| {
+        let env = GpuEnvironment::upload(&gpu, m).unwrap();
+        let renderer = Renderer::with_environment(&gpu, Strategy::Reference).unwrap();
+        let r = renderer
+            .render_reference(&gpu, &scene, &env, 16384, 4096)
+            .unwrap();
+        renderer.destroy(&gpu);
+        env.destroy(&gpu);
+        r
+    };
+    let full_ref = reference_of(&map);
+    let parts = [
+        ("lights", reference_of(&s.light_map)),
+        ("residual", reference_of(&s.residual)),
+    ];
+    let covered = |r: &Rendered| -> Vec<[f64; 3]> {
+        r.frame
+            .pixels
+            .iter()
+            .zip(&r.gbuffer.material)
+            .filter(|(_, &id)| id != BACKGROUND_ID)
+            .map(|(p, _)| rgb(p))
+            .collect()
+    };
+    let norm: f64 = covered(&full_ref).iter().flatten().map(|v| v * v).sum();
+    let ns = [4, 16, 40, 160];
+    let mut errs = std::collections::HashMap::new();
+    for strategy in [Strategy::SplitTable, Strategy::Split] {
+        for (part, reference) in &parts {
+            let mut env = GpuEnvironment::upload(&gpu, &map).unwrap();
+            let mut split = env.split.take().unwrap();
+            let slot = if *part == "lights" {
+                &mut split.residual
+            } else {
+                &mut split.lights
+            };
+            std::mem::replace(slot, GpuEnvMap::upload(&gpu, &zero).unwrap()).destroy(&gpu);
+            env.split = Some(split);
+            let e: Vec<f64> = ns
+                .iter()
+                .map(|&n| {
+                    let r = render(&gpu, &scene, &env, strategy, n);
+                    let se: f64 = covered(&r)
+                        .iter()
+                        .zip(covered(reference))
+                        .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+                        .sum();
+                    (se / norm).sqrt()
+                })
+                .collect();
+            println!(
+                "{}, {part} alone: error at N = {ns:?}: {e:.4?}",
+                strategy.name()
+            );
+            errs.insert((strategy, *part), e);
+            env.destroy(&gpu);
+        }
+    }
+    let at40 = |s, p: &str| errs[&(s, p)][2];
+    // The table: the lights carry > 90% of the squared error at N = 40.
+    let (l, r) = (
+        at40(Strategy::SplitTable, "lights"),
+        at40(Strategy::SplitTable, "residual"),
+    );
+    assert!(
+        l * l > 0.9 * (l * l + r * r),
+        "split_table: lights {l}, residual {r}"
+    );
+    // The per-pixel sampler: the lights' error at N = 40 ≥ 5× lower than the table's;
+    // the residual's lower too (more BRDF samples); each part's error falls with N.
+    let lp = at40(Strategy::Split, "lights");
+    assert!(lp * 5.0 < l, "split's lights {lp} vs split_table's {l}");
+    assert!(at40(Strategy::Split, "residual") < r, "{errs:?}");
+    for e in errs.values() {
+        assert!(e.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
+    }
+}
+
+/// The per-pixel light sampler (`LightCells`, the CPU twin of
+/// `shaders/include/split_lights.glsl`) draws directions with the density its pdf
+/// states, for per-pixel weights that vary over four orders of magnitude and are 0 in
+/// some blocks (the defensive share keeps those reachable): χ² over 2×2 sub-rectangles
+/// of every bilinear patch of positive mass (expected: the sampler's mass there, a
+/// bilinear function's mean over a rectangle being its value at the centre), on the 2°
+/// sun (one patch per block) and on a 6° sun (blocks of several patches).
+#[test]
+fn per_pixel_light_sampler_passes_chi2_against_its_pdf() {
+    use burnish::env::split::{LightCells, MAX_CELLS};
+    let six = EnvMap::sun(
+        256,
+        128,
+        DVec3::new(-0.4, 0.5, 0.7),
+        6f64.to_radians(),
+        [5e3; 3],
+        [0.1; 3],
+    )
+    .unwrap();
+    for (name, map, block) in [
+        ("2° sun", EnvMap::synthetic_sun_sky().unwrap(), 1),
+        ("6° sun", six, 2),
+    ] {
+        let s = EnvSplit::build(&map).unwrap().unwrap();
+        let lc = LightCells::build(&s.light_map);
+        let (w, h) = (s.light_map.width(), s.light_map.height());
+        assert!(lc.cells.len() <= MAX_CELLS && lc.is_compact());
+        assert_eq!(lc.block, block, "{name}");
+        // A lobe-like weight: large towards `axis`, 0 for a third of the blocks.
+        let axis = lc.centre(lc.cells[0].0, lc.cells[0].1);
+        let weights: Vec<f64> = lc
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let d = lc.centre(c.0, c.1);
+                if k % 3 == 2 {
+                    0.0
+                } else {
+                    (2000.0 * (d.dot(axis) - 1.0)).exp().max(1e-4)
+                }
+            })
+            .collect();
+        let p = lc.probabilities(&weights);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let patches = lc.patches();
+        let samples = 400_000usize;
+        let mut expected = vec![0.0; patches.len() * 4];
+        for (k, &(i, j)) in patches.iter().enumerate() {
+            for q in 0..4 {
+                let (u0, v0) = (0.5 * (q % 2) as f64, 0.5 * (q / 2) as f64);
+                expected[4 * k + q] =
+                    samples as f64 * lc.patch_mass(&weights, i, j, [u0, u0 + 0.5], [v0, v0 + 0.5]);
+            }
+        }
+        let total: f64 = expected.iter().sum::<f64>() / samples as f64;
+        assert!(
+            (total - 1.0).abs() < 1e-9,
+            "{name}: the patches' masses sum to {total}"
+        );
+        let mut observed = vec![0usize; patches.len() * 4];
+        let mut rng = common::Rng::new(16);
+        let mut pdf_err = 0.0f64;
+        for _ in 0..samples {
+            let (d, pdf) = lc.sample(&weights, DVec2::new(rng.uniform(), rng.uniform()));
+            let uv = burnish::env::direction_to_uv(d);
+            let (x, y) = (uv.x * w as f64 - 0.5, uv.y * h as f64 - 0.5);
+            let i = (x.floor() as i64).rem_euclid(w as i64) as u32;
+            let j = y.floor() as u32;
+            let k = patches
+                .iter()
+                .position(|&c| c == (i, j))
+                .expect("a sample outside the lights' patches");
+            let q = usize::from(x - x.floor() >= 0.5) + 2 * usize::from(y - y.floor() >= 0.5);
+            observed[4 * k + q] += 1;
+            pdf_err = pdf_err.max((pdf - lc.pdf(&weights, d)).abs() / pdf);
+        }
+        let (chi2, dof, pv, impossible) = pooled::pooled_chi2(&expected, &observed);
+        println!(
+            "{name}: per-pixel light sampler, {} blocks of {}² patches, χ² {chi2:.1}, dof {dof}, p {pv:.3}; pdf mismatch {pdf_err:.1e}",
+            lc.cells.len(),
+            lc.block
+        );
+        assert_eq!(impossible, 0, "{name}");
+        assert!(pv > 0.01, "{name}: χ² rejects the sampler: p = {pv}");
+        assert!(pdf_err < 1e-6, "{name}: {pdf_err}");
+        let wrong: Vec<f64> = expected
+            .iter()
+            .enumerate()
+            .map(|(i, e)| e * if (i / 4) % 2 == 0 { 1.05 } else { 0.95 })
+            .collect();
+        assert!(pooled::pooled_chi2(&wrong, &observed).2 < 1e-3, "{name}");
+    }
 }

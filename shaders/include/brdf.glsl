@@ -31,7 +31,7 @@ layout(set = 0, binding = FACTOR_BINDING, std430) readonly buffer FactorTable { 
 // BRDF_ALL (the default) dispatches on m.kind, the uber shader; a BRDF_* index
 // builds a pass for that one model, and the switch folds away.
 const uint BRDF_ALL = 0xFFFFFFFFu;
-layout(constant_id = 0) const uint BRDF_ONLY = BRDF_ALL;
+layout(constant_id = BRDF_ONLY_CONSTANT_ID) const uint BRDF_ONLY = BRDF_ALL;
 
 vec3 brdf_eval(GpuMaterial m, vec3 wi, vec3 wo) {
     // Horizon rule: 0 if wi or wo is at or below the horizon. Written as !(a > 0 && b > 0)

@@ -36,10 +36,10 @@ float env_texel_solid_angle_at(vec3 dir) {
     return (ENV_TWO_PI / w) * (ENV_PI / h) * max(sin_theta, 0.5 / h);
 }
 
-// FIS variant (specialization constant 3, src/pass/environment.rs FIS_CONSTANT_ID):
+// FIS variant (specialization constant, id from src/shader/mod.rs FIS_CONSTANT_ID):
 // bit 0 = anisotropic footprint (fis_radiance), bit 1 = one sample set shared by every
 // pixel instead of a per-pixel rotation. 0 is isotropic FIS with rotated sets.
-layout(constant_id = 3) const uint FIS_VARIANT = 0u;
+layout(constant_id = FIS_VARIANT_CONSTANT_ID) const uint FIS_VARIANT = 0u;
 const uint FIS_ANISOTROPIC = 1u;
 const uint FIS_SHARED = 2u;
 // Most probes of one anisotropic footprint: k = min(ceil(rho), FIS_MAX_PROBES).

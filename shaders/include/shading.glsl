@@ -62,11 +62,11 @@ bool finite3(vec3 v) {
 // alone and never reads the tangent, for a variant whose materials are all isotropic
 // (src/brdf, Material::is_isotropic); an invalid tangent then does not invalidate the
 // pixel, since nothing depends on it. 1 (the default) uses the G-buffer's tangent.
-layout(constant_id = 2) const uint TANGENT_FRAME = 1u;
+layout(constant_id = TANGENT_FRAME_CONSTANT_ID) const uint TANGENT_FRAME = 1u;
 
 // Specialization constant (naga override): 1 runs a variant specialized to one BRDF
 // over its kind's tile list, 0 over the whole image (src/shader/mod.rs, TILED_CONSTANT_ID).
-layout(constant_id = 1) const uint TILED = 0u;
+layout(constant_id = TILED_CONSTANT_ID) const uint TILED = 0u;
 
 // Specialization constant (naga override; its id is generated from src/shader/mod.rs
 // PER_PIXEL_CONSTANT_ID): 1 reads the G-buffer's per-pixel material images where a

@@ -79,10 +79,14 @@ pub const TILED_CONSTANT_ID: u32 = 1;
 /// materials are all isotropic; 1 (the default) uses the G-buffer's tangent.
 pub const TANGENT_CONSTANT_ID: u32 = 2;
 
+/// `constant_id` of `FIS_VARIANT` in `shaders/include/env_lighting.glsl`: which
+/// filtered-importance-sampling variant an environment pass runs (footprint, shared
+/// set; `crate::pass::environment::Strategy::fis_variant`).
+pub const FIS_CONSTANT_ID: u32 = 3;
+
 /// `constant_id` of `PER_PIXEL_MATERIAL` in `shaders/include/shading.glsl` (emitted
 /// into `layout.glsl` as a macro, [`crate::gpu::glsl_layout`]): 1 reads the glTF
 /// metallic-roughness parameters of the G-buffer's optional per-pixel images
 /// ([`crate::gbuffer::PixelMaterial`]) where a pixel is marked for them; 0 (the
-/// default) uses the material table alone. 3 is `FIS_VARIANT`'s
-/// ([`crate::pass::environment::FIS_CONSTANT_ID`]).
+/// default) uses the material table alone.
 pub const PER_PIXEL_CONSTANT_ID: u32 = 4;

@@ -26,6 +26,7 @@ shader_table!(
     "include/env_mis.glsl",
     "include/fis_set.glsl",
     "include/gbuffer_raster.glsl",
+    "include/split_lights.glsl",
     "brdf/lambert.glsl",
     "brdf/phong.glsl",
     "brdf/blinn_phong.glsl",
