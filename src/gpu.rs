@@ -526,7 +526,10 @@ pub fn glsl_layout() -> String {
         // Specialization-constant ids, defined once in src/shader/mod.rs.
         ("BRDF_ONLY_CONSTANT_ID", crate::shader::BRDF_CONSTANT_ID),
         ("TILED_CONSTANT_ID", crate::shader::TILED_CONSTANT_ID),
-        ("TANGENT_FRAME_CONSTANT_ID", crate::shader::TANGENT_CONSTANT_ID),
+        (
+            "TANGENT_FRAME_CONSTANT_ID",
+            crate::shader::TANGENT_CONSTANT_ID,
+        ),
         ("FIS_VARIANT_CONSTANT_ID", crate::shader::FIS_CONSTANT_ID),
         (
             "PER_PIXEL_MATERIAL_CONSTANT_ID",

@@ -75,6 +75,62 @@ pub struct MisVsFis<'a> {
     pub rows: Vec<(&'a CaseResult, Option<&'a CaseResult>, Option<f64>)>,
 }
 
+/// The errors `split` and `mis` are timed to (issue 15's 5% and 2% relative RMSE).
+pub const SPLIT_TARGETS: [f64; 2] = [0.05, 0.02];
+
+/// Where a strategy's error first falls to a target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToError {
+    /// N there, log–log interpolated between measured N.
+    pub n: f64,
+    /// GPU ms there, interpolated the same way.
+    pub ms: f64,
+    /// Its smallest measured N was already at or below the target, so `n` and `ms`
+    /// are upper bounds.
+    pub at_first: bool,
+}
+
+/// `split` against `mis` (and `split_table`, its table estimator, where measured) in
+/// one group: the N and time each needs to reach each of [`SPLIT_TARGETS`].
+pub struct SplitVsMis<'a> {
+    /// The group key.
+    pub key: String,
+    /// Its lighting and BRDF.
+    pub short: String,
+    /// `mis`'s largest N (what "not reached" means).
+    pub mis_last: &'a CaseResult,
+    /// `split`'s largest N.
+    pub split_last: &'a CaseResult,
+    /// Whether the group has `split_table` cases (else its columns are empty).
+    pub table_measured: bool,
+    /// Per target: the target, then `mis`, `split` and `split_table` there.
+    pub rows: Vec<(f64, Option<ToError>, Option<ToError>, Option<ToError>)>,
+}
+
+impl SplitVsMis<'_> {
+    /// How many times faster `split` reaches `row`'s target than `mis`: `(ratio, bound)`
+    /// with bound `">"` when `mis` does not reach it (its last time is a lower bound) or
+    /// `"≥"` when `split` was below it at its smallest N; `None` when `split` does not
+    /// reach it.
+    pub fn speedup(&self, mis: Option<ToError>, split: Option<ToError>) -> Option<(f64, &str)> {
+        let split = split?;
+        Some(match mis {
+            Some(m) => (m.ms / split.ms, if split.at_first { "≥ " } else { "" }),
+            None => (self.mis_last.gpu_ms.median / split.ms, "> "),
+        })
+    }
+}
+
+/// Where `cases` (one strategy, by N) first reach `target`.
+fn to_error(cases: &[&CaseResult], target: f64) -> Option<ToError> {
+    let pts: Vec<(f64, f64, f64)> = cases
+        .iter()
+        .map(|c| (f64::from(c.samples), c.errors.rel_rmse, c.gpu_ms.median))
+        .collect();
+    let at_first = pts.first().is_some_and(|p| p.1 <= target);
+    crossing(&pts, target).map(|(n, ms)| ToError { n, ms, at_first })
+}
+
 /// Every finding of a run.
 pub struct Findings<'a> {
     /// What they compare at.
@@ -89,6 +145,8 @@ pub struct Findings<'a> {
     pub grid: Vec<GridVsN<'a>>,
     /// Per sun group with ≥ 2 MIS and FIS cases.
     pub mis_vs_fis: Vec<MisVsFis<'a>>,
+    /// Per group with ≥ 2 split and ≥ 2 MIS cases.
+    pub split_vs_mis: Vec<SplitVsMis<'a>>,
 }
 
 /// Log–log interpolation of (N, time) at the point where `pts` = (N, error, time),
@@ -226,6 +284,29 @@ impl<'a> Findings<'a> {
             .collect();
         let mut grid = Vec::new();
         let mut mis_vs_fis = Vec::new();
+        let mut split_vs_mis = Vec::new();
+        for (key, cases) in &gs {
+            let (mis, split) = (find(cases, Strategy::Mis), find(cases, Strategy::Split));
+            let table = find(cases, Strategy::SplitTable);
+            if let (Some(&mis_last), Some(&split_last)) = (mis.last(), split.last()) {
+                if mis.len() >= 2 && split.len() >= 2 {
+                    split_vs_mis.push(SplitVsMis {
+                        key: key.clone(),
+                        short: short_group(cases),
+                        mis_last,
+                        split_last,
+                        table_measured: table.len() >= 2,
+                        rows: SPLIT_TARGETS
+                            .iter()
+                            .map(|&t| {
+                                let tab = (table.len() >= 2).then(|| to_error(&table, t)).flatten();
+                                (t, to_error(&mis, t), to_error(&split, t), tab)
+                            })
+                            .collect(),
+                    });
+                }
+            }
+        }
         for (key, cases) in &gs {
             let (g, mc) = (find(cases, Strategy::Grid), find(cases, Strategy::Mc));
             if g.len() >= 2 {
@@ -274,6 +355,7 @@ impl<'a> Findings<'a> {
             per_brdf,
             grid,
             mis_vs_fis,
+            split_vs_mis,
         }
     }
 
@@ -377,6 +459,40 @@ impl<'a> Findings<'a> {
                     same_n.join(", ")
                 },
                 at_time.len()
+            );
+        }
+        for x in &self.split_vs_mis {
+            let parts: Vec<String> = x
+                .rows
+                .iter()
+                .map(|&(t, mis, split, _)| {
+                    let at = |name: &str, e: Option<ToError>, last: &CaseResult| match e {
+                        Some(e) if e.at_first => {
+                            format!("`{name}` at its smallest N = {:.0} ({:.1} ms)", e.n, e.ms)
+                        }
+                        Some(e) => format!("`{name}` at N ≈ {:.0} ({:.1} ms)", e.n, e.ms),
+                        None => format!(
+                            "`{name}` not by N = {} ({})",
+                            last.samples,
+                            sig(last.errors.rel_rmse)
+                        ),
+                    };
+                    let ratio = x.speedup(mis, split).map_or(String::new(), |(r, b)| {
+                        format!(": `split` {b}{r:.1}× faster")
+                    });
+                    format!(
+                        "{:.0}% {}, {}{ratio}",
+                        t * 100.0,
+                        at("mis", mis, x.mis_last),
+                        at("split", split, x.split_last)
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "- {}: time to a relative RMSE of {}.",
+                x.short,
+                parts.join("; ")
             );
         }
         s
@@ -498,9 +614,50 @@ impl<'a> Findings<'a> {
             }
             let _ = writeln!(s);
         }
+        let _ = writeln!(s, "### Time to an error: `split` against `mis`\n");
         let _ = writeln!(
             s,
-            "### MIS against FIS on the {} map\n",
+            "For each group with both: the N at which each first reaches the relative RMSE (log–log \
+             interpolation between measured N; \"≤\": already below it at its smallest N), its GPU time \
+             there, and how many times faster `split` gets there than `mis`; `split_table` (the lights \
+             sampled by their table) where the suite has it.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| group | rel. RMSE | mis N | mis ms | split N | split ms | mis / split | split_table N | split_table ms |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        let cell = |e: Option<ToError>| match e {
+            Some(e) => (
+                format!("{}{:.0}", if e.at_first { "≤ " } else { "" }, e.n),
+                format!("{}{:.2}", if e.at_first { "≤ " } else { "" }, e.ms),
+            ),
+            None => ("not reached".into(), "–".into()),
+        };
+        for x in &self.split_vs_mis {
+            for &(t, mis, split, table) in &x.rows {
+                let ((mn, mt), (sn, st)) = (cell(mis), cell(split));
+                let (tn, tt) = if x.table_measured {
+                    cell(table)
+                } else {
+                    ("–".into(), "–".into())
+                };
+                let ratio = x
+                    .speedup(mis, split)
+                    .map_or("–".into(), |(r, b)| format!("{b}{r:.1}×"));
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.0}% | {mn} | {mt} | {sn} | {st} | {ratio} | {tn} | {tt} |",
+                    x.key,
+                    t * 100.0
+                );
+            }
+        }
+        if self.split_vs_mis.is_empty() {
+            let _ = writeln!(s, "| (no group has both split and mis) | | | | | | | | |");
+        }
+        let _ = writeln!(
+            s,
+            "\n### MIS against FIS on the {} map\n",
             self.params.sun_lighting
         );
         for x in &self.mis_vs_fis {
@@ -657,6 +814,52 @@ pub(crate) mod tests {
             md.contains("| 16 | 0.2000 | 2.00 | 100 | 10.00 | 5.0× |"),
             "{md}"
         );
+    }
+
+    #[test]
+    fn split_against_mis_is_timed_to_five_and_two_percent() {
+        let mut r = results(40);
+        // mis: 0.1 at N = 10 (10 ms), 0.01 at N = 1000 (1000 ms), error ∝ N^−1/2: 5% at
+        // N = 40 (40 ms), 2% at N = 250 (250 ms). split: 0.04 at N = 4 (2 ms), 0.01 at N = 64 (8 ms):
+        // below 5% already at N = 4; 2% at N = 16 (4 ms).
+        r.cases = vec![
+            case(Strategy::Mis, 10, 10.0, 0.1),
+            case(Strategy::Mis, 1000, 1000.0, 0.01),
+            case(Strategy::Split, 4, 2.0, 0.04),
+            case(Strategy::Split, 64, 8.0, 0.01),
+        ];
+        let f = Findings::of(&r);
+        assert_eq!(f.split_vs_mis.len(), 1);
+        let x = &f.split_vs_mis[0];
+        let (t, mis, split, table) = x.rows[1];
+        assert_eq!(t, 0.02);
+        let (mis, split) = (mis.unwrap(), split.unwrap());
+        assert!((mis.ms - 250.0).abs() < 1e-9, "{mis:?}");
+        assert!(
+            (split.n - 16.0).abs() < 1e-9 && (split.ms - 4.0).abs() < 1e-9,
+            "{split:?}"
+        );
+        assert!(table.is_none());
+        let md = f.markdown();
+        assert!(md.contains("5% `mis` at N ≈ 40 (40.0 ms), `split` at its smallest N = 4 (2.0 ms): `split` ≥ 20.0× faster"), "{md}");
+        assert!(
+            md.contains(
+                "2% `mis` at N ≈ 250 (250.0 ms), `split` at N ≈ 16 (4.0 ms): `split` 62.5× faster"
+            ),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 2% | 250 | 250.00 | 16 | 4.00 | 62.5× | – | – |"),
+            "{md}"
+        );
+        // mis not reaching 2% by its last N: the ratio is a lower bound from its last time.
+        r.cases[1] = case(Strategy::Mis, 1000, 1000.0, 0.03);
+        let f = Findings::of(&r);
+        let (_, mis, split, _) = f.split_vs_mis[0].rows[1];
+        assert!(mis.is_none());
+        let (ratio, bound) = f.split_vs_mis[0].speedup(mis, split).unwrap();
+        assert_eq!(bound, "> ");
+        assert!((ratio - 250.0).abs() < 1e-9);
     }
 
     #[test]
