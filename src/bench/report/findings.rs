@@ -90,6 +90,10 @@ pub struct ToError {
     pub at_first: bool,
 }
 
+/// One target of [`SplitVsMis`]: the relative RMSE, then where `mis`, `split` and
+/// `split_table` reach it.
+pub type SplitRow = (f64, Option<ToError>, Option<ToError>, Option<ToError>);
+
 /// `split` against `mis` (and `split_table`, its table estimator, where measured) in
 /// one group: the N and time each needs to reach each of [`SPLIT_TARGETS`].
 pub struct SplitVsMis<'a> {
@@ -104,7 +108,7 @@ pub struct SplitVsMis<'a> {
     /// Whether the group has `split_table` cases (else its columns are empty).
     pub table_measured: bool,
     /// Per target: the target, then `mis`, `split` and `split_table` there.
-    pub rows: Vec<(f64, Option<ToError>, Option<ToError>, Option<ToError>)>,
+    pub rows: Vec<SplitRow>,
 }
 
 impl SplitVsMis<'_> {
