@@ -27,6 +27,7 @@ pub mod brdf;
 pub mod cache;
 #[cfg(feature = "cli")]
 pub mod cli;
+pub mod color;
 pub mod embed;
 pub mod env;
 pub mod error;

@@ -58,14 +58,7 @@ pub fn tone_map(x: f32, exposure: f32) -> f32 {
     srgb_oetf(x / (1.0 + x))
 }
 
-/// The sRGB transfer function (IEC 61966-2-1) for x in [0, 1].
-pub fn srgb_oetf(x: f32) -> f32 {
-    if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    }
-}
+pub use crate::color::srgb_oetf;
 
 /// The EXR and PNG paths for an output path: `out/x.exr` or `out/x.png` → (`out/x.exr`,
 /// `out/x.png`). Only those two extensions (any case) are replaced; anything else after

@@ -367,14 +367,9 @@ fn draw_row(d: &Draw) -> [[f32; 4]; RASTER_DRAW_TEXELS as usize] {
     ]
 }
 
-/// sRGB-encoded 8-bit value → linear (IEC 61966-2-1).
+/// sRGB-encoded 8-bit value → linear ([`crate::color::srgb_eotf`]).
 fn srgb_to_linear(v: u8) -> f32 {
-    let c = f32::from(v) / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    crate::color::srgb_eotf(f32::from(v) / 255.0)
 }
 
 /// The mip chain of an sRGB texture as linear RGBA32F bytes (level 0 first), box
