@@ -1,5 +1,6 @@
 //! Relative error and time of factoring each BRDF against map size (docs/factorization.md).
-//! `cargo run --release --example factor_sweep -- [SIZES] [NAMES]`, env `SMOOTH`, `VW`, `TOL` (CG tolerance), `PAIRS` (pairs per texel).
+//! `cargo run --release --example factor_sweep -- [SIZES] [NAMES]`, env `SMOOTH`, `VW`, `TOL` (CG tolerance), `PAIRS` (pairs per texel),
+//! `TRACE` (set: also the error at the first iterate below each relative residual 10^(−k/2), one line per case).
 
 use std::time::Instant;
 
@@ -52,10 +53,35 @@ fn main() -> anyhow::Result<()> {
             if let Some(v) = vw {
                 opt.value_weight = v;
             }
+            let trace = std::env::var_os("TRACE").is_some();
+            let mut next = 1;
+            let mut points = Vec::new();
+            let mut monitor = |it: usize, x: &[f64], res: f64| {
+                if !trace || res > 10f64.powf(-(next as f64) / 2.0) {
+                    return;
+                }
+                while res <= 10f64.powf(-(next as f64) / 2.0) {
+                    next += 1;
+                }
+                let nn = n * n;
+                let f = factor::Factorization {
+                    size: n,
+                    ln_alpha: 0.0,
+                    ln_p: x[..nn].to_vec(),
+                    ln_q: x[nn..].to_vec(),
+                    iterations: it,
+                    residual: res,
+                };
+                let e = factor::relative_error(src.as_ref(), &f, factor::ERROR_PAIRS);
+                points.push(format!("{res:.0e}: {it} it {e:.5}"));
+            };
             let t = Instant::now();
-            let f = factor::factor(src.as_ref(), &opt)?;
+            let f = factor::factor_monitored(src.as_ref(), &opt, &mut monitor)?;
             let secs = t.elapsed().as_secs_f64();
             let e = factor::relative_error(src.as_ref(), &f, factor::ERROR_PAIRS);
+            if trace {
+                println!("trace {name} {n}²: {}", points.join(", "));
+            }
             cells.push(format!("{e:.4} ({secs:.1} s, {} it)", f.iterations));
         }
         println!("| {name} | {} |", cells.join(" | "));

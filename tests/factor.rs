@@ -47,18 +47,15 @@ fn dirs(k: u32) -> (DVec3, DVec3) {
     (d(0.618_033_99, 2.399_96), d(0.414_213_56, 1.234_57))
 }
 
+/// With the default options (CG's default stopping rule included, so loosening it past
+/// what an exact form needs fails here), at 8², 16² and 64² (above the size where the
+/// band preconditioner's coarse-grid correction starts).
 #[test]
 fn an_exactly_factored_brdf_is_recovered() {
-    for size in [8, 16] {
-        let f = factor::factor(
-            &Exact,
-            &Options {
-                tolerance: 1e-12,
-                ..Options::new(size)
-            },
-        )
-        .unwrap();
+    for size in [8, 16, 64] {
+        let f = factor::factor(&Exact, &Options::new(size)).unwrap();
         let e = factor::relative_error(&Exact, &f, 1 << 16);
+        println!("{size}²: relative error {e:e}, {} iterations", f.iterations);
         assert!(
             e < 1e-4,
             "size {size}: relative error {e} (iterations {})",
@@ -81,11 +78,11 @@ fn analytic() -> Vec<Material> {
 }
 
 /// The error falls strictly from 8² to 16² to 32² for every analytic BRDF but two, and
-/// for Poulin–Fournier. Lambert is exact at every size. Phong only falls from 8²: its
+/// for Poulin–Fournier. Lambert is exact at every size (to CG's tolerance). Phong only falls from 8²: its
 /// lobe about the mirror direction is not a function of ωh, and the value-weighted log
 /// fit (weight (f/f̄ + 0.05)², Options::value_weight) trades tail against peak
 /// differently at each size, so its linear error rises from 16² to 32² (measured
-/// 0.455 → 0.718; not a solver problem: CG reaches its 1e-8 residual, and without the
+/// 0.455 → 0.718; not a solver problem: CG reaches its residual tolerance, and without the
 /// smoothness term it is worse, 0.763 — docs/factorization.md).
 #[test]
 fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
@@ -112,8 +109,10 @@ fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
             .collect();
         println!("{}: {errs:?}", s.key());
         if s.key().contains("Lambert") {
-            // A constant: exact at every size.
-            assert!(errs.iter().all(|&e| e < 1e-6), "{errs:?}");
+            // A constant: exact at every size, up to CG's stopping point (its error is
+            // about 10× the relative residual: 2.0·10⁻⁶, 6.9·10⁻⁷, 5.5·10⁻⁷ measured at
+            // the default 10⁻⁷).
+            assert!(errs.iter().all(|&e| e < 1e-5), "{errs:?}");
         } else if s.key().contains("kind: Phong") {
             assert!(
                 errs[1] < errs[0] && errs[2] < errs[0],
@@ -380,16 +379,16 @@ fn cli_writes_the_maps_scale_and_error() {
 /// The band/two-level preconditioner of the solver (src/factor/mod.rs) on the case that
 /// made the Jacobi-preconditioned CG slow: Ward–GMD, whose weighted highlight pairs and
 /// steep horizon leave CG thousands of iterations at 128² (1408 at 64² with Jacobi). At
-/// 64² the preconditioned solve must reach the same tolerance in at most 250: measured
-/// 224 with p's mirror band two rows wide, 268 with the one-row band it replaced, so a
-/// return to that fails here.
+/// 64² the preconditioned solve must reach the default tolerance (10⁻⁷) in at most 200:
+/// measured 186 with p's mirror band two rows wide, 214 with the one-row band it
+/// replaced, so a return to that fails here.
 #[test]
 fn preconditioned_cg_needs_few_iterations_for_ward_gmd() {
     let m = Material::new(BrdfKind::WardGmd);
     let o = Options::new(64);
     let f = factor::factor(&m, &o).unwrap();
     assert!(
-        f.residual <= o.tolerance && f.iterations <= 250,
+        f.residual <= o.tolerance && f.iterations <= 200,
         "{} iterations, residual {:e}",
         f.iterations,
         f.residual

@@ -151,7 +151,10 @@ pub struct Options {
     pub pairs: usize,
     /// Smoothness weight (see the module docs).
     pub smoothness: f64,
-    /// Relative residual at which CG stops.
+    /// Relative residual ‖b − A x‖/‖b‖ at which CG stops: 10⁻⁷ by default, the loosest
+    /// decade at which every source's error at 64² and 128² equals the converged one to
+    /// three significant digits (Ashikhmin–Shirley and Ward–GMD need it; the others
+    /// settle by 10⁻⁵; measured along the iterations, docs/factorization.md).
     pub tolerance: f64,
     /// Iteration limit of CG.
     pub max_iterations: usize,
@@ -169,7 +172,7 @@ impl Options {
             size,
             pairs: 0,
             smoothness: 1e-3,
-            tolerance: 1e-8,
+            tolerance: 1e-7,
             max_iterations: 3000,
             seed: 0x5eed,
             value_weight: 2,
@@ -297,13 +300,41 @@ struct Sample {
     w: f64,
 }
 
-/// A sample's cells on one level's grid.
+/// A sample's cells on one level's grid, packed in f32 (40 bytes a row against 80 in
+/// f64): the product streams every row once per CG iteration and is memory-bound.
+/// A and b are both built from these rounded cells and weights, so the system stays
+/// consistent (it is the least-squares problem of pairs moved by ≤ 10⁻⁷ of a cell).
 struct Row {
-    cells: [param::Cell; 3],
-    w: f64,
+    base: [u32; 3],
+    frac: [[f32; 2]; 3],
+    w: f32,
 }
 
 impl Row {
+    fn new(cells: [param::Cell; 3], w: f64) -> Row {
+        Row {
+            base: cells.map(|c| c.base),
+            frac: cells.map(|c| [c.fx as f32, c.fy as f32]),
+            w: w as f32,
+        }
+    }
+
+    /// Cell `k` (0: ωi, 1: ωo, 2: ωh).
+    #[inline(always)]
+    fn cell(&self, k: usize) -> param::Cell {
+        param::Cell {
+            base: self.base[k],
+            fx: self.frac[k][0] as f64,
+            fy: self.frac[k][1] as f64,
+        }
+    }
+
+    /// The pair's weight.
+    #[inline(always)]
+    fn weight(&self) -> f64 {
+        self.w as f64
+    }
+
     /// acc += w t (tᵀ v), t the 12 taps of [`Row::taps`]: the normal matrix's product,
     /// one pair at a time. Written out per cell (one slice of the 2 × 2 vertices each,
     /// weights computed in registers) since it is half of a solve's time (profile in
@@ -311,10 +342,11 @@ impl Row {
     #[inline(always)]
     fn apply(&self, n: usize, v: &[f64], acc: &mut [f64]) {
         let nn = n * n;
-        let [a, b, c] = &self.cells;
+        let (a, b, c) = (self.cell(0), self.cell(1), self.cell(2));
         let (ba, bb, bc) = (a.base as usize, b.base as usize, c.base as usize + nn);
-        let (wa, wb, wc) = (bilinear(a), bilinear(b), bilinear(c));
-        let ws = self.w * (gather(v, ba, n, &wa) + gather(v, bb, n, &wb) + gather(v, bc, n, &wc));
+        let (wa, wb, wc) = (bilinear(&a), bilinear(&b), bilinear(&c));
+        let ws =
+            self.weight() * (gather(v, ba, n, &wa) + gather(v, bb, n, &wb) + gather(v, bc, n, &wc));
         scatter(acc, ba, n, &wa, ws);
         scatter(acc, bb, n, &wb, ws);
         scatter(acc, bc, n, &wc, ws);
@@ -323,7 +355,7 @@ impl Row {
     /// The 12 (unknown, weight) taps: ln p at ωi and ωo, ln q (offset `nn`) at ωh.
     fn taps(&self, n: usize) -> [(usize, f64); 12] {
         let nn = n * n;
-        let [a, b, c] = self.cells.map(|c| c.taps(n));
+        let [a, b, c] = [0, 1, 2].map(|k| self.cell(k).taps(n));
         let mut t = [(0usize, 0.0f64); 12];
         for k in 0..4 {
             t[k] = a[k];
@@ -331,6 +363,15 @@ impl Row {
             t[8 + k] = (c[k].0 + nn, c[k].1);
         }
         t
+    }
+}
+
+/// acc += Σ_rows w t (tᵀ v) ([`Row::apply`]), compiled for AVX2 as well and picked at
+/// run time (same arithmetic in each version).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn apply_rows(rows: &[Row], n: usize, v: &[f64], acc: &mut [f64]) {
+    for r in rows {
+        r.apply(n, v, acc);
     }
 }
 
@@ -370,6 +411,18 @@ pub const BAND_MAX: usize = 256;
 
 /// Factors `source` (see the module docs); no cache.
 pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
+    factor_monitored(source, opt, &mut |_, _, _| {})
+}
+
+/// [`factor`], calling `monitor(iteration, x, relative residual)` after every CG
+/// iteration of the size-N solve, x = [ln p | ln q] before the gauge is fixed (so α = 1:
+/// a [`Factorization`] with `ln_alpha` 0 and these maps evaluates to the current f̃).
+/// How the stopping rule was chosen (`examples/factor_sweep.rs`, docs/factorization.md).
+pub fn factor_monitored(
+    source: &dyn Source,
+    opt: &Options,
+    monitor: &mut dyn FnMut(usize, &[f64], f64),
+) -> Result<Factorization> {
     opt.check()?;
     let n = opt.size;
     let nn = n * n;
@@ -412,7 +465,7 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
     samples.iter_mut().for_each(|r| r.w /= w_mean);
 
     spans.mark("samples");
-    let (x, o) = solve(&samples, opt, &mut spans);
+    let (x, o) = solve(&samples, opt, &mut spans, monitor);
     let (mut ln_p, mut ln_q) = (x[..nn].to_vec(), x[nn..].to_vec());
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (mp, mq) = (max(&ln_p), max(&ln_q));
@@ -436,7 +489,12 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
 }
 
 /// The least-squares solve: [ln p | ln q] (before the gauge) and CG's outcome.
-fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, solver::Outcome) {
+fn solve(
+    samples: &[Sample],
+    opt: &Options,
+    spans: &mut Spans,
+    monitor: &mut dyn FnMut(usize, &[f64], f64),
+) -> (Vec<f64>, solver::Outcome) {
     let (n, tol) = (opt.size, opt.tolerance);
     let nn = n * n;
     let mut x = vec![0.0; 2 * nn];
@@ -444,10 +502,7 @@ fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, sol
         .par_iter()
         .map(|s| {
             let cell = |w| param::cell(param::to_square(w), n);
-            Row {
-                cells: [cell(s.wi), cell(s.wo), cell(s.h)],
-                w: s.w,
-            }
+            Row::new([cell(s.wi), cell(s.wo), cell(s.h)], s.w)
         })
         .collect();
     spans.mark("rows");
@@ -466,9 +521,7 @@ fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, sol
             .par_chunks(part)
             .map(|rs| {
                 let mut acc = vec![0.0; 2 * nn];
-                for r in rs {
-                    r.apply(n, v, &mut acc);
-                }
+                apply_rows(rs, n, v, &mut acc);
                 acc
             })
             .reduce(
@@ -485,7 +538,7 @@ fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, sol
     let mut b = vec![0.0; 2 * nn];
     for (r, s) in rows.iter().zip(samples) {
         for (k, w) in r.taps(n) {
-            b[k] += r.w * w * s.y;
+            b[k] += r.weight() * w * s.y;
         }
     }
     let o = if n <= BAND_MAX {
@@ -515,12 +568,20 @@ fn solve(samples: &[Sample], opt: &Options, spans: &mut Spans) -> (Vec<f64>, sol
             }
             t_prec.set(t_prec.get() + t.elapsed().as_secs_f64());
         };
-        solver::pcg_with(apply, precondition, &b, &mut x, tol, opt.max_iterations)
+        solver::pcg_monitored(
+            apply,
+            precondition,
+            &b,
+            &mut x,
+            tol,
+            opt.max_iterations,
+            monitor,
+        )
     } else {
         let mut diag = vec![0.0; 2 * nn];
         for r in &rows {
             for (k, w) in r.taps(n) {
-                diag[k] += r.w * w * w;
+                diag[k] += r.weight() * w * w;
             }
         }
         smooth_diag(&mut diag, n, lambda);
@@ -606,14 +667,14 @@ impl Block {
         let map = |t: [(usize, f64); 4]| t.map(|(k, v)| (pos[k], v));
         for r in rows {
             if mirror {
-                let (a, b) = (map(r.cells[0].taps(n)), map(r.cells[1].taps(n)));
+                let (a, b) = (map(r.cell(0).taps(n)), map(r.cell(1).taps(n)));
                 let ab = [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]];
-                if !band.add_outer(&ab, r.w) {
-                    band.add_outer(&a, r.w);
-                    band.add_outer(&b, r.w);
+                if !band.add_outer(&ab, r.weight()) {
+                    band.add_outer(&a, r.weight());
+                    band.add_outer(&b, r.weight());
                 }
             } else {
-                band.add_outer(&map(r.cells[2].taps(n)), r.w);
+                band.add_outer(&map(r.cell(2).taps(n)), r.weight());
             }
         }
         if lambda > 0.0 {
@@ -819,7 +880,8 @@ pub const ERROR_PAIRS: usize = 1 << 18;
 // 02: the band-preconditioned solver (a different iterate within the same tolerance),
 // so a cache written by the Jacobi-preconditioned one is not reused. 03: p's band two
 // mirror rows wide and the product summed per cell (again another iterate).
-const MAGIC: &[u8; 8] = b"BRNFAC03";
+// 04: CG stops at the relative residual 10⁻⁷ (was 10⁻⁸) and the rows are f32.
+const MAGIC: &[u8; 8] = b"BRNFAC04";
 
 /// The cache file of `source` under `opt` (`None` without a
 /// [`cache_dir`]).

@@ -41,12 +41,26 @@ pub fn pcg(
 /// writes z = M⁻¹ r. The stopping test is on the unpreconditioned residual ‖b − A x‖
 /// (by the recurrence), relative to ‖b‖, whatever M is.
 pub fn pcg_with(
+    apply: impl FnMut(&[f64], &mut [f64]),
+    precondition: impl FnMut(&[f64], &mut [f64]),
+    b: &[f64],
+    x: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Outcome {
+    pcg_monitored(apply, precondition, b, x, tol, max_iter, |_, _, _| {})
+}
+
+/// [`pcg_with`], calling `monitor(iteration, x, relative residual)` after every
+/// iteration (how the stopping rule was chosen: docs/factorization.md).
+pub fn pcg_monitored(
     mut apply: impl FnMut(&[f64], &mut [f64]),
     mut precondition: impl FnMut(&[f64], &mut [f64]),
     b: &[f64],
     x: &mut [f64],
     tol: f64,
     max_iter: usize,
+    mut monitor: impl FnMut(usize, &[f64], f64),
 ) -> Outcome {
     let n = b.len();
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
@@ -87,6 +101,7 @@ pub fn pcg_with(
         }
         it += 1;
         res = dot(&r, &r).sqrt() / b_norm;
+        monitor(it, x, res);
     }
     Outcome {
         iterations: it,
@@ -189,32 +204,9 @@ impl Band {
     /// which a preconditioner must still be SPD) is replaced by 10⁻¹² × the largest
     /// diagonal entry; the count of such pivots is returned.
     pub fn cholesky(&mut self) -> usize {
-        let (n, bw) = (self.n, self.bw);
-        let scale = (0..n).map(|i| self.diagonal(i)).fold(0.0, f64::max);
+        let scale = (0..self.n).map(|i| self.diagonal(i)).fold(0.0, f64::max);
         let tiny = 1e-12 * if scale > 0.0 { scale } else { 1.0 };
-        let mut fixed = 0;
-        for i in 0..n {
-            let i0 = i.saturating_sub(bw);
-            for j in i0..=i {
-                // Row i's columns i0..j and row j's columns i0..j (j − bw ≤ i0).
-                let ri = self.at(i, i0);
-                let rj = self.at(j, i0);
-                let len = j - i0;
-                let s = self.a[self.at(i, j)] - dot4(&self.a[ri..ri + len], &self.a[rj..rj + len]);
-                let k = self.at(i, j);
-                if j == i {
-                    let s = if s > tiny && s.is_finite() {
-                        s
-                    } else {
-                        fixed += 1;
-                        tiny
-                    };
-                    self.a[k] = s.sqrt();
-                } else {
-                    self.a[k] = s / self.a[self.at(j, j)];
-                }
-            }
-        }
+        let fixed = band_cholesky(self.n, self.bw, &mut self.a, tiny);
         self.l = self.a.iter().map(|&v| v as f32).collect();
         self.a = Vec::new();
         fixed
@@ -226,23 +218,63 @@ impl Band {
             x.iter_mut().for_each(|v| *v = 0.0);
             return;
         }
-        let (bw, l) = (self.bw, &self.l);
-        // L y = b (forward; y in x).
-        for i in 0..self.n {
-            let i0 = i.saturating_sub(bw);
-            let r = self.at(i, i0);
-            let s = b[i] - dot4(&l[r..r + (i - i0)], &x[i0..i]);
-            x[i] = s / l[self.at(i, i)] as f64;
-        }
-        // Lᵀ x = y (backward, column i of Lᵀ is row i of L).
-        for i in (0..self.n).rev() {
-            x[i] /= l[self.at(i, i)] as f64;
-            let xi = x[i];
-            let i0 = i.saturating_sub(bw);
-            let r = self.at(i, i0);
-            for (xk, &lv) in x[i0..i].iter_mut().zip(&l[r..r + (i - i0)]) {
-                *xk -= lv as f64 * xi;
+        band_solve(self.n, self.bw, &self.l, b, x);
+    }
+}
+
+// The two kernels below are compiled for AVX2 as well and picked at run time (the
+// default x86-64 target has only SSE2: two f64 lanes instead of four); the arithmetic,
+// and so every result, is the same in each version (no FMA contraction).
+
+/// [`Band::cholesky`] on the band storage `a` (row i holds columns i − bw ..= i).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn band_cholesky(n: usize, bw: usize, a: &mut [f64], tiny: f64) -> usize {
+    let at = |i: usize, j: usize| i * (bw + 1) + j + bw - i;
+    let mut fixed = 0;
+    for i in 0..n {
+        let i0 = i.saturating_sub(bw);
+        for j in i0..=i {
+            // Row i's columns i0..j and row j's columns i0..j (j − bw ≤ i0).
+            let ri = at(i, i0);
+            let rj = at(j, i0);
+            let len = j - i0;
+            let s = a[at(i, j)] - dot4(&a[ri..ri + len], &a[rj..rj + len]);
+            let k = at(i, j);
+            if j == i {
+                let s = if s > tiny && s.is_finite() {
+                    s
+                } else {
+                    fixed += 1;
+                    tiny
+                };
+                a[k] = s.sqrt();
+            } else {
+                a[k] = s / a[at(j, j)];
             }
+        }
+    }
+    fixed
+}
+
+/// [`Band::solve`] with the factor `l` in band storage.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn band_solve(n: usize, bw: usize, l: &[f32], b: &[f64], x: &mut [f64]) {
+    let at = |i: usize, j: usize| i * (bw + 1) + j + bw - i;
+    // L y = b (forward; y in x).
+    for i in 0..n {
+        let i0 = i.saturating_sub(bw);
+        let r = at(i, i0);
+        let s = b[i] - dot4(&l[r..r + (i - i0)], &x[i0..i]);
+        x[i] = s / l[at(i, i)] as f64;
+    }
+    // Lᵀ x = y (backward, column i of Lᵀ is row i of L).
+    for i in (0..n).rev() {
+        x[i] /= l[at(i, i)] as f64;
+        let xi = x[i];
+        let i0 = i.saturating_sub(bw);
+        let r = at(i, i0);
+        for (xk, &lv) in x[i0..i].iter_mut().zip(&l[r..r + (i - i0)]) {
+            *xk -= lv as f64 * xi;
         }
     }
 }
@@ -250,6 +282,7 @@ impl Band {
 /// Σ a_k b_k with eight partial sums, so that it vectorizes and the additions' latency
 /// overlaps (the Cholesky's and the solve's inner loop, most of the factorization's
 /// setup time).
+#[inline(always)]
 fn dot4<A: Copy + Into<f64>>(a: &[A], b: &[f64]) -> f64 {
     let mut s = [0.0; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
