@@ -549,16 +549,28 @@ fn solve(
         // ωo lies near the mirror image R ωi (the highlight's pairs, which carry most of
         // the weight and leave R-odd changes of ln p almost free in A, but not in a
         // cell-local M).
-        let ((mp, mq), coarse) = rayon::join(
+        // Each part timed on its own (they overlap on the threads) for the profile.
+        let timed = |f: &dyn Fn() -> Block| {
+            let t = Instant::now();
+            let b = f();
+            (b, t.elapsed().as_secs_f64())
+        };
+        let (((mp, tp), (mq, tq)), (coarse, tc)) = rayon::join(
             || {
                 rayon::join(
-                    || Block::new(&rows, n, lambda, true),
-                    || Block::new(&rows, n, lambda, false),
+                    || timed(&|| Block::new(&rows, n, lambda, true)),
+                    || timed(&|| Block::new(&rows, n, lambda, false)),
                 )
             },
-            || Coarse::new(samples, n, opt.smoothness),
+            || {
+                let t = Instant::now();
+                let c = Coarse::new(samples, n, opt.smoothness);
+                (c, t.elapsed().as_secs_f64())
+            },
         );
-        spans.mark("preconditioner setup");
+        spans.mark(&format!(
+            "preconditioner setup (p block {tp:.2} s, q block {tq:.2} s, coarse {tc:.2} s)"
+        ));
         let precondition = |r: &[f64], z: &mut [f64]| {
             let t = Instant::now();
             let (zp, zq) = z.split_at_mut(nn);
@@ -665,7 +677,16 @@ impl Block {
         };
         let mut band = solver::Band::new(size, bw);
         let map = |t: [(usize, f64); 4]| t.map(|(k, v)| (pos[k], v));
-        for r in rows {
+        // Rows in the order of their first cell's band position, so that the updates
+        // sweep the band (tens of MB at 128²) instead of landing at random.
+        let lead = if mirror { 0 } else { 2 };
+        let mut order: Vec<(u32, u32)> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (pos[r.base[lead] as usize] as u32, k as u32))
+            .collect();
+        order.sort_unstable();
+        for r in order.iter().map(|&(_, k)| &rows[k as usize]) {
             if mirror {
                 let (a, b) = (map(r.cell(0).taps(n)), map(r.cell(1).taps(n)));
                 let ab = [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]];
