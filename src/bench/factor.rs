@@ -508,9 +508,11 @@ impl FactorReport {
     }
 }
 
+/// Four decimals, or two significant digits below 10⁻³ (Lambert's error is CG's
+/// residual, ~10⁻⁶, which four decimals would print as 0.0000).
 fn fmt_error(e: f64) -> String {
-    if e < 1e-6 {
-        "< 10⁻⁶".into()
+    if e < 1e-3 {
+        format!("{e:.1e}")
     } else {
         format!("{e:.4}")
     }
