@@ -130,6 +130,8 @@ fn a_tiny_suite_writes_every_output() {
         "texture_g",
         "texture0_g",
         "memory_g",
+        "image_load_g",
+        "image_store_g",
         "calibration",
     ] {
         let v = roofline["ceilings"][k].as_f64().unwrap();
@@ -138,7 +140,16 @@ fn a_tiny_suite_writes_every_output() {
     for c in cases {
         let bind = c["binding_ceiling"].as_str().unwrap();
         assert!(
-            ["fma", "transcendental", "texture", "texture_lod0", "memory"].contains(&bind),
+            [
+                "fma",
+                "transcendental",
+                "texture",
+                "texture_lod0",
+                "memory",
+                "image_load",
+                "image_store"
+            ]
+            .contains(&bind),
             "{c}"
         );
         let f = c["fraction_of_ceiling"].as_f64().unwrap();

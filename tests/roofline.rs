@@ -177,6 +177,16 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
             "transcendental",
             l.transcendental.per_iteration.transcendental,
         ),
+        (
+            &l.image_load,
+            "image_load",
+            l.image_load.per_iteration.image_loads,
+        ),
+        (
+            &l.image_store,
+            "image_store",
+            l.image_store.per_iteration.image_stores,
+        ),
     ] {
         assert_eq!(x.run_ms.len(), roofline::RUNS, "{what}");
         assert!(x.g_per_s.is_finite() && x.g_per_s > 0.0, "{what}: {x:?}");
@@ -202,9 +212,19 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(l.memory.per_iteration.loads, 1.0);
     assert_eq!(l.memory.per_iteration.texture_samples, 0.0);
     assert_eq!(l.transcendental.per_iteration.transcendental, 8.0);
+    // One imageLoad, resp. one imageStore, and no buffer read per iteration: the image
+    // accesses are counted apart from the buffer reads.
+    assert_eq!(l.image_load.per_iteration.image_loads, 1.0);
+    assert_eq!(l.image_load.per_iteration.image_stores, 0.0);
+    assert_eq!(l.image_load.per_iteration.loads, 0.0);
+    assert_eq!(l.image_store.per_iteration.image_stores, 1.0);
+    assert_eq!(l.image_store.per_iteration.image_loads, 0.0);
+    assert_eq!(l.image_store.per_iteration.loads, 0.0);
     let c = l.ceilings(&r, gpu.device_name());
     c.validate().unwrap();
     assert_eq!(c.gflops, r.gflops);
+    assert_eq!(c.image_load_g, l.image_load.g_per_s);
+    assert_eq!(c.image_store_g, l.image_store.g_per_s);
 }
 
 #[test]
@@ -219,6 +239,63 @@ fn transcendental_reference_is_the_closed_form_at_one_point() {
         .sum();
     let got = roofline::transcendental_expected(0)[0];
     assert!((got - want).abs() < 1e-9, "{got} {want}");
+}
+
+#[test]
+fn image_store_benchmark_layout_by_hand() {
+    // Invocation 0 of tile 0 writes texel (0, 0) at k = 0 and (128 · 7, 128 · 7) at
+    // k = 63; invocation 65 (tile 1, lane 1) is at (9, 0) and writes (9 + 128, 0) at k = 1.
+    assert_eq!(roofline::image_store_expected(0, 0), [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(
+        roofline::image_store_expected(7 * 128, 7 * 128),
+        [63.0, 0.0, 0.0, 1.0]
+    );
+    assert_eq!(
+        roofline::image_store_expected(9 + 128, 0),
+        [1.0, 9.0, 0.0, 1.0]
+    );
+    // 64 blocks of 8 × 8 per workgroup over LOOKUP_INVOCATIONS / 64 workgroups: the image once.
+    assert_eq!(
+        u64::from(roofline::LOOKUP_INVOCATIONS) * roofline::LOOKUP_ITERATIONS,
+        u64::from(roofline::IMAGE_SIZE * roofline::IMAGE_SIZE)
+    );
+}
+
+#[test]
+fn shading_passes_count_their_image_accesses() {
+    use burnish::plan::shading_variant;
+    let v = shading_variant(Some(BrdfKind::GgxAniso), false);
+    // The direct pass reads material id, position, normal and tangent (and the output,
+    // when accumulating) and stores the output once, on each of its two paths.
+    let d = roofline::pass_ops(burnish::pass::direct::SHADER, &v).unwrap();
+    assert!(d.fixed.image_loads >= 4.0, "{d:?}");
+    assert!(d.fixed.image_stores >= 1.0, "{d:?}");
+    assert_eq!(d.in_loops.image_loads, 0.0, "{d:?}");
+    assert_eq!(d.in_loops.image_stores, 0.0, "{d:?}");
+    let fis = Strategy::Fis.specialize(v);
+    let f = roofline::pass_ops(Strategy::Fis.shader(), &fis).unwrap();
+    assert!(f.fixed.image_loads >= 4.0, "{f:?}");
+    assert_eq!(f.in_loops.image_loads, 0.0, "{f:?}");
+}
+
+#[test]
+fn fis_baseline_keeps_the_long_division() {
+    use burnish::plan::shading_variant;
+    let v = shading_variant(Some(BrdfKind::GgxAniso), false);
+    let ops = |s: Strategy| {
+        roofline::pass_ops(s.shader(), &s.specialize(v.clone()))
+            .unwrap()
+            .in_loops
+    };
+    let (new, old) = (ops(Strategy::Fis), ops(Strategy::FisBaseline));
+    // The 24 counted steps of the long division (a shift, a shift, a compare, a
+    // subtract and an or, at least, each) are in the baseline's per-sample integer
+    // work and not in the current kernel's.
+    assert!(
+        old.int_ops >= new.int_ops + 24.0 * 5.0 - 30.0,
+        "baseline {old:?}, current {new:?}"
+    );
+    assert_eq!(old.texture_samples, new.texture_samples);
 }
 
 #[test]
@@ -262,6 +339,8 @@ mod cost {
             texture_g: 0.1,
             memory_g: 0.5,
             texture0_g: 0.2,
+            image_load_g: 0.25,
+            image_store_g: 0.125,
             calibration: 1.0,
         }
     }
@@ -275,6 +354,7 @@ mod cost {
             loads: 4.0,
             int_ops: 0.0,
             texture_lod0: 0.0,
+            ..OpCounts::default()
         };
         // 100 / 50 + 10 / 1 + 2 / 0.1 + 4 / 0.5 = 2 + 10 + 20 + 8 ns.
         let c = ceilings();
@@ -299,6 +379,19 @@ mod cost {
             ..OpCounts::default()
         };
         assert_eq!(c.binding(&arith_only).0, Ceiling::Fma);
+        // Image accesses at their own rates: 2 loads at 0.25 G/s and 1 store at
+        // 0.125 G/s are 8 + 8 ns more; buffer reads stay at the memory rate.
+        let images = OpCounts {
+            image_loads: 2.0,
+            image_stores: 1.0,
+            ..ops
+        };
+        assert!((c.predict_ns(&images) - 56.0).abs() < 1e-9);
+        let store_bound = OpCounts {
+            image_stores: 10.0,
+            ..OpCounts::default()
+        };
+        assert_eq!(c.binding(&store_bound), (Ceiling::ImageStore, 80.0));
     }
 
     #[test]

@@ -62,6 +62,52 @@ fn gpu_sequences_bit_exact() {
     pass.destroy(&gpu);
 }
 
+/// The GPU's i/N quotient (`frac24` in sequence.glsl: the loop-free f32-estimate path for
+/// i < N ≤ 65,535, the long division otherwise) is bit for bit the CPU's at the counts
+/// and indices where it is most fragile: small N, N at and past 65,535, i = N − 1
+/// (the largest i·r), and i ≥ N.
+#[test]
+fn gpu_frac24_edge_counts_bit_exact() {
+    let gpu = Gpu::new();
+    let pass = BrdfSamplePass::new(&gpu).unwrap();
+    let m = [Material::new(burnish::brdf::BrdfKind::GgxAniso)];
+    for count in [1u32, 2, 3, 5, 6, 7, 40, 1000, 4097, 65_521, 65_535, 65_536, 100_003] {
+        let seq = Sequence {
+            kind: SequenceKind::Hammersley,
+            count,
+            rotate: false,
+        };
+        let mut idx: Vec<u32> = (0..64u32.min(count)).collect();
+        idx.extend((0..64u32).map(|k| count - 1 - (k * 977) % count));
+        idx.extend([count, count + 1, 3 * count + 2, u32::MAX - 1]);
+        let queries: Vec<SampleQuery> = idx
+            .iter()
+            .map(|&i| SampleQuery {
+                wo: [0.3, 0.4, 0.8660254],
+                material: 0,
+                index: i,
+                seed: 0,
+                u: seq.point(i, 0),
+            })
+            .collect();
+        let a = pass
+            .sample(&gpu, &queries, &m, UniformSource::Sequence(seq))
+            .unwrap();
+        let b = pass
+            .sample(&gpu, &queries, &m, UniformSource::Explicit)
+            .unwrap();
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                x.wi.map(f32::to_bits) == y.wi.map(f32::to_bits)
+                    && x.pdf.to_bits() == y.pdf.to_bits(),
+                "N = {count}, i = {}: {x:?} vs {y:?}",
+                idx[k]
+            );
+        }
+    }
+    pass.destroy(&gpu);
+}
+
 /// GPU samples equal CPU samples for the same sequence index and seed: direction within
 /// 1e-5 (plus the reference's own sensitivity to a 3e-7 change of u.x, which is what
 /// the f32-vs-f64 lobe probability amounts to), pdf and weight within 1e-3 relative

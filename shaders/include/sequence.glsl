@@ -18,8 +18,16 @@ uint pcg_hash(uint v) {
     return (word >> 22u) ^ word;
 }
 
+#include "layout.glsl"
+
+// Which kernels (specialization constant, id from src/shader/mod.rs
+// BASELINE_CONSTANT_ID): 1 runs the code paths before issue 16's speed-ups (here the
+// 24-step long division for every point), kept to measure them against in one run.
+layout(constant_id = BASELINE_KERNELS_CONSTANT_ID) const uint BASELINE_KERNELS = 0u;
+
 // floor(i * 2^24 / n) for i < n (i is reduced mod n), 1 <= n <= 2^31: binary long division.
-uint frac24(uint i, uint n) {
+// The kernel before issue 16 (BASELINE_KERNELS = 1).
+uint frac24_baseline(uint i, uint n) {
     uint r = i % n;
     uint q = 0u;
     for (int k = 0; k < 24; k++) {
@@ -31,6 +39,48 @@ uint frac24(uint i, uint n) {
         }
     }
     return q;
+}
+
+// The low 24 bits of floor(i * 2^24 / n), i.e. frac24(i, n) for any i, by `steps` = 56
+// steps of long division of the 56-bit i * 2^24 (no modulo), or 0 steps: lavapipe runs
+// a loop while any lane needs it, so the lanes on the fast path below pay one masked
+// step, not 56.
+uint frac24_long(uint i, uint n, int steps) {
+    uint r = 0u;
+    uint q = 0u;
+    for (int k = 0; k < steps; k++) {
+        uint bit = (i >> uint(max(31 - k, 0))) & (k < 32 ? 1u : 0u);
+        // r < n <= 2^31: no overflow.
+        r = (r << 1u) | bit;
+        q = q << 1u;
+        if (r >= n) {
+            r = r - n;
+            q = q | 1u;
+        }
+    }
+    return q & 0xFFFFFFu;
+}
+
+// floor(i * 2^24 / n) for i < n (i is reduced mod n), 1 <= n <= 2^31, without a loop or an
+// integer division for i < n <= 65535 (src/sampling/sequence.rs frac24, its twin, has
+// the proof): s = floor(2^24 / n), r = 2^24 - s n, then floor(i 2^24 / n) = i s +
+// floor(i r / n) with i r < n^2 < 2^32; each floor from an f32 estimate (off by at most
+// one) corrected by the sign of the exact remainder. Otherwise the long division.
+uint frac24(uint i, uint n) {
+    if (BASELINE_KERNELS != 0u) {
+        return frac24_baseline(i, n);
+    }
+    bool fast = n <= 65535u && i < n;
+    float inv_n = 1.0 / float(n);
+    uint s = uint(16777216.0 * inv_n);
+    int ds = int(16777216u - s * n);
+    s = ds < 0 ? s - 1u : (ds >= int(n) ? s + 1u : s);
+    uint a = i * (16777216u - s * n);
+    uint q = uint(float(a) * inv_n);
+    int dq = int(a - q * n);
+    q = dq < 0 ? q - 1u : (dq >= int(n) ? q + 1u : q);
+    uint slow = frac24_long(i, n, fast ? 0 : 56);
+    return fast ? i * s + q : slow;
 }
 
 float seq_to_unit(uint b) {

@@ -215,6 +215,17 @@ pub const MEMORY_SHADER: &str = "bench/roofline_memory.comp";
 /// The transcendental microbenchmark: atan2, sqrt, inversesqrt, exp2, log2, sin, cos,
 /// acos.
 pub const TRANSCENDENTAL_SHADER: &str = "bench/roofline_transcendental.comp";
+/// The storage-image load microbenchmark: `imageLoad`s of an RGBA32F image in the
+/// G-buffer reads' pattern.
+pub const IMAGE_LOAD_SHADER: &str = "bench/roofline_image_load.comp";
+/// The storage-image store microbenchmark: `imageStore`s to an RGBA32F image in the
+/// output's pattern.
+pub const IMAGE_STORE_SHADER: &str = "bench/roofline_image_store.comp";
+/// The image benchmarks' image: LOOKUP_ITERATIONS 8×8 blocks per workgroup over
+/// LOOKUP_INVOCATIONS / 64 workgroups cover it once, the suite's 1024² G-buffer.
+pub const IMAGE_SIZE: u32 = 1024;
+/// The image-load benchmark's texel value: every load returns it.
+const IMAGE_TEXEL: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
 /// Trip count of each lookup microbenchmark's loop (`LOOKUPS`, `READS`,
 /// `ITERATIONS` in the shaders; a test checks them against the IR).
 pub const LOOKUP_ITERATIONS: u64 = 64;
@@ -257,6 +268,10 @@ pub struct Lookups {
     pub memory: LookupRate,
     /// Transcendental calls.
     pub transcendental: LookupRate,
+    /// Storage-image loads (RGBA32F).
+    pub image_load: LookupRate,
+    /// Storage-image stores (RGBA32F).
+    pub image_store: LookupRate,
 }
 
 impl Lookups {
@@ -270,6 +285,8 @@ impl Lookups {
             texture_g: self.texture.g_per_s,
             texture0_g: self.texture_lod0.g_per_s,
             memory_g: self.memory.g_per_s,
+            image_load_g: self.image_load.g_per_s,
+            image_store_g: self.image_store.g_per_s,
             calibration: 1.0,
         }
     }
@@ -289,6 +306,8 @@ impl Lookups {
             "texture_lod0": one(&self.texture_lod0),
             "memory": one(&self.memory),
             "transcendental": one(&self.transcendental),
+            "image_load": one(&self.image_load),
+            "image_store": one(&self.image_store),
         })
     }
 }
@@ -302,6 +321,8 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
         texture_lod0: measure_texture(ctx, roofline, 0.0, 0.0)?,
         memory: measure_memory(ctx, roofline)?,
         transcendental: measure_transcendental(ctx, roofline)?,
+        image_load: measure_image_load(ctx, roofline)?,
+        image_store: measure_image_store(ctx, roofline)?,
     })
 }
 
@@ -534,6 +555,99 @@ fn measure_transcendental(ctx: &Context, roofline: &Roofline) -> Result<LookupRa
         |o| o.transcendental,
         &check,
     )
+}
+
+/// The G-buffer-sized RGBA32F storage image of the image benchmarks.
+fn bench_image(ctx: &Context, name: &str) -> Result<crate::vk::Image> {
+    crate::vk::Image::new_2d(
+        ctx,
+        IMAGE_SIZE,
+        IMAGE_SIZE,
+        raw::Format::R32G32B32A32_SFLOAT,
+        name,
+    )
+}
+
+fn measure_image_load(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+    let image = bench_image(ctx, "roofline.image_load")?;
+    let texels = (IMAGE_SIZE * IMAGE_SIZE) as usize;
+    let fill: Vec<f32> = IMAGE_TEXEL.iter().copied().cycle().take(4 * texels).collect();
+    if let Err(e) = image.upload(ctx, bytemuck::cast_slice(&fill)) {
+        image.destroy(ctx);
+        return Err(e);
+    }
+    let push = LOOKUP_INVOCATIONS.to_le_bytes();
+    let want = IMAGE_TEXEL.map(|v| v * LOOKUP_ITERATIONS as f32);
+    let check = |out: &[[f32; 4]]| {
+        for (i, got) in out.iter().enumerate() {
+            if *got != want {
+                return Err(skipped(IMAGE_LOAD_SHADER, i, *got, want));
+            }
+        }
+        Ok(())
+    };
+    let r = lookup_rate(
+        ctx,
+        roofline,
+        IMAGE_LOAD_SHADER,
+        &[(BindingKind::StorageImage, Binding::Image(&image))],
+        &push,
+        |o| o.image_loads,
+        &check,
+    );
+    image.destroy(ctx);
+    r
+}
+
+/// What the store benchmark leaves in texel (`x`, `y`): (block index, position in
+/// the 128×128 grid, 1), see `shaders/bench/roofline_image_store.comp`.
+pub fn image_store_expected(x: u32, y: u32) -> [f32; 4] {
+    let block = x / 128 + 8 * (y / 128);
+    [block as f32, (x % 128) as f32, (y % 128) as f32, 1.0]
+}
+
+fn measure_image_store(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+    let image = bench_image(ctx, "roofline.image_store")?;
+    let result = (|| {
+        image.clear(ctx)?;
+        let push = LOOKUP_INVOCATIONS.to_le_bytes();
+        let want = [LOOKUP_ITERATIONS as f32, 0.0, 0.0, 0.0];
+        let check = |out: &[[f32; 4]]| {
+            for (i, got) in out.iter().enumerate() {
+                if *got != want {
+                    return Err(skipped(IMAGE_STORE_SHADER, i, *got, want));
+                }
+            }
+            Ok(())
+        };
+        let r = lookup_rate(
+            ctx,
+            roofline,
+            IMAGE_STORE_SHADER,
+            &[(BindingKind::StorageImage, Binding::Image(&image))],
+            &push,
+            |o| o.image_stores,
+            &check,
+        )?;
+        // Every texel holds what its one store wrote (the image was cleared first).
+        let texels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&image.download(ctx)?);
+        if texels.len() != (IMAGE_SIZE * IMAGE_SIZE) as usize {
+            return Err(Error::InvalidArgument(format!(
+                "roofline: {} texels read back from the store benchmark's image",
+                texels.len()
+            )));
+        }
+        for (k, got) in texels.iter().enumerate() {
+            let (x, y) = (k as u32 % IMAGE_SIZE, k as u32 / IMAGE_SIZE);
+            let want = image_store_expected(x, y);
+            if *got != want {
+                return Err(skipped(IMAGE_STORE_SHADER, k, *got, want));
+            }
+        }
+        Ok(r)
+    })();
+    image.destroy(ctx);
+    result
 }
 
 /// Modelled FLOPs per pixel of an environment strategy with `samples` samples and

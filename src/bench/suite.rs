@@ -33,13 +33,14 @@ pub const ROOFLINE: &str = include_str!("suites/roofline.toml");
 pub const SUITE_SCENES: [&str; 3] = ["sphere", "plane", "disc"];
 
 /// The environment strategies a suite may time (the reference is what they are compared to).
-pub const SUITE_STRATEGIES: [Strategy; 9] = [
+pub const SUITE_STRATEGIES: [Strategy; 10] = [
     Strategy::Prefiltered,
     Strategy::Grid,
     Strategy::Mc,
     Strategy::Fis,
     Strategy::FisAniso,
     Strategy::FisShared,
+    Strategy::FisBaseline,
     Strategy::Mis,
     Strategy::Split,
     Strategy::SplitTable,

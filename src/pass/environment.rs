@@ -47,6 +47,9 @@ pub enum Strategy {
     FisAniso,
     /// `FisAniso` with one sample set shared by all pixels.
     FisShared,
+    /// `Fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`,
+    /// [`BASELINE_CONSTANT_ID`]): the same image, kept to time against (docs/roofline.md).
+    FisBaseline,
     /// BRDF and environment sampling combined by MIS.
     Mis,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
@@ -62,13 +65,14 @@ crate::named!(Strategy, "strategy");
 
 impl Strategy {
     /// Every strategy.
-    pub const ALL: [Strategy; 10] = [
+    pub const ALL: [Strategy; 11] = [
         Strategy::Prefiltered,
         Strategy::Grid,
         Strategy::Mc,
         Strategy::Fis,
         Strategy::FisAniso,
         Strategy::FisShared,
+        Strategy::FisBaseline,
         Strategy::Mis,
         Strategy::Split,
         Strategy::SplitTable,
@@ -91,7 +95,9 @@ impl Strategy {
             Strategy::Prefiltered => super::prefiltered::SHADER,
             Strategy::Grid => "pass/env_grid.comp",
             Strategy::Mc => "pass/env_mc.comp",
-            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => "pass/env_fis.comp",
+            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::FisBaseline => {
+                "pass/env_fis.comp"
+            }
             Strategy::Mis => "pass/env_mis.comp",
             Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
@@ -103,7 +109,7 @@ impl Strategy {
     pub fn is_fis(self) -> bool {
         matches!(
             self,
-            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared
+            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::FisBaseline
         )
     }
 
@@ -121,13 +127,23 @@ impl Strategy {
     /// `variant` with this strategy's `FIS_VARIANT` set (unchanged where it is 0, the
     /// shader's default, so `fis` keeps the committed default SPIR-V).
     pub fn specialize(self, variant: Variant) -> Variant {
-        specialize_fis(variant, self.fis_variant())
+        specialize_baseline(specialize_fis(variant, self.fis_variant()), self.baseline())
+    }
+
+    /// Whether this strategy runs the kernels before issue 16's speed-ups
+    /// (`BASELINE_KERNELS = 1`): `fis_baseline`.
+    pub fn baseline(self) -> bool {
+        self == Strategy::FisBaseline
     }
 
     /// For `--explain`: which FIS footprint and sample set the pass uses and why;
     /// `None` for the other strategies.
     pub fn fis_explanation(self) -> Option<&'static str> {
         match self {
+            Strategy::FisBaseline => Some(
+                "FIS_VARIANT = 0 with BASELINE_KERNELS = 1: fis as it ran before issue 16's \
+                 speed-ups (24-step long division per Hammersley point), kept to time against",
+            ),
             Strategy::Fis => Some(
                 "FIS_VARIANT = 0: isotropic footprint (one mip lookup of solid angle 1/(N pdf)), \
                  per-pixel rotated sample set",
@@ -181,6 +197,18 @@ pub const FIS_SET_CAPACITY: u32 = 65_536;
 
 /// The set pass's shader (bindings and push constants are `env_fis.comp`'s).
 pub const FIS_SET_SHADER: &str = "pass/fis_set.comp";
+
+/// `constant_id` of `BASELINE_KERNELS` (see [`Strategy::baseline`]).
+pub use crate::shader::BASELINE_CONSTANT_ID;
+
+/// `variant` with `BASELINE_KERNELS = 1` when `on` (unchanged otherwise: the default).
+fn specialize_baseline(variant: Variant, on: bool) -> Variant {
+    if on {
+        variant.with(BASELINE_CONSTANT_ID, 1)
+    } else {
+        variant
+    }
+}
 
 fn specialize_fis(variant: Variant, fis: u32) -> Variant {
     match fis {
@@ -295,6 +323,8 @@ pub struct EnvironmentPass {
     fixed: bool,
     /// This pass's `FIS_VARIANT` (the strategy's, unless the source's variant sets it).
     fis: u32,
+    /// `BASELINE_KERNELS = 1` for every variant (the strategy's, or the source's).
+    baseline: bool,
     /// The FIS strategies' slot 11: the shared sample set (`fis_shared` with [`FIS_SET`]:
     /// [`FIS_SET_CAPACITY`] entries; a placeholder otherwise). `None` for the others.
     set: Option<Buffer>,
@@ -324,8 +354,14 @@ impl EnvironmentPass {
                 .map_or(strategy.fis_variant(), |(_, value)| value),
             ShaderSource::Spirv(_) => strategy.fis_variant(),
         };
+        let baseline = strategy.baseline()
+            || matches!(source, ShaderSource::Naga(v)
+                if v.constants().any(|(id, value)| id == BASELINE_CONSTANT_ID && value != 0));
         let (uber, fixed) = match source {
-            ShaderSource::Naga(v) => (specialize_fis(v.clone(), fis), false),
+            ShaderSource::Naga(v) => (
+                specialize_baseline(specialize_fis(v.clone(), fis), baseline),
+                false,
+            ),
             ShaderSource::Spirv(_) => (Variant::default(), true),
         };
         let set = if strategy.is_fis() {
@@ -350,6 +386,7 @@ impl EnvironmentPass {
             uber,
             fixed,
             fis,
+            baseline,
             set,
         };
         let (bindings, push) = pass.layout();
@@ -383,7 +420,7 @@ impl EnvironmentPass {
                 &SPLIT_BINDINGS[..],
                 std::mem::size_of::<GpuEnvParams>() as u32,
             ),
-            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => (
+            Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::FisBaseline => (
                 &FIS_BINDINGS[..],
                 std::mem::size_of::<GpuEnvParams>() as u32,
             ),
@@ -408,7 +445,7 @@ impl EnvironmentPass {
     pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
         match coverage {
             Coverage::Image(None) => self.uber.clone(),
-            c => specialize_fis(c.variant(), self.fis),
+            c => specialize_baseline(specialize_fis(c.variant(), self.fis), self.baseline),
         }
     }
 
@@ -429,7 +466,10 @@ impl EnvironmentPass {
         per_pixel: bool,
     ) -> Result<()> {
         let variant = match kind {
-            Some(k) => specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
+            Some(k) => specialize_baseline(
+                specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
+                self.baseline,
+            ),
             None => self.uber.clone(),
         };
         let (bindings, push) = self.layout();

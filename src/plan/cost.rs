@@ -5,7 +5,8 @@
 //!
 //! Model: time per pixel = (arith + 2 × integer ops) / FMA rate + transcendentals /
 //! transcendental rate +
-//! texture samples / texture rate + memory reads / memory rate, each rate measured
+//! texture samples / texture rate + memory reads / memory rate + storage-image loads /
+//! image-load rate + storage-image stores / image-store rate, each rate measured
 //! by its own microbenchmark with that benchmark's own arithmetic taken out. The terms
 //! add: on lavapipe every one of them is instructions on the same CPU cores, so they
 //! do not overlap. (On a GPU, whose texture units and ALUs run side by side, the sum is
@@ -45,6 +46,13 @@ pub struct Ceilings {
     pub texture0_g: f64,
     /// Dependent storage-buffer reads at random addresses of a 2 MiB table, G/s.
     pub memory_g: f64,
+    /// `imageLoad`s of an RGBA32F storage image, each invocation its own texel of an
+    /// 8×8 block (the G-buffer reads' pattern), G/s.
+    #[serde(default)]
+    pub image_load_g: f64,
+    /// `imageStore`s to an RGBA32F storage image in the same pattern (the output), G/s.
+    #[serde(default)]
+    pub image_store_g: f64,
     /// Measured over predicted time, the median over the modelled cases of the last
     /// `burnish bench` suite run on this device (1 when none ran): what the model
     /// leaves out (stores, control flow, the load of a shared machine between the
@@ -70,18 +78,24 @@ pub enum Ceiling {
     Texture,
     /// Texture reads at level 0.
     TextureLod0,
-    /// Storage-buffer and image reads.
+    /// Storage-buffer reads.
     Memory,
+    /// Storage-image reads.
+    ImageLoad,
+    /// Storage-image writes.
+    ImageStore,
 }
 
 impl Ceiling {
     /// Every ceiling, in [`Ceilings::terms_ns`] order.
-    pub const ALL: [Ceiling; 5] = [
+    pub const ALL: [Ceiling; 7] = [
         Ceiling::Fma,
         Ceiling::Transcendental,
         Ceiling::Texture,
         Ceiling::TextureLod0,
         Ceiling::Memory,
+        Ceiling::ImageLoad,
+        Ceiling::ImageStore,
     ];
 
     /// Its name in `results.json` and the reports.
@@ -92,6 +106,8 @@ impl Ceiling {
             Ceiling::Texture => "texture",
             Ceiling::TextureLod0 => "texture_lod0",
             Ceiling::Memory => "memory",
+            Ceiling::ImageLoad => "image_load",
+            Ceiling::ImageStore => "image_store",
         }
     }
 }
@@ -99,13 +115,15 @@ impl Ceiling {
 impl Ceilings {
     /// Nanoseconds the operations `ops` take at each ceiling, in [`Ceiling::ALL`]
     /// order (rates in G/s, so count / rate is in ns).
-    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 5] {
+    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 7] {
         [
             (ops.arith + INT_OP_FLOPS * ops.int_ops) / self.gflops,
             ops.transcendental / self.transcendental_g,
             (ops.texture_samples - ops.texture_lod0) / self.texture_g,
             ops.texture_lod0 / self.texture0_g,
             ops.loads / self.memory_g,
+            ops.image_loads / self.image_load_g,
+            ops.image_stores / self.image_store_g,
         ]
     }
 
@@ -134,11 +152,14 @@ impl Ceilings {
             ("texture_g", self.texture_g),
             ("texture0_g", self.texture0_g),
             ("memory_g", self.memory_g),
+            ("image_load_g", self.image_load_g),
+            ("image_store_g", self.image_store_g),
             ("calibration", self.calibration),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::InvalidArgument(format!(
-                    "ceilings: {name} = {v} is not a positive rate"
+                    "ceilings: {name} = {v} is not a positive rate (a file from an older \
+                     version lacks it: run `burnish bench roofline` again)"
                 )));
             }
         }
@@ -197,8 +218,9 @@ pub fn explain(
     let mut s = format!(
         "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
          ceilings of {} measured {}: {:.1} GFLOP/s FMA, {:.2} G transcendentals/s, \
-         {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, × {:.2} \
-         (calibration: measured / predicted of the last suite run)\n",
+         {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, {:.3} G \
+         image loads/s, {:.3} G image stores/s, × {:.2} (calibration: measured / predicted \
+         of the last suite run)\n",
         c.device,
         c.date,
         c.gflops,
@@ -206,6 +228,8 @@ pub fn explain(
         c.texture_g,
         c.texture0_g,
         c.memory_g,
+        c.image_load_g,
+        c.image_store_g,
         c.calibration
     );
     let predicted = plan.predict_ms(&c, pixels, lights)?;
@@ -216,13 +240,16 @@ pub fn explain(
             let _ = writeln!(
                 s,
                 "   pass {}: {ms:.2} ms predicted ({:.0} ns/pixel; per pixel {:.0} FLOPs, \
-                 {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads; bound by {})",
+                 {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads, {:.0} image \
+                 loads, {:.0} image stores; bound by {})",
                 i + 1,
                 c.predict_ns(&ops) * c.calibration,
                 ops.arith,
                 ops.transcendental,
                 ops.texture_samples,
                 ops.loads,
+                ops.image_loads,
+                ops.image_stores,
                 bind.name()
             );
         }

@@ -63,9 +63,64 @@ pub fn pcg_hash(v: u32) -> u32 {
     (word >> 22) ^ word
 }
 
-/// floor(i · 2²⁴ / n) for i < n by 24 steps of binary long division (exact; no
-/// 64-bit arithmetic, which the GPU side lacks). Requires 1 ≤ n ≤ 2³¹.
+/// floor(i · 2²⁴ / n) for i < n (i reduced mod n), the GPU's `frac24`, same operations:
+/// for i < n ≤ 65,535 no loop and no integer division, else [`frac24_long`]. Requires
+/// 1 ≤ n ≤ 2³¹.
+///
+/// Why it is exact: with s = floor(2²⁴ / n) and r = 2²⁴ − s·n (0 ≤ r < n),
+/// i · 2²⁴ = i·s·n + i·r, so floor(i · 2²⁴ / n) = i·s + floor(i·r / n), and
+/// i·r < n² < 2³² fits 32 bits. Each floor (of 2²⁴ / n and of a / n, a = i·r < 2³²) is
+/// first estimated in f32 as trunc(x · fl(1/n)): the relative error of fl(a), fl(1/n)
+/// (2.5 ulp allowed by Vulkan) and the product is below 2⁻²¹, and both quotients are
+/// below 2²⁴ / n resp. n ≤ 2¹⁶, so the estimate is within 1 of the true floor for n ≥ 8
+/// (and exact where 1/n is, n = 1, 2, 4) — lavapipe's division is correctly rounded, so
+/// within 1 for every n, which `frac24_matches_u64` checks for all n ≤ 65,535; then
+/// the exact remainder x − q·n, in [−n, 2n) (a signed 32-bit value for n < 2³⁰), says
+/// whether to step q by one.
 pub fn frac24(i: u32, n: u32) -> u32 {
+    let fast = n <= 65_535 && i < n;
+    if !fast {
+        return frac24_long(i, n);
+    }
+    let inv_n = 1.0 / n as f32;
+    let correct = |x: u32, q: u32| {
+        let d = x.wrapping_sub(q.wrapping_mul(n)) as i32;
+        if d < 0 {
+            q.wrapping_sub(1)
+        } else if d >= n as i32 {
+            q + 1
+        } else {
+            q
+        }
+    };
+    let s = correct(1 << 24, (16_777_216.0 * inv_n) as u32);
+    let a = i * ((1 << 24) - s * n);
+    let q = correct(a, (a as f32 * inv_n) as u32);
+    i * s + q
+}
+
+/// The low 24 bits of floor(i · 2²⁴ / n) = frac24(i, n) for any i, by 56 steps of
+/// binary long division of the 56-bit i · 2²⁴ (no 64-bit arithmetic, which the GPU
+/// side lacks). Requires 1 ≤ n ≤ 2³¹.
+pub fn frac24_long(i: u32, n: u32) -> u32 {
+    let mut r = 0u32;
+    let mut q = 0u32;
+    for k in 0..56 {
+        let bit = if k < 32 { (i >> (31 - k)) & 1 } else { 0 };
+        r = (r << 1) | bit; // r < n ≤ 2³¹: no overflow
+        q <<= 1;
+        if r >= n {
+            r -= n;
+            q |= 1;
+        }
+    }
+    q & 0x00FF_FFFF
+}
+
+/// floor(i · 2²⁴ / n) by 24 steps of long division after reducing i mod n: the GPU's
+/// `frac24_baseline` (the kernel before issue 16, `BASELINE_KERNELS = 1`), the same
+/// bits as [`frac24`].
+pub fn frac24_baseline(i: u32, n: u32) -> u32 {
     let mut r = i % n;
     let mut q = 0u32;
     for _ in 0..24 {
@@ -151,15 +206,28 @@ mod tests {
         assert_eq!(to_unit(1 << 23), 0.5);
     }
 
-    /// Long division agrees with 64-bit arithmetic.
+    /// The three quotients agree with 64-bit arithmetic: random n up to 2³¹, and on
+    /// the fast path every n ≤ 65,535 with its extreme numerators (i = n − 1, where i·r
+    /// is largest) and hashed ones; i ≥ n through the long division.
     #[test]
     fn frac24_matches_u64() {
+        let want = |i: u32, n: u32| ((((i % n) as u64) << 24) / n as u64) as u32;
         let mut x = 12345u32;
         for _ in 0..100_000 {
             x = pcg_hash(x);
             let n = (x >> 1).max(1);
             let i = pcg_hash(x) % n;
-            assert_eq!(frac24(i, n) as u64, ((i as u64) << 24) / n as u64);
+            assert_eq!(frac24(i, n), want(i, n), "i {i} n {n}");
+            assert_eq!(frac24_baseline(i, n), want(i, n), "i {i} n {n}");
+            let big = pcg_hash(i);
+            assert_eq!(frac24(big, n), want(big, n), "i {big} n {n}");
+        }
+        for n in 1..=65_535u32 {
+            let h = pcg_hash(n);
+            for i in [0, 1, n / 2, n.saturating_sub(2), n - 1, h % n, (h >> 7) % n] {
+                assert_eq!(frac24(i, n), want(i, n), "i {i} n {n}");
+            }
+            assert_eq!(frac24(n + 3, n), want(n + 3, n), "i {} n {n}", n + 3);
         }
     }
 

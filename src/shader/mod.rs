@@ -45,6 +45,8 @@ pub const PASSES: &[&str] = &[
     "bench/roofline_texture.comp",
     "bench/roofline_memory.comp",
     "bench/roofline_transcendental.comp",
+    "bench/roofline_image_load.comp",
+    "bench/roofline_image_store.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",
     "pass/gbuffer_raster_geometry.frag",
@@ -90,3 +92,9 @@ pub const FIS_CONSTANT_ID: u32 = 3;
 /// ([`crate::gbuffer::PixelMaterial`]) where a pixel is marked for them; 0 (the
 /// default) uses the material table alone.
 pub const PER_PIXEL_CONSTANT_ID: u32 = 4;
+
+/// `constant_id` of `BASELINE_KERNELS` in `shaders/include/sequence.glsl` (emitted into
+/// `layout.glsl` as a macro): 1 runs the kernels as they were before issue 16's
+/// speed-ups (the 24-step long division of every Hammersley point), so one run can
+/// time both (`fis_baseline`, docs/roofline.md); 0 (the default) the current ones.
+pub const BASELINE_CONSTANT_ID: u32 = 6;

@@ -46,10 +46,17 @@ pub struct OpCounts {
     #[serde(default)]
     pub texture_lod0: f64,
     /// Memory reads: loads through a storage or uniform buffer (one per load
-    /// expression, whatever its width) and `imageLoad`s. Not FLOPs; kept for the cost
-    /// model ([`crate::plan::cost`]).
+    /// expression, whatever its width). Not FLOPs; kept for the cost model
+    /// ([`crate::plan::cost`]).
     #[serde(default)]
     pub loads: f64,
+    /// Storage-image reads (`imageLoad`, one per expression): the G-buffer and
+    /// per-pixel material reads, at their own measured rate in the cost model.
+    #[serde(default)]
+    pub image_loads: f64,
+    /// Storage-image writes (`imageStore` statements).
+    #[serde(default)]
+    pub image_stores: f64,
     /// Integer and boolean operations (comparisons, selects, bit operations) and
     /// conversions, per component. Not FLOPs; the cost model charges each one FMA issue
     /// slot (2 FLOPs at the FMA rate).
@@ -72,6 +79,8 @@ impl OpCounts {
         self.texture_samples += o.texture_samples;
         self.texture_lod0 += o.texture_lod0;
         self.loads += o.loads;
+        self.image_loads += o.image_loads;
+        self.image_stores += o.image_stores;
         self.int_ops += o.int_ops;
     }
 
@@ -83,6 +92,8 @@ impl OpCounts {
             texture_samples: self.texture_samples * k,
             texture_lod0: self.texture_lod0 * k,
             loads: self.loads * k,
+            image_loads: self.image_loads * k,
+            image_stores: self.image_stores * k,
             int_ops: self.int_ops * k,
         }
     }
@@ -204,6 +215,13 @@ impl Counter<'_> {
                     for h in range.clone() {
                         c.add(self.expression(fr, h));
                     }
+                    add(ops, c, in_loop);
+                }
+                S::ImageStore { .. } => {
+                    let c = OpCounts {
+                        image_stores: 1.0,
+                        ..OpCounts::default()
+                    };
                     add(ops, c, in_loop);
                 }
                 S::Block(b) => {
@@ -535,7 +553,12 @@ impl Counter<'_> {
         };
         match &f.expressions[h] {
             E::Load { pointer } if self.is_buffer(f, *pointer) => return load,
-            E::ImageLoad { .. } => return load,
+            E::ImageLoad { .. } => {
+                return OpCounts {
+                    image_loads: 1.0,
+                    ..OpCounts::default()
+                }
+            }
             // Conversions, and integer and boolean work (comparisons included).
             E::As { .. } => return int_ops(components(h)),
             E::Binary { .. } | E::Select { .. } | E::Math { .. } if shape(h).is_none() => {
