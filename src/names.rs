@@ -115,7 +115,8 @@ mod tests {
                 "mis",
                 "split",
                 "split_table",
-                "reference"
+                "reference",
+                "fis_baseline"
             ]
         );
         assert_eq!(PlanMode::names(), ["uber", "planned"]);

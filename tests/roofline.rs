@@ -392,6 +392,10 @@ mod cost {
             ..OpCounts::default()
         };
         assert_eq!(c.binding(&store_bound), (Ceiling::ImageStore, 80.0));
+        // A pass over the whole image also pays its background pixels' path: two
+        // material-id loads and one store, 2 / 0.25 + 1 / 0.125 = 16 ns each.
+        assert!((c.predict_pass_ns(&ops, 10, 5) - (10.0 * 40.0 + 5.0 * 16.0)).abs() < 1e-9);
+        assert!((c.predict_pass_ns(&ops, 10, 0) - 400.0).abs() < 1e-9);
     }
 
     #[test]

@@ -749,6 +749,11 @@ fn run_case(
         Some(p) => p.pixel_ops(scene.lights.len())?,
         None => None,
     };
+    // A pass dispatched over the whole image also runs its background pixels.
+    let background = match pass {
+        Some(p) if p.dispatches.iter().all(|d| !d.tiled) => covered.len() as u64 - pixels,
+        _ => 0,
+    };
     let (binding_ceiling, fraction_of_ceiling, predicted_ms) = match ops_per_pixel {
         Some(ops) if gpu_stats.median > 0.0 => {
             let (c, ns) = state.ceilings.binding(&ops);
@@ -756,7 +761,12 @@ fn run_case(
             (
                 Some(c),
                 Some(ms(ns) / gpu_stats.median),
-                Some(ms(state.ceilings.predict_ns(&ops))),
+                Some(
+                    state
+                        .ceilings
+                        .predict_pass_ns(&ops, pixels, background)
+                        * 1e-6,
+                ),
             )
         }
         _ => (None, None, None),

@@ -40,10 +40,10 @@ pub const SUITE_STRATEGIES: [Strategy; 10] = [
     Strategy::Fis,
     Strategy::FisAniso,
     Strategy::FisShared,
-    Strategy::FisBaseline,
     Strategy::Mis,
     Strategy::Split,
     Strategy::SplitTable,
+    Strategy::FisBaseline,
 ];
 
 #[derive(Deserialize)]

@@ -13,6 +13,7 @@
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
+//! | `fis_baseline` | `fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`), the same image; kept to time against (docs/roofline.md) | as `fis` |
 //!
 //! The FIS bias defaults to 0.5 ([`DEFAULT_LOD_BIAS`]), measured: over both maps, GGX
 //! and Ward at αx/αy = 1 … 10, it has the lowest geometric-mean error at N = 40 and
@@ -47,9 +48,6 @@ pub enum Strategy {
     FisAniso,
     /// `FisAniso` with one sample set shared by all pixels.
     FisShared,
-    /// `Fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`,
-    /// [`BASELINE_CONSTANT_ID`]): the same image, kept to time against (docs/roofline.md).
-    FisBaseline,
     /// BRDF and environment sampling combined by MIS.
     Mis,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
@@ -59,6 +57,9 @@ pub enum Strategy {
     SplitTable,
     /// The converged reference: progressive MIS, batch sums added in f64 on the host.
     Reference,
+    /// `Fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`,
+    /// [`BASELINE_CONSTANT_ID`]): the same image, kept to time against (docs/roofline.md).
+    FisBaseline,
 }
 
 crate::named!(Strategy, "strategy");
@@ -72,11 +73,11 @@ impl Strategy {
         Strategy::Fis,
         Strategy::FisAniso,
         Strategy::FisShared,
-        Strategy::FisBaseline,
         Strategy::Mis,
         Strategy::Split,
         Strategy::SplitTable,
         Strategy::Reference,
+        Strategy::FisBaseline,
     ];
 
     /// The name used on the command line ([`crate::names`]).

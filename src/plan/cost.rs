@@ -24,6 +24,23 @@ use crate::{Error, Result};
 /// issue slot of the SIMD unit, like one FMA (2 FLOPs).
 pub const INT_OP_FLOPS: f64 = 2.0;
 
+/// What a pixel without geometry costs a shading pass dispatched over the whole image
+/// (untiled: one BRDF kind, or the uber shader): `shading_pixel` (specialized
+/// variant) and `load_shading_point` each load its material id, and the pass stores
+/// the background value (`shaders/include/shading.glsl`). Nothing else runs for it;
+/// at lavapipe's storage-image rates this is ~120 ns, a third of a 1024² sphere
+/// frame's pixels, so the direct pass's prediction needs it.
+pub const BACKGROUND_PIXEL_OPS: OpCounts = OpCounts {
+    arith: 0.0,
+    transcendental: 0.0,
+    texture_samples: 0.0,
+    texture_lod0: 0.0,
+    loads: 0.0,
+    image_loads: 2.0,
+    image_stores: 1.0,
+    int_ops: 0.0,
+};
+
 /// The file [`Ceilings::store`] writes in a cache directory.
 pub const CEILINGS_FILE: &str = "ceilings.json";
 
@@ -130,6 +147,14 @@ impl Ceilings {
     /// Predicted nanoseconds of `ops` (the sum of the terms).
     pub fn predict_ns(&self, ops: &OpCounts) -> f64 {
         self.terms_ns(ops).iter().sum()
+    }
+
+    /// Predicted nanoseconds of a pass over `covered` pixels that run `ops` and
+    /// `background` pixels that take the background path ([`BACKGROUND_PIXEL_OPS`];
+    /// 0 for a pass over tiles, which are dispatched for covered tiles only).
+    pub fn predict_pass_ns(&self, ops: &OpCounts, covered: u64, background: u64) -> f64 {
+        self.predict_ns(ops) * covered as f64
+            + self.predict_ns(&BACKGROUND_PIXEL_OPS) * background as f64
     }
 
     /// The ceiling that binds `ops` (its largest term) and that term, ns.
