@@ -119,9 +119,12 @@ fn render_sphere(
 /// view, 5.0% (at N = 256 it is off by up to 127% there).
 fn furnace_case(strategy: Strategy) -> (u32, f64) {
     match strategy {
-        Strategy::Mc | Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::Mis => {
-            (256, 0.02)
-        }
+        Strategy::Mc
+        | Strategy::Fis
+        | Strategy::FisAniso
+        | Strategy::FisShared
+        | Strategy::FisBaseline
+        | Strategy::Mis => (256, 0.02),
         Strategy::Grid => (4096, 0.06),
         Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(

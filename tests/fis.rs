@@ -337,3 +337,40 @@ fn shared_set_computed_once_gives_the_per_pixel_shared_image() {
     }
     map.destroy(&gpu);
 }
+
+/// `fis_baseline` (BASELINE_KERNELS = 1: the 24-step long division of every Hammersley
+/// point, the kernel before issue 16) and `fis` (the loop-free i/N) render the same
+/// image bit for bit, at a power-of-two N and at counts where i·2²⁴/N is not exact.
+#[test]
+fn fis_baseline_renders_the_fis_image_bit_for_bit() {
+    let gpu = Gpu::new();
+    let map = GpuEnvironment::upload(&gpu, &structured_map()).unwrap();
+    for kind in [BrdfKind::GgxAniso, BrdfKind::Ward] {
+        let scene = sphere(material(kind, 0.3, 0.075));
+        for n in [7, 40, 64] {
+            let new = render(&gpu, &scene, &map, Strategy::Fis, n);
+            let old = render(&gpu, &scene, &map, Strategy::FisBaseline, n);
+            let bits = |r: &Rendered| -> Vec<u32> {
+                r.frame
+                    .pixels
+                    .iter()
+                    .flatten()
+                    .map(|v| v.to_bits())
+                    .collect()
+            };
+            let differing = bits(&new)
+                .iter()
+                .zip(bits(&old))
+                .filter(|(a, b)| **a != *b)
+                .count();
+            let covered = interior(&new).len();
+            println!(
+                "{} N = {n}: fis vs fis_baseline, {differing} differing channels, {covered} interior pixels",
+                kind.name()
+            );
+            assert!(covered > 0);
+            assert_eq!(differing, 0, "{} N = {n}", kind.name());
+        }
+    }
+    map.destroy(&gpu);
+}

@@ -71,7 +71,9 @@ fn gpu_frac24_edge_counts_bit_exact() {
     let gpu = Gpu::new();
     let pass = BrdfSamplePass::new(&gpu).unwrap();
     let m = [Material::new(burnish::brdf::BrdfKind::GgxAniso)];
-    for count in [1u32, 2, 3, 5, 6, 7, 40, 1000, 4097, 65_521, 65_535, 65_536, 100_003] {
+    for count in [
+        1u32, 2, 3, 5, 6, 7, 40, 1000, 4097, 65_521, 65_535, 65_536, 100_003,
+    ] {
         let seq = Sequence {
             kind: SequenceKind::Hammersley,
             count,

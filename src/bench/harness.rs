@@ -761,12 +761,7 @@ fn run_case(
             (
                 Some(c),
                 Some(ms(ns) / gpu_stats.median),
-                Some(
-                    state
-                        .ceilings
-                        .predict_pass_ns(&ops, pixels, background)
-                        * 1e-6,
-                ),
+                Some(state.ceilings.predict_pass_ns(&ops, pixels, background) * 1e-6),
             )
         }
         _ => (None, None, None),

@@ -571,7 +571,12 @@ fn bench_image(ctx: &Context, name: &str) -> Result<crate::vk::Image> {
 fn measure_image_load(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
     let image = bench_image(ctx, "roofline.image_load")?;
     let texels = (IMAGE_SIZE * IMAGE_SIZE) as usize;
-    let fill: Vec<f32> = IMAGE_TEXEL.iter().copied().cycle().take(4 * texels).collect();
+    let fill: Vec<f32> = IMAGE_TEXEL
+        .iter()
+        .copied()
+        .cycle()
+        .take(4 * texels)
+        .collect();
     if let Err(e) = image.upload(ctx, bytemuck::cast_slice(&fill)) {
         image.destroy(ctx);
         return Err(e);
