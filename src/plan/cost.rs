@@ -234,11 +234,15 @@ pub fn explain(
     lights: usize,
 ) -> Result<String> {
     use std::fmt::Write as _;
-    let Some(c) = Ceilings::load(cache_dir)? else {
-        return Ok(format!(
+    let c = match Ceilings::load(cache_dir) {
+        Ok(Some(c)) => c,
+        Ok(None) => return Ok(format!(
             "predicted GPU time: no ceilings measured yet in {} (run `burnish bench roofline`)\n",
             cache_dir.display()
-        ));
+        )),
+        // An unreadable or older file (e.g. without the image rates) says so; the
+        // prediction is a remark, and the frame still renders.
+        Err(e) => return Ok(format!("predicted GPU time: not available: {e}\n")),
     };
     let mut s = format!(
         "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
