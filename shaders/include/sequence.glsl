@@ -42,9 +42,9 @@ uint frac24_baseline(uint i, uint n) {
 }
 
 // The low 24 bits of floor(i * 2^24 / n), i.e. frac24(i, n) for any i, by `steps` = 56
-// steps of long division of the 56-bit i * 2^24 (no modulo), or 0 steps: lavapipe runs
-// a loop while any lane needs it, so the lanes on the fast path below pay one masked
-// step, not 56.
+// steps of long division of the 56-bit i * 2^24 (no modulo), or 0 steps: a loop runs
+// while any lane of the SIMD group needs it, so a group wholly on the fast path below
+// does not pay the 56 steps.
 uint frac24_long(uint i, uint n, int steps) {
     uint r = 0u;
     uint q = 0u;

@@ -236,10 +236,12 @@ pub fn explain(
     use std::fmt::Write as _;
     let c = match Ceilings::load(cache_dir) {
         Ok(Some(c)) => c,
-        Ok(None) => return Ok(format!(
-            "predicted GPU time: no ceilings measured yet in {} (run `burnish bench roofline`)\n",
-            cache_dir.display()
-        )),
+        Ok(None) => {
+            let dir = cache_dir.display();
+            return Ok(format!(
+                "predicted GPU time: no ceilings measured yet in {dir} (run `burnish bench roofline`)\n"
+            ));
+        }
         // An unreadable or older file (e.g. without the image rates) says so; the
         // prediction is a remark, and the frame still renders.
         Err(e) => return Ok(format!("predicted GPU time: not available: {e}\n")),

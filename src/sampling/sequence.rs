@@ -70,13 +70,14 @@ pub fn pcg_hash(v: u32) -> u32 {
 /// Why it is exact: with s = floor(2²⁴ / n) and r = 2²⁴ − s·n (0 ≤ r < n),
 /// i · 2²⁴ = i·s·n + i·r, so floor(i · 2²⁴ / n) = i·s + floor(i·r / n), and
 /// i·r < n² < 2³² fits 32 bits. Each floor (of 2²⁴ / n and of a / n, a = i·r < 2³²) is
-/// first estimated in f32 as trunc(x · fl(1/n)): the relative error of fl(a), fl(1/n)
-/// (2.5 ulp allowed by Vulkan) and the product is below 2⁻²¹, and both quotients are
-/// below 2²⁴ / n resp. n ≤ 2¹⁶, so the estimate is within 1 of the true floor for n ≥ 8
-/// (and exact where 1/n is, n = 1, 2, 4) — lavapipe's division is correctly rounded, so
-/// within 1 for every n, which `frac24_matches_u64` checks for all n ≤ 65,535; then
-/// the exact remainder x − q·n, in [−n, 2n) (a signed 32-bit value for n < 2³⁰), says
-/// whether to step q by one.
+/// first estimated in f32 as trunc(x · fl(1/n)). With a correctly rounded fl(1/n)
+/// (Rust's; lavapipe's too, as `gpu_frac24_edge_counts_bit_exact` in
+/// tests/sampling_gpu.rs finds at N = 1…7 and beyond) the estimate is within 1 of the
+/// true floor for every n: 2²⁴ · fl(1/n) is off by at most 2²⁴/n · 2⁻²⁴ = 1/n, and
+/// fl(fl(a) · fl(1/n)) by less than 2⁻²² · a/n < 2⁻⁶ (a/n < n ≤ 2¹⁶); with Vulkan's
+/// 2.5-ulp allowance for the division, for n ≥ 8. Then the exact remainder x − q·n, in
+/// [−n, 2n) and so exact as a signed 32-bit value, says whether to step q by one.
+/// `frac24_matches_u64` checks every n ≤ 65,535 at its extreme numerators.
 pub fn frac24(i: u32, n: u32) -> u32 {
     let fast = n <= 65_535 && i < n;
     if !fast {
