@@ -535,6 +535,10 @@ pub fn glsl_layout() -> String {
             "PER_PIXEL_MATERIAL_CONSTANT_ID",
             crate::shader::PER_PIXEL_CONSTANT_ID,
         ),
+        (
+            "ENV_SAMPLER_CONSTANT_ID",
+            crate::shader::ENV_SAMPLER_CONSTANT_ID,
+        ),
     ] {
         s.push_str(&format!("#define {name} {value}\n"));
     }

@@ -11,6 +11,13 @@ use burnish::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline};
 use common::{Gpu, Rng};
 use glam::{DVec2, DVec3};
 
+#[path = "support/pooled_chi2.rs"]
+mod pooled;
+
+/// `ENV_SAMPLER` values (`shaders/include/env_sampling.glsl`).
+const BISECT: u32 = 0;
+const ALIAS: u32 = 1;
+
 fn assert_level_close(gpu: &[[f32; 4]], cpu: &MipLevel, what: &str) {
     let scale = cpu
         .texels
@@ -122,17 +129,27 @@ fn constant_map_is_the_same_constant_at_every_level() {
     }
 }
 
-/// Runs `env_sample_test.comp` on `queries` (two vec4 each) and returns three vec4 per query.
-fn run_sample_test(gpu: &Gpu, sampling: &EnvSampling, queries: &[[f32; 4]]) -> Vec<[f32; 4]> {
+/// Runs `env_sample_test.comp` with `ENV_SAMPLER = sampler` on `queries` (two vec4
+/// each) and returns four vec4 per query.
+fn run_sample_test(
+    gpu: &Gpu,
+    sampling: &EnvSampling,
+    queries: &[[f32; 4]],
+    sampler: u32,
+) -> Vec<[f32; 4]> {
     let pass = "pass/env_sample_test.comp";
-    let spirv = shader::compile(pass, &Variant::default()).unwrap();
+    let variant = match sampler {
+        BISECT => Variant::default(),
+        s => Variant::default().with(shader::ENV_SAMPLER_CONSTANT_ID, s),
+    };
+    let spirv = shader::compile(pass, &variant).unwrap();
     let kinds = [BindingKind::StorageBuffer; 3];
     let pipeline = ComputePipeline::new(gpu, pass, &spirv, "main", &kinds, 0, &[]).unwrap();
     let table = sampling.upload(gpu).unwrap();
     let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
     let qbuf = Buffer::from_slice(gpu, queries, usage, "env test queries").unwrap();
     let n = queries.len() / 2;
-    let rbuf = Buffer::from_slice(gpu, &vec![[0f32; 4]; 3 * n], usage, "env test results").unwrap();
+    let rbuf = Buffer::from_slice(gpu, &vec![[0f32; 4]; 4 * n], usage, "env test results").unwrap();
     gpu.one_shot("env sample test", |cmd| {
         pipeline.dispatch(
             gpu,
@@ -154,14 +171,14 @@ fn run_sample_test(gpu: &Gpu, sampling: &EnvSampling, queries: &[[f32; 4]]) -> V
     qbuf.destroy(gpu);
     table.destroy(gpu);
     pipeline.destroy(gpu);
-    results[..3 * n].to_vec()
+    results[..4 * n].to_vec()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-30)
 }
 
-fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
+fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
     let gpu = Gpu::new();
     let sampling = EnvSampling::build(map);
     let mut rng = Rng::new(seed);
@@ -192,23 +209,58 @@ fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
         queries.push([d[0], d[1], d[2], row as f32]);
         inputs.push((u, uv, d, row));
     }
-    let results = run_sample_test(&gpu, &sampling, &queries);
+    let results = run_sample_test(&gpu, &sampling, &queries, sampler);
     let f = |x: f32| f64::from(x);
     let mut pdf_texel_mismatches = 0;
+    let mut threshold_flips = 0;
+    let mut density_on_edge = 0;
     for (i, &(u, uv, d, row)) in inputs.iter().enumerate() {
-        let [r0, r1, r2] = [results[3 * i], results[3 * i + 1], results[3 * i + 2]];
-        let cpu = sampling.sample(DVec2::new(f(u[0]), f(u[1])));
+        let [r0, r1, r2, r3] = [
+            results[4 * i],
+            results[4 * i + 1],
+            results[4 * i + 2],
+            results[4 * i + 3],
+        ];
+        let ud = DVec2::new(f(u[0]), f(u[1]));
+        let cpu = match sampler {
+            BISECT => sampling.sample(ud),
+            _ => sampling.sample_alias(ud),
+        };
         let gdir = DVec3::new(f(r0[0]), f(r0[1]), f(r0[2]));
+        // The alias sampler compares a fraction with a threshold, which f32 and f64
+        // may round to different sides (then the texel differs, each correctly).
+        if sampler == ALIAS && (gdir - cpu.direction).length() >= 1e-5 {
+            threshold_flips += 1;
+        } else {
+            assert!(
+                (gdir - cpu.direction).length() < 1e-5,
+                "query {i} u {u:?}: gpu {gdir} vs cpu {}",
+                cpu.direction
+            );
+            assert!(
+                rel(f(r0[3]), cpu.pdf) < 1e-5,
+                "query {i}: pdf gpu {} vs cpu {}",
+                r0[3],
+                cpu.pdf
+            );
+        }
+        // Whatever the texel, the pdf returned is the CDFs' density there (but for a
+        // direction within rounding of a texel edge), and the uv returned is the
+        // direction's.
+        let density = match sampler {
+            BISECT => sampling.pdf(gdir),
+            _ => sampling.pdf_alias(gdir),
+        };
+        if rel(f(r0[3]), density) >= 1e-5 {
+            density_on_edge += 1;
+        }
+        let guv = env::direction_to_uv(gdir);
+        let dx = (f(r3[0]) - guv.x).abs();
         assert!(
-            (gdir - cpu.direction).length() < 1e-5,
-            "query {i} u {u:?}: gpu {gdir} vs cpu {}",
-            cpu.direction
-        );
-        assert!(
-            rel(f(r0[3]), cpu.pdf) < 1e-5,
-            "query {i}: pdf gpu {} vs cpu {}",
-            r0[3],
-            cpu.pdf
+            dx.min(1.0 - dx) < 1e-5 && (f(r3[1]) - guv.y).abs() < 1e-5,
+            "query {i}: sample uv ({}, {}) vs its direction's {guv}",
+            r3[0],
+            r3[1]
         );
 
         let dd = DVec3::new(f(d[0]), f(d[1]), f(d[2]));
@@ -222,7 +274,10 @@ fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
         );
         // env_pdf agrees unless d lies within f32 rounding of a texel edge (then the two
         // may pick neighbouring texels, each correctly).
-        let cpu_pdf = sampling.pdf(dd);
+        let cpu_pdf = match sampler {
+            BISECT => sampling.pdf(dd),
+            _ => sampling.pdf_alias(dd),
+        };
         if rel(f(r1[0]), cpu_pdf) > 1e-5 {
             pdf_texel_mismatches += 1;
         }
@@ -243,11 +298,207 @@ fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
         pdf_texel_mismatches <= n / 500,
         "{pdf_texel_mismatches} of {n} env_pdf values disagree"
     );
+    eprintln!(
+        "sampler {sampler}: {threshold_flips} of {n} alias threshold flips, {density_on_edge} on texel edges"
+    );
+    assert!(
+        density_on_edge <= n / 500,
+        "{density_on_edge} of {n} sample pdfs are not the density at their direction"
+    );
+    assert!(
+        threshold_flips <= n / 500,
+        "{threshold_flips} of {n} samples in another texel than the CPU's"
+    );
+}
+
+fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
+    check_sampler_against_cpu(map, seed, BISECT);
+    check_sampler_against_cpu(map, seed, ALIAS);
 }
 
 #[test]
 fn gpu_sampling_matches_cpu_on_a_random_map() {
     check_gpu_against_cpu(&random_map(64, 32, 5), 1);
+}
+
+/// The gradient map of `src/env/sampling.rs`'s tests with black texels (a checker in
+/// rows 2–5, all of row 9) and one bright texel, so zero-probability texels and a
+/// heavy alias entry are both exercised.
+fn holes_map(brighter_row: Option<u32>) -> EnvMap {
+    let (w, h) = (32u32, 16u32);
+    let texels = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let hole = y == 9 || ((2..6).contains(&y) && (x + y) % 3 == 0);
+            let mut v = 0.1 + (x as f32 * 0.37).sin().abs() * (1.0 + y as f32);
+            if (x, y) == (20, 12) {
+                v *= 300.0;
+            }
+            if brighter_row == Some(y) {
+                v *= 1.25;
+            }
+            if hole {
+                [0.0; 3]
+            } else {
+                [v, 0.5 * v, 2.0 * v]
+            }
+        })
+        .collect();
+    EnvMap::from_texels(w, h, texels).unwrap().0
+}
+
+/// Texel counts of `n` GPU samples (`ENV_SAMPLER = sampler`) from `sampling` against
+/// the texel probabilities of `want`, by the pooled χ² of the BRDF samplers; also
+/// checks every sample's pdf against `sampling`'s density of its texel.
+fn gpu_texel_chi2(
+    gpu: &Gpu,
+    sampling: &EnvSampling,
+    want: &EnvSampling,
+    map: &EnvMap,
+    sampler: u32,
+    n: usize,
+) -> (f64, usize, f64, usize) {
+    let mut rng = Rng::new(17);
+    let queries: Vec<[f32; 4]> = (0..n)
+        .flat_map(|_| {
+            [
+                [rng.uniform() as f32, rng.uniform() as f32, 0.5, 0.5],
+                [0.0, 1.0, 0.0, 0.0],
+            ]
+        })
+        .collect();
+    let results = run_sample_test(gpu, sampling, &queries, sampler);
+    let (w, h) = (map.width(), map.height());
+    let probability = |s: &EnvSampling, x: u32, y: u32| match sampler {
+        BISECT => s.texel_probability(x, y),
+        _ => s.alias_texel_probability(x, y),
+    };
+    let density = |x: u32, y: u32| probability(sampling, x, y) / env::texel_solid_angle(y, w, h);
+    let mut counts = vec![0usize; (w * h) as usize];
+    let mut on_edge = 0;
+    for i in 0..n {
+        let r = results[4 * i];
+        let d = DVec3::new(f64::from(r[0]), f64::from(r[1]), f64::from(r[2]));
+        let pdf = f64::from(r[3]);
+        let (mut x, mut y) = map.texel_of(d);
+        if rel(pdf, density(x, y)) >= 1e-5 {
+            // A direction within f32 rounding of a texel edge: the neighbour whose
+            // density is the sample's pdf is the texel it was drawn in.
+            let near = (-1i64..=1)
+                .flat_map(|dy| (-1i64..=1).map(move |dx| (dx, dy)))
+                .map(|(dx, dy)| {
+                    let nx = (i64::from(x) + dx).rem_euclid(i64::from(w)) as u32;
+                    let ny = (i64::from(y) + dy).clamp(0, i64::from(h) - 1) as u32;
+                    (nx, ny)
+                })
+                .find(|&(nx, ny)| rel(pdf, density(nx, ny)) < 1e-5);
+            let Some((nx, ny)) = near else {
+                panic!("sample {i}: pdf {pdf} is no density near texel ({x}, {y})");
+            };
+            (x, y) = (nx, ny);
+            on_edge += 1;
+        }
+        counts[(y * w + x) as usize] += 1;
+    }
+    assert!(
+        on_edge * 1000 <= n,
+        "{on_edge} of {n} samples on texel edges"
+    );
+    let expected: Vec<f64> = (0..w * h)
+        .map(|i| probability(want, i % w, i / w) * n as f64)
+        .collect();
+    pooled::pooled_chi2(&expected, &counts)
+}
+
+/// The GPU's alias sampler draws the CDFs' distribution (χ² of texel counts against
+/// the texel probabilities, as the CPU sampler is tested in `src/env/sampling.rs`),
+/// and the same χ² rejects the alias tables of a map whose row 7 is 25% brighter.
+#[test]
+fn gpu_alias_sampler_passes_chi2() {
+    const LEVEL: f64 = 1e-4;
+    let gpu = Gpu::new();
+    let map = holes_map(None);
+    let sampling = EnvSampling::build_bilinear(&map);
+    let n = 400_000;
+    for sampler in [ALIAS, BISECT] {
+        let (chi2, dof, p, impossible) =
+            gpu_texel_chi2(&gpu, &sampling, &sampling, &map, sampler, n);
+        eprintln!(
+            "sampler {sampler}: χ² {chi2:.1} over {dof} dof, p = {p:.3}, {impossible} impossible"
+        );
+        assert!(
+            p >= LEVEL && impossible == 0,
+            "sampler {sampler}: χ² {chi2:.1} over {dof} dof, p = {p:.2e}, {impossible} in zero-probability texels"
+        );
+    }
+    let wrong = EnvSampling::build_bilinear(&holes_map(Some(7)));
+    let (chi2, dof, p, _) = gpu_texel_chi2(&gpu, &wrong, &sampling, &map, ALIAS, n);
+    eprintln!("row 7 × 1.25: χ² {chi2:.1} over {dof} dof, p = {p:.2e}");
+    assert!(
+        p < LEVEL,
+        "not detected: χ² {chi2:.1} over {dof} dof, p = {p:.2e}"
+    );
+}
+
+/// The alias tables' probabilities, summed from their thresholds and aliases in f64,
+/// are the values their entries store (the pdf the sampler returns) and within
+/// `ALIAS_TOLERANCE` of the CDFs' texel probabilities.
+#[test]
+fn alias_tables_give_the_cdf_probabilities() {
+    for map in [holes_map(None), random_map(64, 32, 9), common::sun_map()] {
+        let s = EnvSampling::build_bilinear(&map);
+        let a = s.alias_floats();
+        let (w, h) = (map.width() as usize, map.height() as usize);
+        let effective = |base: usize, n: usize| {
+            let mut p = vec![0.0f64; n];
+            for i in 0..n {
+                let e = &a[base + 4 * i..][..4];
+                let q = f64::from(e[0]);
+                let k = e[1].to_bits() as usize;
+                assert!(
+                    (0.0..=1.0).contains(&q) && k < n,
+                    "entry {i}: q {q}, alias {k}"
+                );
+                p[i] += q / n as f64;
+                p[k] += (1.0 - q) / n as f64;
+            }
+            p
+        };
+        let rows = effective(0, h);
+        let mut worst = 0.0f64;
+        for y in 0..h {
+            let cols = effective(4 * (h + y * w), w);
+            let omega = env::texel_solid_angle(y as u32, w as u32, h as u32);
+            let e = &a[4 * y..][..4];
+            assert!(rel(f64::from(e[2]) * omega, rows[y]) < 1e-6 || rows[y] < 1e-12);
+            for x in 0..w {
+                let (xu, yu) = (x as u32, y as u32);
+                let want = s.texel_probability(xu, yu);
+                let got = rows[y] * cols[x];
+                let stored = s.alias_texel_probability(xu, yu);
+                assert!(
+                    (stored - got).abs() <= 1e-6 * got + 1e-12 / (w * h) as f64,
+                    "texel ({x}, {y}): stored {stored} vs drawn {got}"
+                );
+                let k = &a[4 * (h + y * w + x)..][..4];
+                let alias = k[1].to_bits() as usize;
+                assert_eq!(
+                    k[3],
+                    a[4 * (h + y * w + alias) + 2],
+                    "texel ({x}, {y}): alias value"
+                );
+                // Relative to the texel, with a floor far below any texel that matters.
+                let err = (got - want).abs() / (want + 1e-9 / (w * h) as f64);
+                worst = worst.max(err);
+            }
+        }
+        eprintln!("{}x{}: worst relative probability error {worst:e}", w, h);
+        let bound = 2.0 * burnish::env::sampling::ALIAS_TOLERANCE;
+        assert!(
+            worst < bound,
+            "alias probabilities off by {worst:e} (bound {bound:e})"
+        );
+    }
 }
 
 #[test]

@@ -16,13 +16,14 @@ use glam::{DVec2, DVec3, DVec4};
 
 /// The strategies rendered in one dispatch (the reference has its own tests, in
 /// tests/environment_reference.rs).
-const ESTIMATORS: [Strategy; 6] = [
+const ESTIMATORS: [Strategy; 7] = [
     Strategy::Grid,
     Strategy::Mc,
     Strategy::Fis,
     Strategy::FisAniso,
     Strategy::FisShared,
     Strategy::Mis,
+    Strategy::MisBisect,
 ];
 
 /// Energy-conserving materials (kd + ks ≤ 1 where both appear), moderately rough so
@@ -119,9 +120,12 @@ fn render_sphere(
 /// view, 5.0% (at N = 256 it is off by up to 127% there).
 fn furnace_case(strategy: Strategy) -> (u32, f64) {
     match strategy {
-        Strategy::Mc | Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::Mis => {
-            (256, 0.02)
-        }
+        Strategy::Mc
+        | Strategy::Fis
+        | Strategy::FisAniso
+        | Strategy::FisShared
+        | Strategy::Mis
+        | Strategy::MisBisect => (256, 0.02),
         Strategy::Grid => (4096, 0.06),
         Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(
@@ -264,7 +268,7 @@ fn longest_sample_loops_run_to_the_end() {
     let mut m = Material::new(BrdfKind::Lambert);
     m.params.kd = DVec3::splat(0.5);
     let n = burnish::pass::environment::MAX_SAMPLES;
-    for strategy in [Strategy::Mc, Strategy::Mis] {
+    for strategy in [Strategy::Mc, Strategy::Mis, Strategy::MisBisect] {
         let f = render_sphere(&gpu, m, &map, EnvSettings::new(strategy, n), 8);
         for &(i, _) in &f.pixels {
             let v = f.frame[i][0];

@@ -12,6 +12,11 @@
 #include "env_lighting.glsl"
 #include "env_sampling.glsl"
 
+// The level-0 radiance at uv (env_radiance without recomputing uv from a direction).
+vec3 env_radiance_uv(vec2 uv) {
+    return textureLod(sampler2D(env_tex, env_smp), uv, 0.0).rgb;
+}
+
 // The weight of a sample drawn with density a when the other technique has density b.
 // Callers guarantee a > 0, so the quotient is finite.
 float mis_weight(float a, float b) {
@@ -35,8 +40,9 @@ vec3 sum_mis_samples(ShadingPoint s, GpuMaterial m, ivec2 px, uint first, uint n
     for (uint i = first; i < first + n; i++) {
         BrdfSample b = brdf_sample(m, s.wo, sequence_point(SEQ_HAMMERSLEY, total, true, i, seed_brdf));
         if (b.ok) {
-            vec3 dir = to_world(s.frame, b.wi);
-            group += b.weight * env_radiance(dir, 0.0) * mis_weight(b.pdf, env_pdf(dir));
+            // One uv for the lookup and the pdf (each computed it before).
+            vec2 uv = env_direction_to_uv(to_world(s.frame, b.wi));
+            group += b.weight * env_radiance_uv(uv) * mis_weight(b.pdf, env_pdf_uv(uv));
         }
         if (((i - first) & 63u) == 63u) {
             sum += group;
@@ -51,7 +57,15 @@ vec3 sum_mis_samples(ShadingPoint s, GpuMaterial m, ivec2 px, uint first, uint n
         if (wi.z > 0.0 && e.pdf > 0.0) {
             vec3 f = brdf_eval(m, wi, s.wo);
             float w = mis_weight(e.pdf, brdf_pdf(m, s.wo, wi));
-            group += f * (wi.z * w / e.pdf) * env_radiance(e.direction, 0.0);
+            // The alias path knows the texel's uv: no atan2 / atan for the lookup. The
+            // bisection keeps the old direction lookup (mis_bisect is the old estimator).
+            vec3 l;
+            if (ENV_SAMPLER == ENV_SAMPLER_ALIAS) {
+                l = env_radiance_uv(e.uv);
+            } else {
+                l = env_radiance(e.direction, 0.0);
+            }
+            group += f * (wi.z * w / e.pdf) * l;
         }
         if (((i - first) & 63u) == 63u) {
             sum += group;

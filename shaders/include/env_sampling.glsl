@@ -5,7 +5,16 @@
 // The including shader must `#define ENV_SAMPLING_BINDING <n>` first: the table buffer
 // (EnvSampling::upload) is declared here at set 0, that binding, as a storage buffer.
 // Layout: GpuEnvTableHeader, then marginal[0..=H], then row r's conditional CDF at
-// float offset (H + 1) + r * (W + 1).
+// float offset (H + 1) + r * (W + 1); then (EnvSampling::alias_floats, only in the
+// buffers GpuEnvironment holds) the alias tables: H marginal entries, then W entries
+// per row, 4 floats each (ENV_ALIAS_* below).
+//
+// ENV_SAMPLER (specialization constant ENV_SAMPLER_CONSTANT_ID) picks how a texel is
+// drawn: ENV_SAMPLER_BISECT searches the CDFs (2 x 24 dependent steps, the tables of
+// every buffer); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
+// (Walker 1977; Vose 1991), O(1). Both draw the same distribution (the alias tables are
+// built from the CDFs' f32 differences); the alias one maps u to texels differently.
+// Its default is ENV_SAMPLER_DEFAULT, which a shader may #define before including.
 
 #include "layout.glsl"
 #include "env.glsl"
@@ -18,10 +27,53 @@ layout(set = 0, binding = ENV_SAMPLING_BINDING, std430) readonly buffer EnvSampl
 // The largest f32 below 1 (1 - 2^-24); sample coordinates are clamped to it.
 const float ENV_ONE_MINUS_EPSILON = 0.99999994;
 
+const uint ENV_SAMPLER_BISECT = 0u;
+const uint ENV_SAMPLER_ALIAS = 1u;
+#ifndef ENV_SAMPLER_DEFAULT
+#define ENV_SAMPLER_DEFAULT 0u
+#endif
+layout(constant_id = ENV_SAMPLER_CONSTANT_ID) const uint ENV_SAMPLER = ENV_SAMPLER_DEFAULT;
+
+// An alias entry (src/env/sampling.rs, EnvSampling::alias_floats): the threshold q, the
+// alias index (bits), the value of the entry's own index and of its alias. Values:
+// P(row) / Omega(row) for the marginal (so no solid angle is computed per sample),
+// P(column | row) for the conditional; pdf = marginal value x conditional value.
+const uint ENV_ALIAS_FLOATS = 4u;
+
 struct EnvSample {
     vec3 direction; // unit, towards the environment
     float pdf;      // per steradian
+    vec2 uv;        // env_direction_to_uv(direction), known from the texel (alias path)
 };
+
+// Float offset of the alias tables in env_table.
+uint env_alias_base() {
+    uint w = env_header.width;
+    uint h = env_header.height;
+    return h + 1u + h * (w + 1u);
+}
+
+struct EnvAliasPick {
+    uint index;  // the drawn index
+    float rest;  // the remainder of u, rescaled to [0, 1): the position inside it
+    float value; // the entry's value for that index
+};
+
+// Draws an index of the n-entry alias table at float offset `base` from u in [0, 1):
+// cell i = floor(u n), then i itself if the fraction is below q_i, else its alias.
+EnvAliasPick env_alias_pick(uint base, uint n, float u) {
+    float x = u * float(n);
+    uint i = min(uint(x), n - 1u);
+    float f = min(x - float(i), ENV_ONE_MINUS_EPSILON);
+    uint e = base + ENV_ALIAS_FLOATS * i;
+    float q = env_table[e];
+    bool own = f < q;
+    EnvAliasPick p;
+    p.index = own ? i : floatBitsToUint(env_table[e + 1u]);
+    p.rest = min(own ? f / q : (f - q) / (1.0 - q), ENV_ONE_MINUS_EPSILON);
+    p.value = env_table[e + (own ? 2u : 3u)];
+    return p;
+}
 
 // The i with cdf[i] <= u < cdf[i + 1] for the n + 1 entries env_table[base ..= base + n]
 // (cdf[0] = 0, cdf[n] = 1): zero-width intervals are never returned.
@@ -52,15 +104,32 @@ EnvSample env_sample(vec2 u) {
     uint w = env_header.width;
     uint h = env_header.height;
     u = clamp(u, vec2(0.0), vec2(ENV_ONE_MINUS_EPSILON));
-    uint row = env_search(0u, h, u.y);
-    float m0 = env_table[row];
-    float m1 = env_table[row + 1u];
-    float dv = (u.y - m0) / (m1 - m0);
-    uint base = h + 1u + row * (w + 1u);
-    uint col = env_search(base, w, u.x);
-    float c0 = env_table[base + col];
-    float c1 = env_table[base + col + 1u];
-    float du = (u.x - c0) / (c1 - c0);
+    uint row;
+    uint col;
+    float dv;
+    float du;
+    float pdf;
+    if (ENV_SAMPLER == ENV_SAMPLER_ALIAS) {
+        uint base = env_alias_base();
+        EnvAliasPick r = env_alias_pick(base, h, u.y);
+        EnvAliasPick c = env_alias_pick(base + ENV_ALIAS_FLOATS * (h + r.index * w), w, u.x);
+        row = r.index;
+        col = c.index;
+        dv = r.rest;
+        du = c.rest;
+        pdf = r.value * c.value;
+    } else {
+        row = env_search(0u, h, u.y);
+        float m0 = env_table[row];
+        float m1 = env_table[row + 1u];
+        dv = (u.y - m0) / (m1 - m0);
+        uint base = h + 1u + row * (w + 1u);
+        col = env_search(base, w, u.x);
+        float c0 = env_table[base + col];
+        float c1 = env_table[base + col + 1u];
+        du = (u.x - c0) / (c1 - c0);
+        pdf = (m1 - m0) * (c1 - c0) / env_texel_solid_angle(row, w, h);
+    }
 
     float phi = ENV_TWO_PI * (float(col) + du) / float(w);
     float t0 = ENV_PI * float(row) / float(h);
@@ -85,20 +154,33 @@ EnvSample env_sample(vec2 u) {
     }
     EnvSample smp;
     smp.direction = vec3(sin_t * sin(phi), cos_t, -sin_t * cos(phi));
-    smp.pdf = (m1 - m0) * (c1 - c0) / env_texel_solid_angle(row, w, h);
+    smp.pdf = pdf;
+    // v as env_direction_to_uv computes it (atan of sin, cos); u is the column's.
+    smp.uv = vec2((float(col) + du) / float(w), atan(sin_t, cos_t) / ENV_PI);
     return smp;
+}
+
+// Density (per steradian) with which env_sample produces the direction whose
+// env_direction_to_uv is uv.
+float env_pdf_uv(vec2 uv) {
+    uint w = env_header.width;
+    uint h = env_header.height;
+    uint x = min(uint(uv.x * float(w)), w - 1u);
+    uint y = min(uint(uv.y * float(h)), h - 1u);
+    if (ENV_SAMPLER == ENV_SAMPLER_ALIAS) {
+        // The entries' own values: the same floats env_sample returns for this texel.
+        uint base = env_alias_base();
+        return env_table[base + ENV_ALIAS_FLOATS * y + 2u]
+            * env_table[base + ENV_ALIAS_FLOATS * (h + y * w + x) + 2u];
+    }
+    uint base = h + 1u + y * (w + 1u);
+    float p = (env_table[y + 1u] - env_table[y]) * (env_table[base + x + 1u] - env_table[base + x]);
+    return p / env_texel_solid_angle(y, w, h);
 }
 
 // Density (per steradian) with which env_sample produces direction d.
 float env_pdf(vec3 d) {
-    uint w = env_header.width;
-    uint h = env_header.height;
-    vec2 uv = env_direction_to_uv(d);
-    uint x = min(uint(uv.x * float(w)), w - 1u);
-    uint y = min(uint(uv.y * float(h)), h - 1u);
-    uint base = h + 1u + y * (w + 1u);
-    float p = (env_table[y + 1u] - env_table[y]) * (env_table[base + x + 1u] - env_table[base + x]);
-    return p / env_texel_solid_angle(y, w, h);
+    return env_pdf_uv(env_direction_to_uv(d));
 }
 
 #endif // BURNISH_INCLUDE_ENV_SAMPLING_GLSL

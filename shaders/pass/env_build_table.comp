@@ -9,7 +9,9 @@
 // from those sums and the header; an all-black map gets the uniform-in-solid-angle
 // fallback (every row's CDF rewritten uniform, the marginal by solid angle). Sums are
 // compensated (Kahan) f32 where the CPU sums in f64, so entries may differ in their
-// last bits (tests/embed.rs bounds the effect on a mis frame).
+// last bits (tests/embed.rs bounds the effect on a mis frame). After its CDF each
+// stage writes the alias table of what it built (alias_table: the twin of `sweep` in
+// src/env/sampling.rs, in f32), the row's in stage 0, the marginal's in stage 1.
 
 #include "../include/layout.glsl"
 #include "../include/env.glsl"
@@ -46,8 +48,102 @@ float weight(int x, int y, float omega) {
     return m * omega;
 }
 
+// Float offset of the alias tables (after the CDFs; EnvSampling::alias_floats).
+uint alias_base() {
+    return pc.p.height + 1u + pc.p.height * (pc.p.width + 1u);
+}
+
+// n p_k of the CDF at `cdf_base` (n + 1 entries): the weight of index k, mean 1.
+float alias_weight(uint cdf_base, uint k, float n) {
+    return (table.cdf[cdf_base + k + 1u] - table.cdf[cdf_base + k]) * n;
+}
+
+// Weights within this of 1 count as full (ALIAS_TOLERANCE in src/env/sampling.rs): a
+// last-bit difference from the CPU's CDFs does not change the table.
+const float ALIAS_TOLERANCE = 1.0 / 4096.0;
+
+bool alias_light(uint cdf_base, uint k, float n) {
+    return alias_weight(cdf_base, k, n) < 1.0 - ALIAS_TOLERANCE;
+}
+
+// Compensated (Kahan) add of v to entry e's float 2, its float 3 the compensation.
+void alias_add(uint e, float v) {
+    float y = v - table.cdf[e + 3u];
+    float t = table.cdf[e + 2u] + y;
+    table.cdf[e + 3u] = (t - table.cdf[e + 2u]) - y;
+    table.cdf[e + 2u] = t;
+}
+
+// Writes the alias table (4 floats an entry, at `out_base`) of the n-entry CDF at
+// `cdf_base` by the sweep (Huebschle-Schneider & Sanders 2019; the twin of `sweep` in
+// src/env/sampling.rs): light entries in index order are filled from the current heavy
+// one while its remaining weight exceeds 1 + ALIAS_TOLERANCE, then it is filled from
+// the next heavy one. Then each entry's value: the probability the table draws its
+// index with, summed from the thresholds (over Omega(row) for the marginal).
+void alias_table(uint cdf_base, uint n, uint out_base, bool marginal) {
+    float nf = float(n);
+    for (uint k = 0u; k < n; k++) {
+        uint e = out_base + 4u * k;
+        table.cdf[e] = 1.0;
+        table.cdf[e + 1u] = uintBitsToFloat(k);
+        table.cdf[e + 2u] = 0.0;
+        table.cdf[e + 3u] = 0.0;
+    }
+    uint i = 0u;
+    while (i < n && !alias_light(cdf_base, i, nf)) {
+        i++;
+    }
+    uint j = 0u;
+    while (j < n && alias_light(cdf_base, j, nf)) {
+        j++;
+    }
+    float wj = j < n ? alias_weight(cdf_base, j, nf) : 0.0;
+    while (j < n) {
+        if (wj > 1.0 + ALIAS_TOLERANCE && i < n) {
+            float si = alias_weight(cdf_base, i, nf);
+            uint e = out_base + 4u * i;
+            table.cdf[e] = si;
+            table.cdf[e + 1u] = uintBitsToFloat(j);
+            wj -= 1.0 - si;
+            i++;
+            while (i < n && !alias_light(cdf_base, i, nf)) {
+                i++;
+            }
+        } else {
+            uint j2 = j + 1u;
+            while (j2 < n && alias_light(cdf_base, j2, nf)) {
+                j2++;
+            }
+            if (j2 >= n) {
+                break;
+            }
+            uint e = out_base + 4u * j;
+            table.cdf[e] = min(wj, 1.0);
+            table.cdf[e + 1u] = uintBitsToFloat(j2);
+            wj = alias_weight(cdf_base, j2, nf) - (1.0 - wj);
+            j = j2;
+        }
+    }
+    for (uint k = 0u; k < n; k++) {
+        uint e = out_base + 4u * k;
+        float q = table.cdf[e];
+        alias_add(e, q);
+        alias_add(out_base + 4u * floatBitsToUint(table.cdf[e + 1u]), 1.0 - q);
+    }
+    for (uint k = 0u; k < n; k++) {
+        uint e = out_base + 4u * k;
+        float v = table.cdf[e + 2u] / nf;
+        table.cdf[e + 2u] = marginal ? v / env_texel_solid_angle(k, pc.p.width, pc.p.height) : v;
+    }
+    for (uint k = 0u; k < n; k++) {
+        uint e = out_base + 4u * k;
+        table.cdf[e + 3u] = table.cdf[out_base + 4u * floatBitsToUint(table.cdf[e + 1u]) + 2u];
+    }
+}
+
 // Writes the normalized CDF of row `y` (W + 1 entries) from the prefix sums of its
-// weights; a zero row gets the uniform CDF (never chosen, kept well formed).
+// weights, and its alias table; a zero row gets the uniform CDF (never chosen, kept
+// well formed).
 void row_cdf(uint y, bool uniform_weights) {
     uint w = pc.p.width;
     uint base = pc.p.height + 1u + y * (w + 1u);
@@ -72,6 +168,7 @@ void row_cdf(uint y, bool uniform_weights) {
     }
     table.cdf[base + w] = 1.0;
     table.cdf[y + 1u] = sum;
+    alias_table(base, w, alias_base() + 4u * (pc.p.height + y * w), false);
 }
 
 void main() {
@@ -117,6 +214,7 @@ void main() {
         table.cdf[y + 1u] = min(acc / total, 1.0);
     }
     table.cdf[h] = 1.0;
+    alias_table(0u, h, alias_base(), true);
     table.header.width = pc.p.width;
     table.header.height = h;
     table.header.uniform_fallback = fallback ? 1u : 0u;

@@ -5,9 +5,11 @@
 // entry (no committed SPIR-V); compiled at test time.
 //
 // Query i: queries[2i] = (u.x, u.y, uv.x, uv.y), queries[2i + 1] = (d.xyz, row).
-// Result i: results[3i] = env_sample(u) as (direction, pdf);
-//           results[3i + 1] = (env_pdf(d), env_direction_to_uv(d), env_texel_solid_angle(row));
-//           results[3i + 2] = (env_uv_to_direction(uv), 0).
+// Result i: results[4i] = env_sample(u) as (direction, pdf);
+//           results[4i + 1] = (env_pdf(d), env_direction_to_uv(d), env_texel_solid_angle(row));
+//           results[4i + 2] = (env_uv_to_direction(uv), 0);
+//           results[4i + 3] = (env_sample(u).uv, 0, 0).
+// ENV_SAMPLER (specialization constant) picks the sampler under test.
 
 #define ENV_SAMPLING_BINDING 0
 #include "../include/env_sampling.glsl"
@@ -25,9 +27,10 @@ void main() {
     vec4 q0 = queries[2u * i];
     vec4 q1 = queries[2u * i + 1u];
     EnvSample smp = env_sample(q0.xy);
-    results[3u * i] = vec4(smp.direction, smp.pdf);
+    results[4u * i] = vec4(smp.direction, smp.pdf);
     vec2 uv = env_direction_to_uv(q1.xyz);
     float omega = env_texel_solid_angle(uint(q1.w), env_header.width, env_header.height);
-    results[3u * i + 1u] = vec4(env_pdf(q1.xyz), uv, omega);
-    results[3u * i + 2u] = vec4(env_uv_to_direction(q0.zw), 0.0);
+    results[4u * i + 1u] = vec4(env_pdf(q1.xyz), uv, omega);
+    results[4u * i + 2u] = vec4(env_uv_to_direction(q0.zw), 0.0);
+    results[4u * i + 3u] = vec4(smp.uv, 0.0, 0.0);
 }

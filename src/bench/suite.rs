@@ -33,7 +33,7 @@ pub const ROOFLINE: &str = include_str!("suites/roofline.toml");
 pub const SUITE_SCENES: [&str; 3] = ["sphere", "plane", "disc"];
 
 /// The environment strategies a suite may time (the reference is what they are compared to).
-pub const SUITE_STRATEGIES: [Strategy; 9] = [
+pub const SUITE_STRATEGIES: [Strategy; 10] = [
     Strategy::Prefiltered,
     Strategy::Grid,
     Strategy::Mc,
@@ -41,6 +41,7 @@ pub const SUITE_STRATEGIES: [Strategy; 9] = [
     Strategy::FisAniso,
     Strategy::FisShared,
     Strategy::Mis,
+    Strategy::MisBisect,
     Strategy::Split,
     Strategy::SplitTable,
 ];

@@ -2,7 +2,8 @@
 //! into the caller's command buffer (issue #10, item 2): level 0 copied from the image
 //! (`shaders/pass/env_build_copy.comp`), the mip chain (`env_downsample.comp`, as
 //! [`GpuEnvMap::upload`] builds it) and the bilinear-footprint sampling table
-//! (`env_build_table.comp`, the GPU twin of [`super::EnvSampling::build_bilinear`]).
+//! (`env_build_table.comp`, the GPU twin of [`super::EnvSampling::build_bilinear`],
+//! its alias tables included).
 //!
 //! The result is a [`GpuEnvironment`] without the `split` strategy's lights and
 //! without the `prefiltered` strategy's data (both are built on the CPU from the
@@ -134,7 +135,7 @@ impl EnvBuilder {
             )));
         }
         let levels = Image::full_mip_count(width, height);
-        let floats = u64::from(height) + 1 + u64::from(height) * (u64::from(width) + 1);
+        let floats = super::sampling::table_floats(width, height);
         let table_bytes = std::mem::size_of::<GpuEnvTableHeader>() as u64 + 4 * floats;
         // Each step owns what it created until the builder does; a failure destroys
         // the finished steps in reverse order.

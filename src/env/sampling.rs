@@ -45,6 +45,28 @@
 //! rescaled to [0, 1) place the direction inside the texel. cos θ is interpolated as
 //! 1 − cos θ (upper hemisphere) or 1 + cos θ (lower), written with half-angle sines and
 //! cosines, so rows next to the poles keep full f32 precision.
+//!
+//! # Alias tables (O(1) sampling, `mis`)
+//!
+//! Walker's alias method (Walker 1977; Vose 1991) over the same factorisation: one
+//! table of H entries for the rows, one of W entries per row for its columns, built
+//! from the f32 tables' differences p_i. The probability each table draws an index
+//! with is summed back from its f32 thresholds and stored as that index's value, so
+//! the pdf of a sample is exactly the density of what is drawn; it is within
+//! [`ALIAS_TOLERANCE`] (relative) of the CDFs' (the sweep treats weights that close to
+//! 1 as full, so that the GPU's f32 build gives the same table as this one). Cell i = ⌊u·n⌋ of an n-entry table keeps i when the fraction u·n − i is
+//! below its threshold q_i, else gives its alias a_i; the fraction, rescaled, places
+//! the direction inside the texel as the CDF remainder does. Built by the sweep of
+//! Hübschle-Schneider & Sanders (2019, "Parallel weighted random sampling", §4.1):
+//! light entries (n·p ≤ 1) in index order are filled from the current heavy one, a
+//! heavy one whose remaining weight drops to 1 or below becomes a light entry filled
+//! from the next heavy one; no work lists, so `shaders/pass/env_build_table.comp` runs
+//! the same loop per row in f32. Each entry is [`ALIAS_ENTRY_FLOATS`] floats: q, the
+//! alias index's bits, then the value of the entry's own index and of its alias —
+//! P(row)/Ω(row) in the marginal table, P(column | row) in a row's — so the pdf of a
+//! sample is the product of the two values read, no solid angle computed per sample,
+//! and `env_pdf` reads the same floats ([`EnvSampling::alias_floats`], after the CDFs
+//! in the buffer [`EnvSampling::upload`] makes).
 
 use std::f64::consts::PI;
 
@@ -57,6 +79,17 @@ use crate::Result;
 
 /// The largest f32 below 1; sample coordinates are clamped to it.
 pub const ONE_MINUS_EPSILON: f32 = 0.999_999_94;
+
+/// Floats per alias-table entry (see the module docs): threshold, alias index (bits),
+/// own value, alias's value.
+pub const ALIAS_ENTRY_FLOATS: usize = 4;
+
+/// Floats of the CDF tables and the alias tables of a `w`×`h` map (what
+/// [`EnvSampling::upload`] stores after the header).
+pub fn table_floats(w: u32, h: u32) -> u64 {
+    let (w, h) = (u64::from(w), u64::from(h));
+    h + 1 + h * (w + 1) + ALIAS_ENTRY_FLOATS as u64 * (h + h * w)
+}
 
 /// One sample of [`EnvSampling::sample`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +108,8 @@ pub struct EnvSampling {
     uniform_fallback: bool,
     /// marginal (H + 1) then H conditional CDFs (W + 1 each), f32 as on the GPU.
     table: Vec<f32>,
+    /// The alias tables ([`EnvSampling::alias_floats`]).
+    alias: Vec<f32>,
 }
 
 impl EnvSampling {
@@ -149,12 +184,15 @@ impl EnvSampling {
                 push_cdf(&mut table, &vec![1.0; w as usize], f64::from(w));
             }
         }
-        EnvSampling {
+        let mut s = EnvSampling {
             width: w,
             height: h,
             uniform_fallback,
             table,
-        }
+            alias: Vec::new(),
+        };
+        s.alias = s.build_alias();
+        s
     }
 
     /// Map width the tables were built for.
@@ -187,6 +225,86 @@ impl EnvSampling {
         &self.table[start..start + w]
     }
 
+    /// The alias tables (module docs), built from [`EnvSampling::table`]: H marginal
+    /// entries, then W entries per row, [`ALIAS_ENTRY_FLOATS`] each.
+    pub fn alias_floats(&self) -> &[f32] {
+        &self.alias
+    }
+
+    /// Probability with which the alias tables draw texel (x, y) (their entries'
+    /// values: within [`ALIAS_TOLERANCE`] of [`EnvSampling::texel_probability`]).
+    pub fn alias_texel_probability(&self, x: u32, y: u32) -> f64 {
+        self.pdf_alias_texel(x, y) * super::texel_solid_angle(y, self.width, self.height)
+    }
+
+    /// Density (sr⁻¹) with which [`EnvSampling::sample_alias`] produces direction `d`
+    /// (`env_pdf` with `ENV_SAMPLER_ALIAS`).
+    pub fn pdf_alias(&self, d: DVec3) -> f64 {
+        let uv = direction_to_uv(d);
+        let x = ((uv.x * f64::from(self.width)) as u32).min(self.width - 1);
+        let y = ((uv.y * f64::from(self.height)) as u32).min(self.height - 1);
+        self.pdf_alias_texel(x, y)
+    }
+
+    fn pdf_alias_texel(&self, x: u32, y: u32) -> f64 {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (x, y) = (x as usize, y as usize);
+        let row = self.alias[ALIAS_ENTRY_FLOATS * y + 2];
+        let col = self.alias[ALIAS_ENTRY_FLOATS * (h + y * w + x) + 2];
+        f64::from(row) * f64::from(col)
+    }
+
+    fn build_alias(&self) -> Vec<f32> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut out = Vec::with_capacity(ALIAS_ENTRY_FLOATS * (h + h * w));
+        let m = self.marginal();
+        let rows: Vec<f32> = (0..h).map(|y| m[y + 1] - m[y]).collect();
+        let omega: Vec<f64> = (0..self.height)
+            .map(|y| super::texel_solid_angle(y, self.width, self.height))
+            .collect();
+        push_alias(&mut out, &rows, &omega);
+        for y in 0..self.height {
+            let c = self.conditional(y);
+            // f32 differences, as the GPU computes them.
+            let cols: Vec<f32> = (0..w).map(|x| c[x + 1] - c[x]).collect();
+            push_alias(&mut out, &cols, &vec![1.0; w]);
+        }
+        out
+    }
+
+    /// Draws a direction from `u` like [`EnvSampling::sample`], picking the texel by the
+    /// alias tables (`ENV_SAMPLER_ALIAS`): the same distribution, another map from u to
+    /// texels. In f64 (the GPU's f32 may round a fraction at a threshold differently).
+    pub fn sample_alias(&self, u: DVec2) -> EnvSample {
+        let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
+        let alias = &self.alias;
+        let h = self.height as usize;
+        let pick = |base: usize, n: usize, u: f64| {
+            let x = u * n as f64;
+            let i = (x as usize).min(n - 1);
+            let f = x - i as f64;
+            let e = &alias[base + ALIAS_ENTRY_FLOATS * i..][..ALIAS_ENTRY_FLOATS];
+            let q = f64::from(e[0]);
+            if f < q {
+                (i, f / q, f64::from(e[2]))
+            } else {
+                (
+                    e[1].to_bits() as usize,
+                    (f - q) / (1.0 - q),
+                    f64::from(e[3]),
+                )
+            }
+        };
+        let w = self.width as usize;
+        let (row, dv, pr) = pick(0, h, clamp(u.y));
+        let (col, du, pc) = pick(ALIAS_ENTRY_FLOATS * (h + row * w), w, clamp(u.x));
+        let (direction, _) = self.place(row, col, du, dv);
+        EnvSample {
+            direction,
+            pdf: pr * pc,
+        }
+    }
+
     /// Probability of choosing texel (x, y), from the f32 tables.
     pub fn texel_probability(&self, x: u32, y: u32) -> f64 {
         let m = self.marginal();
@@ -209,7 +327,16 @@ impl EnvSampling {
         let col = search(c, ux);
         let (c0, c1) = (f64::from(c[col]), f64::from(c[col + 1]));
         let du = (ux - c0) / (c1 - c0);
+        let (direction, omega) = self.place(row, col, du, dv);
+        EnvSample {
+            direction,
+            pdf: (m1 - m0) * (c1 - c0) / omega,
+        }
+    }
 
+    /// The direction at (du, dv) ∈ [0, 1)² inside texel (col, row), uniform in solid
+    /// angle, and the texel's solid angle Ω.
+    fn place(&self, row: usize, col: usize, du: f64, dv: f64) -> (DVec3, f64) {
         let (w, h) = (f64::from(self.width), f64::from(self.height));
         let phi = 2.0 * PI * (col as f64 + du) / w;
         let t0 = PI * row as f64 / h;
@@ -233,10 +360,7 @@ impl EnvSampling {
         };
         let (sp, cp) = phi.sin_cos();
         let omega = 2.0 * PI / w * cos_difference(t0, t1);
-        EnvSample {
-            direction: DVec3::new(sin_t * sp, cos_t, -sin_t * cp),
-            pdf: (m1 - m0) * (c1 - c0) / omega,
-        }
+        (DVec3::new(sin_t * sp, cos_t, -sin_t * cp), omega)
     }
 
     /// Density (sr⁻¹) with which [`EnvSampling::sample`] produces direction `d`: the
@@ -258,6 +382,7 @@ impl EnvSampling {
         };
         let mut bytes = bytemuck::bytes_of(&header).to_vec();
         bytes.extend_from_slice(bytemuck::cast_slice(&self.table));
+        bytes.extend_from_slice(bytemuck::cast_slice(&self.alias));
         Buffer::from_slice(
             ctx,
             &bytes,
@@ -277,6 +402,72 @@ fn push_cdf(table: &mut Vec<f32>, weights: &[f64], total: f64) {
         table.push((acc / total).min(1.0) as f32);
     }
     table.push(1.0);
+}
+
+/// How far from 1 a weight n·p may be and still count as "full" in the sweep: entries
+/// within it are never split by a rounding-level difference (the GPU builds from CDFs
+/// summed in f32, equal to these to ~1e-7), so both builds give the same table.
+pub const ALIAS_TOLERANCE: f64 = 1.0 / 4096.0;
+
+/// Appends the alias table of the probabilities `p` (summing to 1 up to rounding;
+/// module docs). Each entry's values are the probability with which the table draws
+/// its index (summed from the f32 thresholds, so exactly what is sampled, within
+/// [`ALIAS_TOLERANCE`] of `p`), divided by `divisor` of that index.
+fn push_alias(out: &mut Vec<f32>, p: &[f32], divisor: &[f64]) {
+    let n = p.len();
+    let s: Vec<f64> = p.iter().map(|&x| f64::from(x) * n as f64).collect();
+    let (q, alias) = sweep(&s);
+    let q: Vec<f32> = q.into_iter().map(|x| x as f32).collect();
+    let mut drawn = vec![0.0f64; n];
+    for (i, (&qi, &a)) in q.iter().zip(&alias).enumerate() {
+        drawn[i] += f64::from(qi);
+        drawn[a] += 1.0 - f64::from(qi);
+    }
+    let value: Vec<f32> = (0..n)
+        .map(|i| (drawn[i] / n as f64 / divisor[i]) as f32)
+        .collect();
+    for i in 0..n {
+        out.extend([
+            q[i],
+            f32::from_bits(alias[i] as u32),
+            value[i],
+            value[alias[i]],
+        ]);
+    }
+}
+
+/// Thresholds and aliases of the weights `s` (mean 1) by the sweep (module docs; the
+/// twin of `alias_table` in `env_build_table.comp`). Weights at least
+/// 1 − [`ALIAS_TOLERANCE`] are heavy; a heavy entry gives to light ones while its
+/// remaining weight exceeds 1 + [`ALIAS_TOLERANCE`], then is filled from the next heavy
+/// one (q = its remaining weight, at most 1). The last keeps q = 1, alias = itself.
+fn sweep(s: &[f64]) -> (Vec<f64>, Vec<usize>) {
+    let n = s.len();
+    let mut q = vec![1.0; n];
+    let mut alias: Vec<usize> = (0..n).collect();
+    let light = |k: usize| s[k] < 1.0 - ALIAS_TOLERANCE;
+    let next = |from: usize, want: bool| (from..n).find(|&k| light(k) == want).unwrap_or(n);
+    let mut i = next(0, true);
+    let mut j = next(0, false);
+    let mut wj = if j < n { s[j] } else { 0.0 };
+    while j < n {
+        if wj > 1.0 + ALIAS_TOLERANCE && i < n {
+            q[i] = s[i];
+            alias[i] = j;
+            wj -= 1.0 - s[i];
+            i = next(i + 1, true);
+        } else {
+            let j2 = next(j + 1, false);
+            if j2 >= n {
+                break;
+            }
+            q[j] = wj.min(1.0);
+            alias[j] = j2;
+            wj = s[j2] - (1.0 - wj);
+            j = j2;
+        }
+    }
+    (q, alias)
 }
 
 /// The `i` with `cdf[i] ≤ u < cdf[i + 1]`, for `cdf[0] = 0 ≤ u < 1 = cdf[last]`

@@ -9,7 +9,8 @@
 //! | `fis` | the `mc` samples, each read at lod = max(0, ½ log2(Ωs/Ωp) + bias), Ωs = 1/(N pdf), Ωp the level-0 texel's solid angle there (Colbert & Křivánek, GPU Gems 3 ch. 20): an isotropic footprint | biased (blur), far less noise |
 //! | `fis_aniso` | `fis` with an anisotropic footprint: an ellipse of area Ωs following the lobe, read by up to 4 probes (docs/environment.md) | less blur across the lobe |
 //! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation); for the samplers independent of wo the set's half vectors are computed once per material and frame (`shaders/pass/fis_set.comp`) | noise-free, structured bias |
-//! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
+//! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic); environment samples from alias tables, O(1) | unbiased |
+//! | `mis_bisect` | `mis` with the environment samples found by bisecting the CDFs (the estimator before issue 16, kept to compare) | unbiased |
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
@@ -47,8 +48,12 @@ pub enum Strategy {
     FisAniso,
     /// `FisAniso` with one sample set shared by all pixels.
     FisShared,
-    /// BRDF and environment sampling combined by MIS.
+    /// BRDF and environment sampling combined by MIS (environment samples from the
+    /// alias tables).
     Mis,
+    /// `mis` with the environment samples drawn by bisecting the CDFs (the estimator
+    /// before the alias tables, kept to compare; docs/roofline.md).
+    MisBisect,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
     Split,
     /// `split` with the lights sampled by their table, the same for every pixel (the
@@ -62,7 +67,7 @@ crate::named!(Strategy, "strategy");
 
 impl Strategy {
     /// Every strategy.
-    pub const ALL: [Strategy; 10] = [
+    pub const ALL: [Strategy; 11] = [
         Strategy::Prefiltered,
         Strategy::Grid,
         Strategy::Mc,
@@ -70,6 +75,7 @@ impl Strategy {
         Strategy::FisAniso,
         Strategy::FisShared,
         Strategy::Mis,
+        Strategy::MisBisect,
         Strategy::Split,
         Strategy::SplitTable,
         Strategy::Reference,
@@ -92,7 +98,7 @@ impl Strategy {
             Strategy::Grid => "pass/env_grid.comp",
             Strategy::Mc => "pass/env_mc.comp",
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => "pass/env_fis.comp",
-            Strategy::Mis => "pass/env_mis.comp",
+            Strategy::Mis | Strategy::MisBisect => "pass/env_mis.comp",
             Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
@@ -119,9 +125,27 @@ impl Strategy {
     }
 
     /// `variant` with this strategy's `FIS_VARIANT` set (unchanged where it is 0, the
-    /// shader's default, so `fis` keeps the committed default SPIR-V).
+    /// shader's default, so `fis` keeps the committed default SPIR-V) and its
+    /// `ENV_SAMPLER` where it is not the shader's default.
     pub fn specialize(self, variant: Variant) -> Variant {
-        specialize_fis(variant, self.fis_variant())
+        self.specialize_sampler(specialize_fis(variant, self.fis_variant()))
+    }
+
+    /// The `ENV_SAMPLER` value ([`ENV_SAMPLER_CONSTANT_ID`]) this strategy sets, where
+    /// it differs from its shader's default: `mis_bisect` 0 (the CDF bisection;
+    /// `env_mis.comp` defaults to 1, the alias tables). `None` for the others.
+    pub fn env_sampler(self) -> Option<u32> {
+        match self {
+            Strategy::MisBisect => Some(0),
+            _ => None,
+        }
+    }
+
+    fn specialize_sampler(self, variant: Variant) -> Variant {
+        match self.env_sampler() {
+            Some(v) => variant.with(ENV_SAMPLER_CONSTANT_ID, v),
+            None => variant,
+        }
     }
 
     /// For `--explain`: which FIS footprint and sample set the pass uses and why;
@@ -167,6 +191,9 @@ impl Strategy {
 /// `constant_id` of `FIS_VARIANT` (see [`Strategy::fis_variant`]); defined with the
 /// other specialization-constant ids in [`crate::shader`].
 pub use crate::shader::FIS_CONSTANT_ID;
+
+/// `constant_id` of `ENV_SAMPLER` (see [`Strategy::env_sampler`]).
+pub use crate::shader::ENV_SAMPLER_CONSTANT_ID;
 
 /// `FIS_VARIANT` bit: a shared set is read from the buffer `shaders/pass/fis_set.comp`
 /// fills once per material and frame. `fis_shared` without it (variant 3, built by
@@ -325,7 +352,10 @@ impl EnvironmentPass {
             ShaderSource::Spirv(_) => strategy.fis_variant(),
         };
         let (uber, fixed) = match source {
-            ShaderSource::Naga(v) => (specialize_fis(v.clone(), fis), false),
+            ShaderSource::Naga(v) => (
+                strategy.specialize_sampler(specialize_fis(v.clone(), fis)),
+                false,
+            ),
             ShaderSource::Spirv(_) => (Variant::default(), true),
         };
         let set = if strategy.is_fis() {
@@ -408,7 +438,9 @@ impl EnvironmentPass {
     pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
         match coverage {
             Coverage::Image(None) => self.uber.clone(),
-            c => specialize_fis(c.variant(), self.fis),
+            c => self
+                .strategy
+                .specialize_sampler(specialize_fis(c.variant(), self.fis)),
         }
     }
 
