@@ -113,7 +113,7 @@ mod tests {
                 "fis_aniso",
                 "fis_shared",
                 "mis",
-                "mis_bisect",
+                "mis_alias",
                 "split",
                 "split_table",
                 "reference"
@@ -127,7 +127,7 @@ mod tests {
         let e = Strategy::parse("fsi").unwrap_err().to_string();
         assert!(e.contains("unknown strategy 'fsi'"), "{e}");
         assert!(
-            e.contains("prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_bisect, split, split_table, reference"),
+            e.contains("prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_alias, split, split_table, reference"),
             "{e}"
         );
         let e = serde_json::from_str::<BrdfKind>("\"ggx\"")

@@ -527,3 +527,29 @@ fn sample_test_pass_compiles_with_glslang_too() {
     let dir = tempfile::tempdir().unwrap();
     burnish::shader::tools::glslang_compile("pass/env_sample_test.comp", dir.path()).unwrap();
 }
+
+/// The alias tables of a real 1k map (the studio map: `mis`'s case in the roofline
+/// suite): their probabilities, and the GPU's samples against the CPU mirror.
+#[test]
+fn alias_tables_of_a_1k_map() {
+    let Some(path) = common::data_file("studio_small_05_1k.hdr") else {
+        return;
+    };
+    let map = EnvMap::load(&path).unwrap().0;
+    let s = EnvSampling::build_bilinear(&map);
+    let (w, h) = (map.width(), map.height());
+    let mut worst = 0.0f64;
+    let mut total = 0.0;
+    for y in 0..h {
+        for x in 0..w {
+            let want = s.texel_probability(x, y);
+            let got = s.alias_texel_probability(x, y);
+            total += got;
+            worst = worst.max((got - want).abs() / (want + 1e-9 / f64::from(w * h)));
+        }
+    }
+    eprintln!("1k map: worst relative probability error {worst:e}, total {total}");
+    assert!((total - 1.0).abs() < 1e-5, "alias probabilities sum to {total}");
+    assert!(worst < 2.0 * burnish::env::sampling::ALIAS_TOLERANCE, "{worst:e}");
+    check_sampler_against_cpu(&map, 4, ALIAS);
+}

@@ -23,7 +23,7 @@ const ESTIMATORS: [Strategy; 7] = [
     Strategy::FisAniso,
     Strategy::FisShared,
     Strategy::Mis,
-    Strategy::MisBisect,
+    Strategy::MisAlias,
 ];
 
 /// Energy-conserving materials (kd + ks ≤ 1 where both appear), moderately rough so
@@ -125,7 +125,7 @@ fn furnace_case(strategy: Strategy) -> (u32, f64) {
         | Strategy::FisAniso
         | Strategy::FisShared
         | Strategy::Mis
-        | Strategy::MisBisect => (256, 0.02),
+        | Strategy::MisAlias => (256, 0.02),
         Strategy::Grid => (4096, 0.06),
         Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(
@@ -268,7 +268,7 @@ fn longest_sample_loops_run_to_the_end() {
     let mut m = Material::new(BrdfKind::Lambert);
     m.params.kd = DVec3::splat(0.5);
     let n = burnish::pass::environment::MAX_SAMPLES;
-    for strategy in [Strategy::Mc, Strategy::Mis, Strategy::MisBisect] {
+    for strategy in [Strategy::Mc, Strategy::Mis, Strategy::MisAlias] {
         let f = render_sphere(&gpu, m, &map, EnvSettings::new(strategy, n), 8);
         for &(i, _) in &f.pixels {
             let v = f.frame[i][0];

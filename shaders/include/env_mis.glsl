@@ -57,8 +57,8 @@ vec3 sum_mis_samples(ShadingPoint s, GpuMaterial m, ivec2 px, uint first, uint n
         if (wi.z > 0.0 && e.pdf > 0.0) {
             vec3 f = brdf_eval(m, wi, s.wo);
             float w = mis_weight(e.pdf, brdf_pdf(m, s.wo, wi));
-            // The alias path knows the texel's uv: no atan2 / atan for the lookup. The
-            // bisection keeps the old direction lookup (mis_bisect is the old estimator).
+            // The alias path knows the texel's uv: no atan2 for the lookup. The bisection
+            // keeps the direction lookup (mis stays bit-identical to before issue 16).
             vec3 l;
             if (ENV_SAMPLER == ENV_SAMPLER_ALIAS) {
                 l = env_radiance_uv(e.uv);

@@ -59,12 +59,24 @@ struct EnvAliasPick {
     float value; // the entry's value for that index
 };
 
+// PCG hash (O'Neill 2014, the RXS-M-XS output of one LCG step); Rust twin
+// `alias_hash` in src/env/sampling.rs.
+uint env_alias_hash(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
 // Draws an index of the n-entry alias table at float offset `base` from u in [0, 1):
-// cell i = floor(u n), then i itself if the fraction is below q_i, else its alias.
+// cell i = floor(u n), then i itself if the variate f is below q_i, else its alias.
+// f is not the fraction of u n: for the Hammersley points the passes use, u n is an
+// integer plus a per-pixel constant (i / N times a power of two), so every sample of
+// a pixel would share one fraction. f is a hash of u's bits instead: uniform, and
+// independent of the cell.
 EnvAliasPick env_alias_pick(uint base, uint n, float u) {
     float x = u * float(n);
     uint i = min(uint(x), n - 1u);
-    float f = min(x - float(i), ENV_ONE_MINUS_EPSILON);
+    float f = float(env_alias_hash(floatBitsToUint(u)) >> 8u) * (1.0 / 16777216.0);
     uint e = base + ENV_ALIAS_FLOATS * i;
     float q = env_table[e];
     bool own = f < q;

@@ -3,9 +3,8 @@
 // Multiple importance sampling: N BRDF samples and N environment samples, combined by
 // the balance or power heuristic (see env_mis.glsl).
 
-// mis draws environment samples from the alias tables; mis_bisect specializes
-// ENV_SAMPLER to the CDF bisection (the estimator before issue 16).
-#define ENV_SAMPLER_DEFAULT 1u
+// ENV_SAMPLER (env_sampling.glsl): mis bisects the CDFs, mis_alias specializes it
+// to the alias tables.
 #include "../include/env_mis.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;

@@ -55,7 +55,7 @@ pub fn strategy_color(strategy: Option<Strategy>) -> RGBColor {
         Some(Strategy::FisAniso) => RGBColor(190, 40, 150),
         Some(Strategy::FisShared) => RGBColor(140, 90, 30),
         Some(Strategy::Mis) => RGBColor(20, 150, 60),
-        Some(Strategy::MisBisect) => RGBColor(130, 200, 110),
+        Some(Strategy::MisAlias) => RGBColor(130, 200, 110),
         Some(Strategy::Split) => RGBColor(0, 150, 160),
         Some(Strategy::SplitTable) => RGBColor(120, 200, 210),
         None => RGBColor(140, 60, 170),

@@ -41,7 +41,7 @@ pub const SUITE_STRATEGIES: [Strategy; 10] = [
     Strategy::FisAniso,
     Strategy::FisShared,
     Strategy::Mis,
-    Strategy::MisBisect,
+    Strategy::MisAlias,
     Strategy::Split,
     Strategy::SplitTable,
 ];

@@ -49,7 +49,7 @@ pub struct RenderArgs {
     /// Equirectangular environment map (.hdr or .exr) lighting the scene.
     #[arg(long)]
     env: Option<PathBuf>,
-    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_bisect, split, split_table, reference.
+    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_alias, split, split_table, reference.
     #[arg(long, default_value = "fis")]
     strategy: String,
     /// Samples (grid directions) per pixel for the environment [default: 40, or

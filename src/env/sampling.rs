@@ -54,13 +54,17 @@
 //! with is summed back from its f32 thresholds and stored as that index's value, so
 //! the pdf of a sample is exactly the density of what is drawn; it is within
 //! [`ALIAS_TOLERANCE`] (relative) of the CDFs' (the sweep treats weights that close to
-//! 1 as full, so that the GPU's f32 build gives the same table as this one). Cell i = ⌊u·n⌋ of an n-entry table keeps i when the fraction u·n − i is
-//! below its threshold q_i, else gives its alias a_i; the fraction, rescaled, places
-//! the direction inside the texel as the CDF remainder does. Built by the sweep of
+//! 1 as full, so that the GPU's f32 build gives the same table as this one).
+//!
+//! Cell i = ⌊u·n⌋ of an n-entry table keeps i when a variate f is below its threshold
+//! q_i, else gives its alias a_i; f, rescaled, places the direction inside the texel.
+//! f is a hash of u's bits ([`alias_hash`]), not the fraction u·n − i: for Hammersley
+//! points that fraction is one per-pixel constant for all of a pixel's samples
+//! (measured: `mis`'s error stopped falling with N). Built by the sweep of
 //! Hübschle-Schneider & Sanders (2019, "Parallel weighted random sampling", §4.1):
-//! light entries (n·p ≤ 1) in index order are filled from the current heavy one, a
-//! heavy one whose remaining weight drops to 1 or below becomes a light entry filled
-//! from the next heavy one; no work lists, so `shaders/pass/env_build_table.comp` runs
+//! light entries in index order are filled from the current heavy one, a heavy one
+//! whose remaining weight drops to 1 or below becomes a light entry filled from the
+//! next heavy one; no work lists, so `shaders/pass/env_build_table.comp` runs
 //! the same loop per row in f32. Each entry is [`ALIAS_ENTRY_FLOATS`] floats: q, the
 //! alias index's bits, then the value of the entry's own index and of its alias —
 //! P(row)/Ω(row) in the marginal table, P(column | row) in a row's — so the pdf of a
@@ -282,7 +286,7 @@ impl EnvSampling {
         let pick = |base: usize, n: usize, u: f64| {
             let x = u * n as f64;
             let i = (x as usize).min(n - 1);
-            let f = x - i as f64;
+            let f = f64::from(alias_hash((u as f32).to_bits()) >> 8) / 16_777_216.0;
             let e = &alias[base + ALIAS_ENTRY_FLOATS * i..][..ALIAS_ENTRY_FLOATS];
             let q = f64::from(e[0]);
             if f < q {
@@ -402,6 +406,15 @@ fn push_cdf(table: &mut Vec<f32>, weights: &[f64], total: f64) {
         table.push((acc / total).min(1.0) as f32);
     }
     table.push(1.0);
+}
+
+/// The PCG hash of `env_alias_hash` (O'Neill 2014, RXS-M-XS): the alias sampler's
+/// within-cell variate is `alias_hash(bits of u) >> 8` over 2²⁴, not the fraction of
+/// u·n, which is the same for every Hammersley point of a pixel.
+pub fn alias_hash(v: u32) -> u32 {
+    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
+    (word >> 22) ^ word
 }
 
 /// How far from 1 a weight n·p may be and still count as "full" in the sweep: entries

@@ -9,8 +9,8 @@
 //! | `fis` | the `mc` samples, each read at lod = max(0, ½ log2(Ωs/Ωp) + bias), Ωs = 1/(N pdf), Ωp the level-0 texel's solid angle there (Colbert & Křivánek, GPU Gems 3 ch. 20): an isotropic footprint | biased (blur), far less noise |
 //! | `fis_aniso` | `fis` with an anisotropic footprint: an ellipse of area Ωs following the lobe, read by up to 4 probes (docs/environment.md) | less blur across the lobe |
 //! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation); for the samplers independent of wo the set's half vectors are computed once per material and frame (`shaders/pass/fis_set.comp`) | noise-free, structured bias |
-//! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic); environment samples from alias tables, O(1) | unbiased |
-//! | `mis_bisect` | `mis` with the environment samples found by bisecting the CDFs (the estimator before issue 16, kept to compare) | unbiased |
+//! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
+//! | `mis_alias` | `mis` with the environment samples drawn from alias tables, O(1) (issue 16; faster per sample, noisier at equal N: docs/roofline.md) | unbiased |
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
@@ -48,12 +48,12 @@ pub enum Strategy {
     FisAniso,
     /// `FisAniso` with one sample set shared by all pixels.
     FisShared,
-    /// BRDF and environment sampling combined by MIS (environment samples from the
-    /// alias tables).
+    /// BRDF and environment sampling combined by MIS.
     Mis,
-    /// `mis` with the environment samples drawn by bisecting the CDFs (the estimator
-    /// before the alias tables, kept to compare; docs/roofline.md).
-    MisBisect,
+    /// `mis` with the environment samples drawn from the alias tables in O(1) rather
+    /// than by bisecting the CDFs (docs/roofline.md: faster per sample, but it loses
+    /// the Hammersley points' stratification, so noisier at the same N).
+    MisAlias,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
     Split,
     /// `split` with the lights sampled by their table, the same for every pixel (the
@@ -75,7 +75,7 @@ impl Strategy {
         Strategy::FisAniso,
         Strategy::FisShared,
         Strategy::Mis,
-        Strategy::MisBisect,
+        Strategy::MisAlias,
         Strategy::Split,
         Strategy::SplitTable,
         Strategy::Reference,
@@ -98,7 +98,7 @@ impl Strategy {
             Strategy::Grid => "pass/env_grid.comp",
             Strategy::Mc => "pass/env_mc.comp",
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared => "pass/env_fis.comp",
-            Strategy::Mis | Strategy::MisBisect => "pass/env_mis.comp",
+            Strategy::Mis | Strategy::MisAlias => "pass/env_mis.comp",
             Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
@@ -132,11 +132,11 @@ impl Strategy {
     }
 
     /// The `ENV_SAMPLER` value ([`ENV_SAMPLER_CONSTANT_ID`]) this strategy sets, where
-    /// it differs from its shader's default: `mis_bisect` 0 (the CDF bisection;
-    /// `env_mis.comp` defaults to 1, the alias tables). `None` for the others.
+    /// it differs from its shader's default (0, the CDF bisection): `mis_alias` 1, the
+    /// alias tables. `None` for the others.
     pub fn env_sampler(self) -> Option<u32> {
         match self {
-            Strategy::MisBisect => Some(0),
+            Strategy::MisAlias => Some(1),
             _ => None,
         }
     }
@@ -461,7 +461,9 @@ impl EnvironmentPass {
         per_pixel: bool,
     ) -> Result<()> {
         let variant = match kind {
-            Some(k) => specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
+            Some(k) => self
+                .strategy
+                .specialize_sampler(specialize_fis(super::shading_variant(Some(k), tiled), self.fis)),
             None => self.uber.clone(),
         };
         let (bindings, push) = self.layout();

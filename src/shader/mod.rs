@@ -92,7 +92,6 @@ pub const FIS_CONSTANT_ID: u32 = 3;
 pub const PER_PIXEL_CONSTANT_ID: u32 = 4;
 
 /// `constant_id` of `ENV_SAMPLER` in `shaders/include/env_sampling.glsl`: how an
-/// environment sample picks its texel, 0 the CDF bisection (the default there), 1 the
-/// alias tables (`env_mis.comp`'s default: `mis`; `mis_bisect` sets 0;
-/// `crate::pass::environment::Strategy::env_sampler`).
+/// environment sample picks its texel, 0 the CDF bisection (the default), 1 the alias
+/// tables (`mis_alias`; `crate::pass::environment::Strategy::env_sampler`).
 pub const ENV_SAMPLER_CONSTANT_ID: u32 = 5;
