@@ -549,7 +549,13 @@ fn alias_tables_of_a_1k_map() {
         }
     }
     eprintln!("1k map: worst relative probability error {worst:e}, total {total}");
-    assert!((total - 1.0).abs() < 1e-5, "alias probabilities sum to {total}");
-    assert!(worst < 2.0 * burnish::env::sampling::ALIAS_TOLERANCE, "{worst:e}");
+    assert!(
+        (total - 1.0).abs() < 1e-5,
+        "alias probabilities sum to {total}"
+    );
+    assert!(
+        worst < 2.0 * burnish::env::sampling::ALIAS_TOLERANCE,
+        "{worst:e}"
+    );
     check_sampler_against_cpu(&map, 4, ALIAS);
 }

@@ -461,9 +461,10 @@ impl EnvironmentPass {
         per_pixel: bool,
     ) -> Result<()> {
         let variant = match kind {
-            Some(k) => self
-                .strategy
-                .specialize_sampler(specialize_fis(super::shading_variant(Some(k), tiled), self.fis)),
+            Some(k) => self.strategy.specialize_sampler(specialize_fis(
+                super::shading_variant(Some(k), tiled),
+                self.fis,
+            )),
             None => self.uber.clone(),
         };
         let (bindings, push) = self.layout();
