@@ -12,8 +12,10 @@
 // ENV_SAMPLER (specialization constant ENV_SAMPLER_CONSTANT_ID) picks how a texel is
 // drawn: ENV_SAMPLER_BISECT searches the CDFs (2 x 24 dependent steps, the tables of
 // every buffer); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
-// (Walker 1977; Vose 1991), O(1). Both draw the same distribution (the alias tables are
-// built from the CDFs' f32 differences); the alias one maps u to texels differently.
+// (Walker 1977; Vose 1991), O(1). The alias tables are built from the CDFs' f32
+// differences and draw their distribution to within 2^-12 (relative); the pdf either
+// returns is the exact density of what it draws. The alias one maps u to texels
+// differently and loses the stratification of Hammersley points (docs/roofline.md).
 // Its default is ENV_SAMPLER_DEFAULT, which a shader may #define before including.
 
 #include "layout.glsl"
