@@ -536,6 +536,10 @@ pub fn glsl_layout() -> String {
             crate::shader::PER_PIXEL_CONSTANT_ID,
         ),
         (
+            "ENV_SAMPLER_CONSTANT_ID",
+            crate::shader::ENV_SAMPLER_CONSTANT_ID,
+        ),
+        (
             "BASELINE_KERNELS_CONSTANT_ID",
             crate::shader::BASELINE_CONSTANT_ID,
         ),

@@ -3,6 +3,8 @@
 // Multiple importance sampling: N BRDF samples and N environment samples, combined by
 // the balance or power heuristic (see env_mis.glsl).
 
+// ENV_SAMPLER (env_sampling.glsl): mis bisects the CDFs, mis_alias specializes it
+// to the alias tables.
 #include "../include/env_mis.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;

@@ -10,6 +10,7 @@
 //! | `fis_aniso` | `fis` with an anisotropic footprint: an ellipse of area Ωs following the lobe, read by up to 4 probes (docs/environment.md) | less blur across the lobe |
 //! | `fis_shared` | `fis_aniso` with one sample set shared by every pixel (no per-pixel rotation); for the samplers independent of wo the set's half vectors are computed once per material and frame (`shaders/pass/fis_set.comp`) | noise-free, structured bias |
 //! | `mis` | BRDF and environment importance sampling combined (balance or power heuristic) | unbiased |
+//! | `mis_alias` | `mis` with the environment samples drawn from alias tables, O(1) (issue 16; faster per sample, noisier at equal N: docs/roofline.md) | unbiased |
 //! | `split` | the map's bright regions as lights (light sampling, MIS against the BRDF), the residual by `fis` ([`crate::env::split`], docs/split.md); plain `fis` on a map without bright regions | the residual's blur only |
 //! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
@@ -50,6 +51,10 @@ pub enum Strategy {
     FisShared,
     /// BRDF and environment sampling combined by MIS.
     Mis,
+    /// `mis` with the environment samples drawn from the alias tables in O(1) rather
+    /// than by bisecting the CDFs (docs/roofline.md: faster per sample, but it loses
+    /// the Hammersley points' stratification, so noisier at the same N).
+    MisAlias,
     /// Bright regions as lights (MIS of light and BRDF samples), the residual by FIS.
     Split,
     /// `split` with the lights sampled by their table, the same for every pixel (the
@@ -66,7 +71,7 @@ crate::named!(Strategy, "strategy");
 
 impl Strategy {
     /// Every strategy.
-    pub const ALL: [Strategy; 11] = [
+    pub const ALL: [Strategy; 12] = [
         Strategy::Prefiltered,
         Strategy::Grid,
         Strategy::Mc,
@@ -74,6 +79,7 @@ impl Strategy {
         Strategy::FisAniso,
         Strategy::FisShared,
         Strategy::Mis,
+        Strategy::MisAlias,
         Strategy::Split,
         Strategy::SplitTable,
         Strategy::Reference,
@@ -99,7 +105,7 @@ impl Strategy {
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::FisBaseline => {
                 "pass/env_fis.comp"
             }
-            Strategy::Mis => "pass/env_mis.comp",
+            Strategy::Mis | Strategy::MisAlias => "pass/env_mis.comp",
             Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
@@ -126,15 +132,36 @@ impl Strategy {
     }
 
     /// `variant` with this strategy's `FIS_VARIANT` set (unchanged where it is 0, the
-    /// shader's default, so `fis` keeps the committed default SPIR-V).
+    /// shader's default, so `fis` keeps the committed default SPIR-V) and its
+    /// `ENV_SAMPLER` where it is not the shader's default.
     pub fn specialize(self, variant: Variant) -> Variant {
-        specialize_baseline(specialize_fis(variant, self.fis_variant()), self.baseline())
+        self.specialize_sampler(specialize_baseline(
+            specialize_fis(variant, self.fis_variant()),
+            self.baseline(),
+        ))
     }
 
     /// Whether this strategy runs the kernels before issue 16's speed-ups
     /// (`BASELINE_KERNELS = 1`): `fis_baseline`.
     pub fn baseline(self) -> bool {
         self == Strategy::FisBaseline
+    }
+
+    /// The `ENV_SAMPLER` value ([`ENV_SAMPLER_CONSTANT_ID`]) this strategy sets, where
+    /// it differs from its shader's default (0, the CDF bisection): `mis_alias` 1, the
+    /// alias tables. `None` for the others.
+    pub fn env_sampler(self) -> Option<u32> {
+        match self {
+            Strategy::MisAlias => Some(1),
+            _ => None,
+        }
+    }
+
+    fn specialize_sampler(self, variant: Variant) -> Variant {
+        match self.env_sampler() {
+            Some(v) => variant.with(ENV_SAMPLER_CONSTANT_ID, v),
+            None => variant,
+        }
     }
 
     /// For `--explain`: which FIS footprint and sample set the pass uses and why;
@@ -184,6 +211,9 @@ impl Strategy {
 /// `constant_id` of `FIS_VARIANT` (see [`Strategy::fis_variant`]); defined with the
 /// other specialization-constant ids in [`crate::shader`].
 pub use crate::shader::FIS_CONSTANT_ID;
+
+/// `constant_id` of `ENV_SAMPLER` (see [`Strategy::env_sampler`]).
+pub use crate::shader::ENV_SAMPLER_CONSTANT_ID;
 
 /// `FIS_VARIANT` bit: a shared set is read from the buffer `shaders/pass/fis_set.comp`
 /// fills once per material and frame. `fis_shared` without it (variant 3, built by
@@ -360,7 +390,10 @@ impl EnvironmentPass {
                 if v.constants().any(|(id, value)| id == BASELINE_CONSTANT_ID && value != 0));
         let (uber, fixed) = match source {
             ShaderSource::Naga(v) => (
-                specialize_baseline(specialize_fis(v.clone(), fis), baseline),
+                strategy.specialize_sampler(specialize_baseline(
+                    specialize_fis(v.clone(), fis),
+                    baseline,
+                )),
                 false,
             ),
             ShaderSource::Spirv(_) => (Variant::default(), true),
@@ -446,7 +479,10 @@ impl EnvironmentPass {
     pub fn variant(&self, coverage: &Coverage<'_>) -> Variant {
         match coverage {
             Coverage::Image(None) => self.uber.clone(),
-            c => specialize_baseline(specialize_fis(c.variant(), self.fis), self.baseline),
+            c => self.strategy.specialize_sampler(specialize_baseline(
+                specialize_fis(c.variant(), self.fis),
+                self.baseline,
+            )),
         }
     }
 
@@ -467,10 +503,10 @@ impl EnvironmentPass {
         per_pixel: bool,
     ) -> Result<()> {
         let variant = match kind {
-            Some(k) => specialize_baseline(
+            Some(k) => self.strategy.specialize_sampler(specialize_baseline(
                 specialize_fis(super::shading_variant(Some(k), tiled), self.fis),
                 self.baseline,
-            ),
+            )),
             None => self.uber.clone(),
         };
         let (bindings, push) = self.layout();

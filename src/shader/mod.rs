@@ -93,6 +93,11 @@ pub const FIS_CONSTANT_ID: u32 = 3;
 /// default) uses the material table alone.
 pub const PER_PIXEL_CONSTANT_ID: u32 = 4;
 
+/// `constant_id` of `ENV_SAMPLER` in `shaders/include/env_sampling.glsl`: how an
+/// environment sample picks its texel, 0 the CDF bisection (the default), 1 the alias
+/// tables (`mis_alias`; `crate::pass::environment::Strategy::env_sampler`).
+pub const ENV_SAMPLER_CONSTANT_ID: u32 = 5;
+
 /// `constant_id` of `BASELINE_KERNELS` in `shaders/include/sequence.glsl` (emitted into
 /// `layout.glsl` as a macro): 1 runs the kernels as they were before issue 16's
 /// speed-ups (the 24-step long division of every Hammersley point), so one run can
