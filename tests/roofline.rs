@@ -177,6 +177,7 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
             "transcendental",
             l.transcendental.per_iteration.transcendental,
         ),
+        (&l.integer, "integer", l.integer.per_iteration.int_ops),
         (
             &l.image_load,
             "image_load",
@@ -212,6 +213,11 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(l.memory.per_iteration.loads, 1.0);
     assert_eq!(l.memory.per_iteration.texture_samples, 0.0);
     assert_eq!(l.transcendental.per_iteration.transcendental, 8.0);
+    // Two PCG steps on uvec4s (per component: multiply, add, two shifts, an add, a
+    // xor, a multiply, a shift and a xor: 9, so 36 per step), `y ^ k` (4), the loop's
+    // compare and increment (2); no float arithmetic.
+    assert_eq!(l.integer.per_iteration.int_ops, 2.0 * 36.0 + 4.0 + 2.0);
+    assert_eq!(l.integer.per_iteration.arith, 0.0);
     // One imageLoad, resp. one imageStore, and no buffer read per iteration: the image
     // accesses are counted apart from the buffer reads.
     assert_eq!(l.image_load.per_iteration.image_loads, 1.0);
@@ -225,6 +231,7 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(c.gflops, r.gflops);
     assert_eq!(c.image_load_g, l.image_load.g_per_s);
     assert_eq!(c.image_store_g, l.image_store.g_per_s);
+    assert_eq!(c.integer_g, l.integer.g_per_s);
 }
 
 #[test]
@@ -276,6 +283,23 @@ fn shading_passes_count_their_image_accesses() {
     let f = roofline::pass_ops(Strategy::Fis.shader(), &fis).unwrap();
     assert!(f.fixed.image_loads >= 4.0, "{f:?}");
     assert_eq!(f.in_loops.image_loads, 0.0, "{f:?}");
+}
+
+#[test]
+fn an_early_return_is_one_path_not_added_to_the_other() {
+    use burnish::plan::shading_variant;
+    // Every shading pass stores its pixel exactly once on each path: the environment
+    // passes in `if (unshaded) { imageStore(…); return; }` or at the end, prefiltered
+    // also on a third path; the direct pass at its end. Adding the paths (the
+    // counter before) gave 2 or 3.
+    let v = shading_variant(Some(BrdfKind::GgxAniso), false);
+    let d = roofline::pass_ops(burnish::pass::direct::SHADER, &v).unwrap();
+    assert_eq!(d.fixed.image_stores, 1.0, "direct: {d:?}");
+    for s in Strategy::ALL {
+        let o = roofline::pass_ops(s.shader(), &s.specialize(v.clone())).unwrap();
+        assert_eq!(o.fixed.image_stores, 1.0, "{}: {o:?}", s.name());
+        assert_eq!(o.in_loops.image_stores, 0.0, "{}: {o:?}", s.name());
+    }
 }
 
 #[test]
@@ -336,6 +360,7 @@ mod cost {
             date: "2026-12-16".into(),
             gflops: 50.0,
             transcendental_g: 1.0,
+            integer_g: 12.5,
             texture_g: 0.1,
             memory_g: 0.5,
             texture0_g: 0.2,
@@ -359,12 +384,17 @@ mod cost {
         // 100 / 50 + 10 / 1 + 2 / 0.1 + 4 / 0.5 = 2 + 10 + 20 + 8 ns.
         let c = ceilings();
         assert!((c.predict_ns(&ops) - 40.0).abs() < 1e-9);
-        // An integer op is an FMA issue slot: 25 of them, 50 FLOPs, 1 ns more.
+        // Integer ops at their own rate: 25 of them at 12.5 G/s, 2 ns more.
         let with_int = OpCounts {
             int_ops: 25.0,
             ..ops
         };
-        assert!((c.predict_ns(&with_int) - 41.0).abs() < 1e-9);
+        assert!((c.predict_ns(&with_int) - 42.0).abs() < 1e-9);
+        let int_only = OpCounts {
+            int_ops: 1000.0,
+            ..OpCounts::default()
+        };
+        assert_eq!(c.binding(&int_only), (Ceiling::Integer, 80.0));
         // One of the two reads at level 0: 10 ns at 0.1 G/s becomes 5 at 0.2 G/s.
         let lod0 = OpCounts {
             texture_lod0: 1.0,

@@ -215,6 +215,10 @@ pub const MEMORY_SHADER: &str = "bench/roofline_memory.comp";
 /// The transcendental microbenchmark: atan2, sqrt, inversesqrt, exp2, log2, sin, cos,
 /// acos.
 pub const TRANSCENDENTAL_SHADER: &str = "bench/roofline_transcendental.comp";
+/// The integer microbenchmark: two uvec4 chains of PCG hash steps.
+pub const INTEGER_SHADER: &str = "bench/roofline_integer.comp";
+/// The integer benchmark's seed (any value: the host recomputes the chains).
+const INTEGER_SEED: u32 = 0x9E37_79B9;
 /// The storage-image load microbenchmark: `imageLoad`s of an RGBA32F image in the
 /// G-buffer reads' pattern.
 pub const IMAGE_LOAD_SHADER: &str = "bench/roofline_image_load.comp";
@@ -268,6 +272,8 @@ pub struct Lookups {
     pub memory: LookupRate,
     /// Transcendental calls.
     pub transcendental: LookupRate,
+    /// 32-bit integer operations.
+    pub integer: LookupRate,
     /// Storage-image loads (RGBA32F).
     pub image_load: LookupRate,
     /// Storage-image stores (RGBA32F).
@@ -282,6 +288,7 @@ impl Lookups {
             date: super::harness::utc_now(),
             gflops: roofline.gflops,
             transcendental_g: self.transcendental.g_per_s,
+            integer_g: self.integer.g_per_s,
             texture_g: self.texture.g_per_s,
             texture0_g: self.texture_lod0.g_per_s,
             memory_g: self.memory.g_per_s,
@@ -306,24 +313,42 @@ impl Lookups {
             "texture_lod0": one(&self.texture_lod0),
             "memory": one(&self.memory),
             "transcendental": one(&self.transcendental),
+            "integer": one(&self.integer),
             "image_load": one(&self.image_load),
             "image_store": one(&self.image_store),
         })
     }
 }
 
-/// Measures the three lookup ceilings (one warm-up, then the median of [`RUNS`]
+/// Measures the lookup and integer ceilings (one warm-up, then the median of [`RUNS`]
 /// timed dispatches each), with `roofline` (the same run's) to take each loop's own
-/// arithmetic out. Fails when a benchmark's output shows it skipped work.
+/// arithmetic out. The integer rate is measured first, so the others' own integer
+/// work (indices, loop counters, hashes) comes off their time at it. Fails when a
+/// benchmark's output shows it skipped work.
 pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
+    let integer = measure_integer(ctx, roofline)?;
+    let rates = OverheadRates {
+        gflops: roofline.gflops,
+        integer_g: integer.g_per_s,
+    };
     Ok(Lookups {
-        texture: measure_texture(ctx, roofline, 2.5, 1.0)?,
-        texture_lod0: measure_texture(ctx, roofline, 0.0, 0.0)?,
-        memory: measure_memory(ctx, roofline)?,
-        transcendental: measure_transcendental(ctx, roofline)?,
-        image_load: measure_image_load(ctx, roofline)?,
-        image_store: measure_image_store(ctx, roofline)?,
+        texture: measure_texture(ctx, &rates, 2.5, 1.0)?,
+        texture_lod0: measure_texture(ctx, &rates, 0.0, 0.0)?,
+        memory: measure_memory(ctx, &rates)?,
+        transcendental: measure_transcendental(ctx, &rates)?,
+        integer,
+        image_load: measure_image_load(ctx, &rates)?,
+        image_store: measure_image_store(ctx, &rates)?,
     })
+}
+
+/// The rates at which a microbenchmark's own counted loop work comes off its time.
+struct OverheadRates {
+    /// FMA-rate arithmetic, GFLOP/s.
+    gflops: f64,
+    /// Integer operations, G/s; infinite for the integer benchmark itself, whose
+    /// integer work is what it measures.
+    integer_g: f64,
 }
 
 /// Runs `shader` over [`LOOKUP_INVOCATIONS`] with `slots` after slot 0 (the
@@ -331,7 +356,7 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
 /// of `what` per second (the counted in-loop operation `count` picks).
 fn lookup_rate(
     ctx: &Context,
-    roofline: &Roofline,
+    rates: &OverheadRates,
     shader: &'static str,
     slots: &[(BindingKind, Binding)],
     push: &[u8],
@@ -373,12 +398,12 @@ fn lookup_rate(
         check(&output)?;
         let median_s = super::metrics::Stats::of(&run_ms).median * 1e-3;
         let iterations = f64::from(LOOKUP_INVOCATIONS) * LOOKUP_ITERATIONS as f64;
-        // The loop's counted arithmetic at the FMA rate comes off the time, floored
-        // at a tenth of it so a benchmark dominated by its overhead cannot divide by
-        // zero.
+        // The loop's counted arithmetic (at the FMA rate) and integer work (at the
+        // integer rate) come off the time, floored at a tenth of it so a benchmark
+        // dominated by its overhead cannot divide by zero.
         let overhead_s = iterations
-            * (per_iteration.arith + crate::plan::cost::INT_OP_FLOPS * per_iteration.int_ops)
-            / (roofline.gflops * 1e9);
+            * (per_iteration.arith / rates.gflops + per_iteration.int_ops / rates.integer_g)
+            * 1e-9;
         let own_s = (median_s - overhead_s).max(0.1 * median_s);
         Ok(LookupRate {
             shader,
@@ -435,7 +460,7 @@ fn skipped(shader: &str, i: usize, got: [f32; 4], want: [f32; 4]) -> Error {
 /// Reads at levels `lod0 + lod_step · (k mod 4)`.
 fn measure_texture(
     ctx: &Context,
-    roofline: &Roofline,
+    rates: &OverheadRates,
     lod0: f32,
     lod_step: f32,
 ) -> Result<LookupRate> {
@@ -465,7 +490,7 @@ fn measure_texture(
     };
     let r = lookup_rate(
         ctx,
-        roofline,
+        rates,
         TEXTURE_SHADER,
         &[
             (BindingKind::SampledImage, Binding::SampledImage(&gpu.image)),
@@ -479,7 +504,7 @@ fn measure_texture(
     r
 }
 
-fn measure_memory(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+fn measure_memory(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let table = Buffer::from_slice(
         ctx,
         &vec![1.0f32; MEMORY_TABLE_LEN as usize],
@@ -500,7 +525,7 @@ fn measure_memory(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
     };
     let r = lookup_rate(
         ctx,
-        roofline,
+        rates,
         MEMORY_SHADER,
         &[(BindingKind::StorageBuffer, Binding::Buffer(&table))],
         &push,
@@ -525,7 +550,7 @@ pub fn transcendental_expected(i: u32) -> [f64; 4] {
     acc
 }
 
-fn measure_transcendental(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+fn measure_transcendental(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let mut push = Vec::with_capacity(12);
     push.extend_from_slice(&TRANSCENDENTAL_X0.to_le_bytes());
     push.extend_from_slice(&TRANSCENDENTAL_STEP.to_le_bytes());
@@ -548,11 +573,59 @@ fn measure_transcendental(ctx: &Context, roofline: &Roofline) -> Result<LookupRa
     };
     lookup_rate(
         ctx,
-        roofline,
+        rates,
         TRANSCENDENTAL_SHADER,
         &[],
         &push,
         |o| o.transcendental,
+        &check,
+    )
+}
+
+/// What invocation `i` of the integer benchmark must write: both chains in u32
+/// wrapping arithmetic, as `shaders/bench/roofline_integer.comp` computes them.
+pub fn integer_expected(i: u32) -> [f32; 4] {
+    fn pcg(v: u32) -> u32 {
+        let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+        let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
+        (word >> 22) ^ word
+    }
+    let mul = [3u32, 5, 7, 11];
+    std::array::from_fn(|c| {
+        let mut x = i.wrapping_add(c as u32) ^ INTEGER_SEED;
+        let mut y = i.wrapping_mul(mul[c]).wrapping_add(INTEGER_SEED);
+        for k in 0..LOOKUP_ITERATIONS as u32 {
+            x = pcg(x);
+            y = pcg(y ^ k);
+        }
+        ((x ^ y) >> 8) as f32
+    })
+}
+
+fn measure_integer(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+    let mut push = Vec::with_capacity(8);
+    push.extend_from_slice(&INTEGER_SEED.to_le_bytes());
+    push.extend_from_slice(&LOOKUP_INVOCATIONS.to_le_bytes());
+    let check = |out: &[[f32; 4]]| {
+        for (i, got) in out.iter().enumerate() {
+            let want = integer_expected(i as u32);
+            if *got != want {
+                return Err(skipped(INTEGER_SHADER, i, *got, want));
+            }
+        }
+        Ok(())
+    };
+    let rates = OverheadRates {
+        gflops: roofline.gflops,
+        integer_g: f64::INFINITY,
+    };
+    lookup_rate(
+        ctx,
+        &rates,
+        INTEGER_SHADER,
+        &[],
+        &push,
+        |o| o.int_ops,
         &check,
     )
 }
@@ -568,7 +641,7 @@ fn bench_image(ctx: &Context, name: &str) -> Result<crate::vk::Image> {
     )
 }
 
-fn measure_image_load(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+fn measure_image_load(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let image = bench_image(ctx, "roofline.image_load")?;
     let texels = (IMAGE_SIZE * IMAGE_SIZE) as usize;
     let fill: Vec<f32> = IMAGE_TEXEL
@@ -593,7 +666,7 @@ fn measure_image_load(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> 
     };
     let r = lookup_rate(
         ctx,
-        roofline,
+        rates,
         IMAGE_LOAD_SHADER,
         &[(BindingKind::StorageImage, Binding::Image(&image))],
         &push,
@@ -611,7 +684,7 @@ pub fn image_store_expected(x: u32, y: u32) -> [f32; 4] {
     [block as f32, (x % 128) as f32, (y % 128) as f32, 1.0]
 }
 
-fn measure_image_store(ctx: &Context, roofline: &Roofline) -> Result<LookupRate> {
+fn measure_image_store(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let image = bench_image(ctx, "roofline.image_store")?;
     let result = (|| {
         image.clear(ctx)?;
@@ -627,7 +700,7 @@ fn measure_image_store(ctx: &Context, roofline: &Roofline) -> Result<LookupRate>
         };
         let r = lookup_rate(
             ctx,
-            roofline,
+            rates,
             IMAGE_STORE_SHADER,
             &[(BindingKind::StorageImage, Binding::Image(&image))],
             &push,

@@ -626,6 +626,7 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
             let l = bench::roofline::measure_lookups(&ctx, &r)?;
             for (what, x) in [
                 ("transcendental calls", &l.transcendental),
+                ("integer ops", &l.integer),
                 ("trilinear texture samples (levels 2.5-5.5)", &l.texture),
                 ("texture samples at level 0", &l.texture_lod0),
                 ("dependent memory reads", &l.memory),

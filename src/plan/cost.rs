@@ -3,9 +3,8 @@
 //! device's measured ceilings ([`Ceilings`], written by `burnish bench roofline` and
 //! by every `burnish bench` suite run; docs/roofline.md).
 //!
-//! Model: time per pixel = (arith + 2 × integer ops) / FMA rate + transcendentals /
-//! transcendental rate +
-//! texture samples / texture rate + memory reads / memory rate + storage-image loads /
+//! Model: time per pixel = arith / FMA rate + integer ops / integer rate +
+//! transcendentals / transcendental rate + texture samples / texture rate + memory reads / memory rate + storage-image loads /
 //! image-load rate + storage-image stores / image-store rate, each rate measured
 //! by its own microbenchmark with that benchmark's own arithmetic taken out. The terms
 //! add: on lavapipe every one of them is instructions on the same CPU cores, so they
@@ -19,10 +18,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::shader::ops::OpCounts;
 use crate::{Error, Result};
-
-/// FMA-rate FLOPs charged for one integer or boolean operation or conversion: one
-/// issue slot of the SIMD unit, like one FMA (2 FLOPs).
-pub const INT_OP_FLOPS: f64 = 2.0;
 
 /// What a pixel without geometry costs a shading pass dispatched over the whole image
 /// (untiled: one BRDF kind, or the uber shader): `shading_pixel` (specialized
@@ -55,6 +50,10 @@ pub struct Ceilings {
     pub gflops: f64,
     /// Transcendental calls, G/s.
     pub transcendental_g: f64,
+    /// 32-bit integer operations (PCG hash steps: multiplies, adds, shifts, xors), G/s.
+    /// Integer and boolean work, conversions and comparisons are charged at it.
+    #[serde(default)]
+    pub integer_g: f64,
     /// Trilinear `textureLod` reads of an RGBA32F mip chain at the levels FIS reads
     /// (2.5–5.5 of a 1k map), G/s.
     pub texture_g: f64,
@@ -91,6 +90,8 @@ pub enum Ceiling {
     Fma,
     /// Transcendental calls.
     Transcendental,
+    /// Integer and boolean operations.
+    Integer,
     /// Filtered texture reads (fractional levels).
     Texture,
     /// Texture reads at level 0.
@@ -105,9 +106,10 @@ pub enum Ceiling {
 
 impl Ceiling {
     /// Every ceiling, in [`Ceilings::terms_ns`] order.
-    pub const ALL: [Ceiling; 7] = [
+    pub const ALL: [Ceiling; 8] = [
         Ceiling::Fma,
         Ceiling::Transcendental,
+        Ceiling::Integer,
         Ceiling::Texture,
         Ceiling::TextureLod0,
         Ceiling::Memory,
@@ -120,6 +122,7 @@ impl Ceiling {
         match self {
             Ceiling::Fma => "fma",
             Ceiling::Transcendental => "transcendental",
+            Ceiling::Integer => "integer",
             Ceiling::Texture => "texture",
             Ceiling::TextureLod0 => "texture_lod0",
             Ceiling::Memory => "memory",
@@ -132,10 +135,11 @@ impl Ceiling {
 impl Ceilings {
     /// Nanoseconds the operations `ops` take at each ceiling, in [`Ceiling::ALL`]
     /// order (rates in G/s, so count / rate is in ns).
-    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 7] {
+    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 8] {
         [
-            (ops.arith + INT_OP_FLOPS * ops.int_ops) / self.gflops,
+            ops.arith / self.gflops,
             ops.transcendental / self.transcendental_g,
+            ops.int_ops / self.integer_g,
             (ops.texture_samples - ops.texture_lod0) / self.texture_g,
             ops.texture_lod0 / self.texture0_g,
             ops.loads / self.memory_g,
@@ -174,6 +178,7 @@ impl Ceilings {
         for (name, v) in [
             ("gflops", self.gflops),
             ("transcendental_g", self.transcendental_g),
+            ("integer_g", self.integer_g),
             ("texture_g", self.texture_g),
             ("texture0_g", self.texture0_g),
             ("memory_g", self.memory_g),
@@ -249,13 +254,14 @@ pub fn explain(
     let mut s = format!(
         "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
          ceilings of {} measured {}: {:.1} GFLOP/s FMA, {:.2} G transcendentals/s, \
-         {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, {:.3} G \
+         {:.1} G integer ops/s, {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, {:.3} G \
          image loads/s, {:.3} G image stores/s, × {:.2} (calibration: measured / predicted \
          of the last suite run)\n",
         c.device,
         c.date,
         c.gflops,
         c.transcendental_g,
+        c.integer_g,
         c.texture_g,
         c.texture0_g,
         c.memory_g,
@@ -271,11 +277,12 @@ pub fn explain(
             let _ = writeln!(
                 s,
                 "   pass {}: {ms:.2} ms predicted ({:.0} ns/pixel; per pixel {:.0} FLOPs, \
-                 {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads, {:.0} image \
+                 {:.0} integer ops, {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads, {:.0} image \
                  loads, {:.0} image stores; bound by {})",
                 i + 1,
                 c.predict_ns(&ops) * c.calibration,
                 ops.arith,
+                ops.int_ops,
                 ops.transcendental,
                 ops.texture_samples,
                 ops.loads,

@@ -45,6 +45,7 @@ pub const PASSES: &[&str] = &[
     "bench/roofline_texture.comp",
     "bench/roofline_memory.comp",
     "bench/roofline_transcendental.comp",
+    "bench/roofline_integer.comp",
     "bench/roofline_image_load.comp",
     "bench/roofline_image_store.comp",
     "pass/gbuffer_raster.vert",

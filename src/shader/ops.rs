@@ -146,7 +146,7 @@ pub fn pass_ops(pass: &str, variant: &Variant) -> Result<PassOps> {
     let frame = Frame::new(f, info.get_entry_point(ep), Vec::new());
     let mut ops = PassOps::default();
     counter.block(&frame, &f.body, false, &mut ops, 0);
-    Ok(ops)
+    Ok(frame.longest(ops))
 }
 
 /// Calls deeper than this are refused (GLSL has no recursion; this guards the walk).
@@ -172,6 +172,10 @@ struct Frame<'a> {
     /// (its result is then provisional and not memoized).
     pending: RefCell<HashSet<naga::Handle<naga::LocalVariable>>>,
     cycles: RefCell<HashSet<naga::Handle<naga::LocalVariable>>>,
+    /// The counts of the paths that returned early (`if (c) { …; return; }` outside
+    /// every loop), each from the function's start: [`Frame::longest`] weighs them
+    /// against the path that falls through.
+    finished: RefCell<Vec<PassOps>>,
 }
 
 impl<'a> Frame<'a> {
@@ -188,7 +192,22 @@ impl<'a> Frame<'a> {
             locals: RefCell::default(),
             pending: RefCell::default(),
             cycles: RefCell::default(),
+            finished: RefCell::default(),
         }
+    }
+
+    /// The longest of the function's paths: `through` (the walk's count to its end)
+    /// and the early returns; a pixel runs one of them, so adding them would charge
+    /// it both (prefiltered's `if (unshaded) { imageStore(…); return; }` counted two
+    /// stores). The longest by FLOPs, fixed and in-loop parts apart, as for a switch.
+    fn longest(&self, through: PassOps) -> PassOps {
+        self.finished
+            .borrow()
+            .iter()
+            .fold(through, |acc, p| PassOps {
+                fixed: acc.fixed.max(p.fixed),
+                in_loops: acc.in_loops.max(p.in_loops),
+            })
     }
 }
 
@@ -239,6 +258,36 @@ impl Counter<'_> {
                         let taken = if v != 0 { accept } else { reject };
                         if self.block(fr, taken, in_loop, ops, depth) {
                             return true;
+                        }
+                    }
+                    // Outside loops, an arm that returns on every path ends the
+                    // pixel's path there: it is kept apart (Frame::finished) and
+                    // the rest of the function counts the other arm only.
+                    None if !in_loop => {
+                        let mut a = *ops;
+                        let a_ends = self.block(fr, accept, in_loop, &mut a, depth);
+                        let mut r = *ops;
+                        let r_ends = self.block(fr, reject, in_loop, &mut r, depth);
+                        match (a_ends, r_ends) {
+                            (true, true) => {
+                                fr.finished.borrow_mut().push(a);
+                                *ops = r;
+                                return true;
+                            }
+                            (true, false) => {
+                                fr.finished.borrow_mut().push(a);
+                                *ops = r;
+                            }
+                            (false, true) => {
+                                fr.finished.borrow_mut().push(r);
+                                *ops = a;
+                            }
+                            // Both arms fall through: both are counted, as in a loop
+                            // (an upper bound where the lanes diverge).
+                            (false, false) => {
+                                *ops = a;
+                                self.block(fr, reject, in_loop, ops, depth);
+                            }
                         }
                     }
                     None => {
@@ -308,6 +357,7 @@ impl Counter<'_> {
                     // Walked as if inlined: a loop in a callee called from the sample
                     // loop is nested in it.
                     self.block(&callee, &callee.f.body, in_loop, &mut inner, depth + 1);
+                    let inner = callee.longest(inner);
                     // A callee's fixed part runs wherever the call is.
                     add(ops, inner.fixed, in_loop);
                     ops.in_loops.add(inner.in_loops);

@@ -59,6 +59,7 @@ shader_table!(
     "bench/roofline_texture.comp",
     "bench/roofline_memory.comp",
     "bench/roofline_transcendental.comp",
+    "bench/roofline_integer.comp",
     "bench/roofline_image_load.comp",
     "bench/roofline_image_store.comp",
     "pass/roofline_fma.comp",
