@@ -130,6 +130,7 @@ fn a_tiny_suite_writes_every_output() {
         "texture_g",
         "texture0_g",
         "memory_g",
+        "memory_random_g",
         "image_load_g",
         "image_store_g",
         "calibration",
@@ -146,6 +147,7 @@ fn a_tiny_suite_writes_every_output() {
                 "texture",
                 "texture_lod0",
                 "memory",
+                "memory_random",
                 "image_load",
                 "image_store"
             ]

@@ -173,6 +173,11 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
         ),
         (&l.memory, "memory", l.memory.per_iteration.loads),
         (
+            &l.memory_random,
+            "memory_random",
+            l.memory_random.per_iteration.loads,
+        ),
+        (
             &l.transcendental,
             "transcendental",
             l.transcendental.per_iteration.transcendental,
@@ -212,6 +217,10 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(l.texture.per_iteration.loads, 0.0);
     assert_eq!(l.memory.per_iteration.loads, 1.0);
     assert_eq!(l.memory.per_iteration.texture_samples, 0.0);
+    assert_eq!(l.memory_random.per_iteration.loads, 1.0);
+    // The benchmarks' loops are not nested: their reads are not counted as chained
+    // (the dependent one is measured as such, whatever the counter calls it).
+    assert_eq!(l.memory_random.per_iteration.chained_loads, 0.0);
     assert_eq!(l.transcendental.per_iteration.transcendental, 8.0);
     // Two PCG steps on uvec4s (per component: multiply, add, two shifts, an add, a
     // xor, a multiply, a shift and a xor: 9, so 36 per step), `y ^ k` (4), the loop's
@@ -232,6 +241,7 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(c.image_load_g, l.image_load.g_per_s);
     assert_eq!(c.image_store_g, l.image_store.g_per_s);
     assert_eq!(c.integer_g, l.integer.g_per_s);
+    assert_eq!(c.memory_random_g, l.memory_random.g_per_s);
 }
 
 #[test]
@@ -333,6 +343,13 @@ fn nested_constant_loops_count_every_trip() {
     let mc = roofline::pass_ops(Strategy::Mc.shader(), &v(Strategy::Mc)).unwrap();
     assert!(mis.in_loops.loads >= 48.0, "{mis:?}");
     assert!(mc.in_loops.loads < 48.0, "{mc:?}");
+    // The bisections' reads are the chained ones (each address from the previous
+    // read's comparison), 2 × 24 per sample; the alias draw has none, nor has MC.
+    assert_eq!(mis.in_loops.chained_loads, 48.0, "{mis:?}");
+    let alias = roofline::pass_ops(Strategy::MisAlias.shader(), &v(Strategy::MisAlias)).unwrap();
+    assert_eq!(alias.in_loops.chained_loads, 0.0, "{alias:?}");
+    assert!(alias.in_loops.loads > 0.0, "{alias:?}");
+    assert_eq!(mc.in_loops.chained_loads, 0.0, "{mc:?}");
     // One texture read per MC sample, at level 0; at least two per MIS sample pair.
     assert_eq!(mc.in_loops.texture_samples, 1.0, "{mc:?}");
     assert_eq!(mc.in_loops.texture_lod0, 1.0, "{mc:?}");
@@ -363,6 +380,7 @@ mod cost {
             integer_g: 12.5,
             texture_g: 0.1,
             memory_g: 0.5,
+            memory_random_g: 2.0,
             texture0_g: 0.2,
             image_load_g: 0.25,
             image_store_g: 0.125,
@@ -377,6 +395,7 @@ mod cost {
             transcendental: 10.0,
             texture_samples: 2.0,
             loads: 4.0,
+            chained_loads: 4.0,
             int_ops: 0.0,
             texture_lod0: 0.0,
             ..OpCounts::default()
@@ -384,6 +403,12 @@ mod cost {
         // 100 / 50 + 10 / 1 + 2 / 0.1 + 4 / 0.5 = 2 + 10 + 20 + 8 ns.
         let c = ceilings();
         assert!((c.predict_ns(&ops) - 40.0).abs() < 1e-9);
+        // The same reads, none chained: at the independent rate, 4 / 2 = 2 ns.
+        let independent = OpCounts {
+            chained_loads: 0.0,
+            ..ops
+        };
+        assert!((c.predict_ns(&independent) - 34.0).abs() < 1e-9);
         // Integer ops at their own rate: 25 of them at 12.5 G/s, 2 ns more.
         let with_int = OpCounts {
             int_ops: 25.0,

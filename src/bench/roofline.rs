@@ -212,6 +212,9 @@ pub fn fraction_of_peak(
 pub const TEXTURE_SHADER: &str = "bench/roofline_texture.comp";
 /// The memory microbenchmark: dependent storage-buffer reads at random addresses.
 pub const MEMORY_SHADER: &str = "bench/roofline_memory.comp";
+/// The independent-read memory microbenchmark: random reads whose addresses depend on
+/// no read.
+pub const MEMORY_RANDOM_SHADER: &str = "bench/roofline_memory_random.comp";
 /// The transcendental microbenchmark: atan2, sqrt, inversesqrt, exp2, log2, sin, cos,
 /// acos.
 pub const TRANSCENDENTAL_SHADER: &str = "bench/roofline_transcendental.comp";
@@ -270,6 +273,8 @@ pub struct Lookups {
     pub texture_lod0: LookupRate,
     /// Dependent buffer reads.
     pub memory: LookupRate,
+    /// Independent random storage-buffer reads.
+    pub memory_random: LookupRate,
     /// Transcendental calls.
     pub transcendental: LookupRate,
     /// 32-bit integer operations.
@@ -292,6 +297,7 @@ impl Lookups {
             texture_g: self.texture.g_per_s,
             texture0_g: self.texture_lod0.g_per_s,
             memory_g: self.memory.g_per_s,
+            memory_random_g: self.memory_random.g_per_s,
             image_load_g: self.image_load.g_per_s,
             image_store_g: self.image_store.g_per_s,
             calibration: 1.0,
@@ -312,6 +318,7 @@ impl Lookups {
             "texture": one(&self.texture),
             "texture_lod0": one(&self.texture_lod0),
             "memory": one(&self.memory),
+            "memory_random": one(&self.memory_random),
             "transcendental": one(&self.transcendental),
             "integer": one(&self.integer),
             "image_load": one(&self.image_load),
@@ -334,7 +341,8 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
     Ok(Lookups {
         texture: measure_texture(ctx, &rates, 2.5, 1.0)?,
         texture_lod0: measure_texture(ctx, &rates, 0.0, 0.0)?,
-        memory: measure_memory(ctx, &rates)?,
+        memory: measure_memory(ctx, &rates, MEMORY_SHADER)?,
+        memory_random: measure_memory(ctx, &rates, MEMORY_RANDOM_SHADER)?,
         transcendental: measure_transcendental(ctx, &rates)?,
         integer,
         image_load: measure_image_load(ctx, &rates)?,
@@ -504,7 +512,13 @@ fn measure_texture(
     r
 }
 
-fn measure_memory(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
+/// The dependent (`MEMORY_SHADER`) or independent (`MEMORY_RANDOM_SHADER`) reads:
+/// the same table, the same check.
+fn measure_memory(
+    ctx: &Context,
+    rates: &OverheadRates,
+    shader: &'static str,
+) -> Result<LookupRate> {
     let table = Buffer::from_slice(
         ctx,
         &vec![1.0f32; MEMORY_TABLE_LEN as usize],
@@ -518,7 +532,7 @@ fn measure_memory(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let check = |out: &[[f32; 4]]| {
         for (i, got) in out.iter().enumerate() {
             if *got != want {
-                return Err(skipped(MEMORY_SHADER, i, *got, want));
+                return Err(skipped(shader, i, *got, want));
             }
         }
         Ok(())
@@ -526,7 +540,7 @@ fn measure_memory(ctx: &Context, rates: &OverheadRates) -> Result<LookupRate> {
     let r = lookup_rate(
         ctx,
         rates,
-        MEMORY_SHADER,
+        shader,
         &[(BindingKind::StorageBuffer, Binding::Buffer(&table))],
         &push,
         |o| o.loads,

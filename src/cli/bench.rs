@@ -630,6 +630,7 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
                 ("trilinear texture samples (levels 2.5-5.5)", &l.texture),
                 ("texture samples at level 0", &l.texture_lod0),
                 ("dependent memory reads", &l.memory),
+                ("independent memory reads", &l.memory_random),
                 ("storage-image loads (rgba32f)", &l.image_load),
                 ("storage-image stores (rgba32f)", &l.image_store),
             ] {

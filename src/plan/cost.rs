@@ -4,8 +4,10 @@
 //! by every `burnish bench` suite run; docs/roofline.md).
 //!
 //! Model: time per pixel = arith / FMA rate + integer ops / integer rate +
-//! transcendentals / transcendental rate + texture samples / texture rate + memory reads / memory rate + storage-image loads /
-//! image-load rate + storage-image stores / image-store rate, each rate measured
+//! transcendentals / transcendental rate + texture samples / texture rate + chained
+//! (bisection) memory reads / dependent-read rate + other memory reads /
+//! independent-read rate + storage-image loads / image-load rate + storage-image
+//! stores / image-store rate, each rate measured
 //! by its own microbenchmark with that benchmark's own arithmetic taken out. The terms
 //! add: on lavapipe every one of them is instructions on the same CPU cores, so they
 //! do not overlap. (On a GPU, whose texture units and ALUs run side by side, the sum is
@@ -31,6 +33,7 @@ pub const BACKGROUND_PIXEL_OPS: OpCounts = OpCounts {
     texture_samples: 0.0,
     texture_lod0: 0.0,
     loads: 0.0,
+    chained_loads: 0.0,
     image_loads: 2.0,
     image_stores: 1.0,
     int_ops: 0.0,
@@ -62,6 +65,10 @@ pub struct Ceilings {
     pub texture0_g: f64,
     /// Dependent storage-buffer reads at random addresses of a 2 MiB table, G/s.
     pub memory_g: f64,
+    /// Independent storage-buffer reads at random addresses of the same table (no
+    /// address depends on a read), G/s.
+    #[serde(default)]
+    pub memory_random_g: f64,
     /// `imageLoad`s of an RGBA32F storage image, each invocation its own texel of an
     /// 8×8 block (the G-buffer reads' pattern), G/s.
     #[serde(default)]
@@ -96,8 +103,10 @@ pub enum Ceiling {
     Texture,
     /// Texture reads at level 0.
     TextureLod0,
-    /// Storage-buffer reads.
+    /// Storage-buffer reads whose address depends on the previous read.
     Memory,
+    /// Other storage-buffer reads.
+    MemoryRandom,
     /// Storage-image reads.
     ImageLoad,
     /// Storage-image writes.
@@ -106,13 +115,14 @@ pub enum Ceiling {
 
 impl Ceiling {
     /// Every ceiling, in [`Ceilings::terms_ns`] order.
-    pub const ALL: [Ceiling; 8] = [
+    pub const ALL: [Ceiling; 9] = [
         Ceiling::Fma,
         Ceiling::Transcendental,
         Ceiling::Integer,
         Ceiling::Texture,
         Ceiling::TextureLod0,
         Ceiling::Memory,
+        Ceiling::MemoryRandom,
         Ceiling::ImageLoad,
         Ceiling::ImageStore,
     ];
@@ -126,6 +136,7 @@ impl Ceiling {
             Ceiling::Texture => "texture",
             Ceiling::TextureLod0 => "texture_lod0",
             Ceiling::Memory => "memory",
+            Ceiling::MemoryRandom => "memory_random",
             Ceiling::ImageLoad => "image_load",
             Ceiling::ImageStore => "image_store",
         }
@@ -135,14 +146,15 @@ impl Ceiling {
 impl Ceilings {
     /// Nanoseconds the operations `ops` take at each ceiling, in [`Ceiling::ALL`]
     /// order (rates in G/s, so count / rate is in ns).
-    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 8] {
+    pub fn terms_ns(&self, ops: &OpCounts) -> [f64; 9] {
         [
             ops.arith / self.gflops,
             ops.transcendental / self.transcendental_g,
             ops.int_ops / self.integer_g,
             (ops.texture_samples - ops.texture_lod0) / self.texture_g,
             ops.texture_lod0 / self.texture0_g,
-            ops.loads / self.memory_g,
+            ops.chained_loads / self.memory_g,
+            (ops.loads - ops.chained_loads) / self.memory_random_g,
             ops.image_loads / self.image_load_g,
             ops.image_stores / self.image_store_g,
         ]
@@ -182,6 +194,7 @@ impl Ceilings {
             ("texture_g", self.texture_g),
             ("texture0_g", self.texture0_g),
             ("memory_g", self.memory_g),
+            ("memory_random_g", self.memory_random_g),
             ("image_load_g", self.image_load_g),
             ("image_store_g", self.image_store_g),
             ("calibration", self.calibration),
@@ -254,8 +267,8 @@ pub fn explain(
     let mut s = format!(
         "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
          ceilings of {} measured {}: {:.1} GFLOP/s FMA, {:.2} G transcendentals/s, \
-         {:.1} G integer ops/s, {:.3} G texture samples/s ({:.3} at level 0), {:.3} G memory reads/s, {:.3} G \
-         image loads/s, {:.3} G image stores/s, × {:.2} (calibration: measured / predicted \
+         {:.1} G integer ops/s, {:.3} G texture samples/s ({:.3} at level 0), {:.3} G dependent and {:.3} G independent \
+         memory reads/s, {:.3} G image loads/s, {:.3} G image stores/s, × {:.2} (calibration: measured / predicted \
          of the last suite run)\n",
         c.device,
         c.date,
@@ -265,6 +278,7 @@ pub fn explain(
         c.texture_g,
         c.texture0_g,
         c.memory_g,
+        c.memory_random_g,
         c.image_load_g,
         c.image_store_g,
         c.calibration
@@ -277,8 +291,8 @@ pub fn explain(
             let _ = writeln!(
                 s,
                 "   pass {}: {ms:.2} ms predicted ({:.0} ns/pixel; per pixel {:.0} FLOPs, \
-                 {:.0} integer ops, {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads, {:.0} image \
-                 loads, {:.0} image stores; bound by {})",
+                 {:.0} integer ops, {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads ({:.0} chained), \
+                 {:.0} image loads, {:.0} image stores; bound by {})",
                 i + 1,
                 c.predict_ns(&ops) * c.calibration,
                 ops.arith,
@@ -286,6 +300,7 @@ pub fn explain(
                 ops.transcendental,
                 ops.texture_samples,
                 ops.loads,
+                ops.chained_loads,
                 ops.image_loads,
                 ops.image_stores,
                 bind.name()

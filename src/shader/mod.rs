@@ -44,6 +44,7 @@ pub const PASSES: &[&str] = &[
     "bench/direct_blinn_phong.comp",
     "bench/roofline_texture.comp",
     "bench/roofline_memory.comp",
+    "bench/roofline_memory_random.comp",
     "bench/roofline_transcendental.comp",
     "bench/roofline_integer.comp",
     "bench/roofline_image_load.comp",

@@ -50,6 +50,12 @@ pub struct OpCounts {
     /// ([`crate::plan::cost`]).
     #[serde(default)]
     pub loads: f64,
+    /// Of those, the loads in a loop with a constant trip count nested in another
+    /// loop: in burnish's shaders the CDF bisection steps, each address depending on
+    /// the previous read (charged at the dependent-read rate; the rest at the
+    /// independent-read rate).
+    #[serde(default)]
+    pub chained_loads: f64,
     /// Storage-image reads (`imageLoad`, one per expression): the G-buffer and
     /// per-pixel material reads, at their own measured rate in the cost model.
     #[serde(default)]
@@ -58,8 +64,8 @@ pub struct OpCounts {
     #[serde(default)]
     pub image_stores: f64,
     /// Integer and boolean operations (comparisons, selects, bit operations) and
-    /// conversions, per component. Not FLOPs; the cost model charges each one FMA issue
-    /// slot (2 FLOPs at the FMA rate).
+    /// conversions, per component. Not FLOPs; the cost model charges them at the
+    /// measured integer rate ([`crate::plan::cost::Ceilings::integer_g`]).
     #[serde(default)]
     pub int_ops: f64,
 }
@@ -79,6 +85,7 @@ impl OpCounts {
         self.texture_samples += o.texture_samples;
         self.texture_lod0 += o.texture_lod0;
         self.loads += o.loads;
+        self.chained_loads += o.chained_loads;
         self.image_loads += o.image_loads;
         self.image_stores += o.image_stores;
         self.int_ops += o.int_ops;
@@ -92,6 +99,7 @@ impl OpCounts {
             texture_samples: self.texture_samples * k,
             texture_lod0: self.texture_lod0 * k,
             loads: self.loads * k,
+            chained_loads: self.chained_loads * k,
             image_loads: self.image_loads * k,
             image_stores: self.image_stores * k,
             int_ops: self.int_ops * k,
@@ -336,6 +344,7 @@ impl Counter<'_> {
                         let mut inner = PassOps::default();
                         self.block(fr, body, true, &mut inner, depth);
                         self.block(fr, continuing, true, &mut inner, depth);
+                        inner.in_loops.chained_loads = inner.in_loops.loads;
                         ops.in_loops.add(inner.in_loops.scaled(trips as f64));
                     }
                     None => {
