@@ -490,6 +490,26 @@ mod cost {
     }
 
     #[test]
+    fn ceilings_at_both_ends_average_the_time_per_operation() {
+        let a = ceilings();
+        let mut b = ceilings();
+        b.gflops = 150.0;
+        b.memory_random_g = 2.0 / 3.0;
+        let m = a.mean(&b);
+        // 1 / 50 and 1 / 150 ns per FLOP average to 1 / 75.
+        assert!((m.gflops - 75.0).abs() < 1e-9, "{m:?}");
+        assert!((m.memory_random_g - 1.0).abs() < 1e-9, "{m:?}");
+        assert_eq!(m.texture_g, a.texture_g);
+        // A pass's predicted time is then the mean of its times at both ends.
+        let ops = OpCounts {
+            arith: 300.0,
+            ..OpCounts::default()
+        };
+        let mean_ns = 0.5 * (a.predict_ns(&ops) + b.predict_ns(&ops));
+        assert!((m.predict_ns(&ops) - mean_ns).abs() < 1e-9);
+    }
+
+    #[test]
     fn ceilings_round_trip_and_bad_files_are_named() {
         let dir = std::env::temp_dir().join(format!("burnish-ceilings-{}", std::process::id()));
         assert_eq!(Ceilings::load(&dir).unwrap(), None);

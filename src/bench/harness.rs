@@ -213,6 +213,11 @@ pub struct CaseResult {
     /// GPU time the cost model predicts for the covered pixels, ms.
     #[serde(default)]
     pub predicted_ms: Option<f64>,
+    /// The ceilings this case's prediction used, where the suite measures them per
+    /// case ([`super::suite::Suite::ceilings_per_case`]: the mean of the rates measured
+    /// just before and just after its timed frames); absent where it used the run's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceilings: Option<crate::plan::cost::Ceilings>,
 }
 
 /// What `strategy` holds for a point-light case in `results.json` and the reports.
@@ -655,6 +660,11 @@ fn run_case(
     };
     // Warm-up: the first dispatch pays for LLVM's lazy work on lavapipe.
     let first = renderer.render_lit(ctx, &scene, lit)?;
+    let ceilings_before = if suite.ceilings_per_case {
+        Some(measure_ceilings(ctx)?)
+    } else {
+        None
+    };
     let covered: Vec<bool> = first
         .gbuffer
         .material
@@ -668,6 +678,11 @@ fn run_case(
         wall.push(t.elapsed().as_secs_f64() * 1e3);
         gpu.push(r.frame.shading_ns * 1e-6);
     }
+    let case_ceilings = match ceilings_before {
+        Some(before) => Some(before.mean(&measure_ceilings(ctx)?)),
+        None => None,
+    };
+    let ceilings = case_ceilings.as_ref().unwrap_or(&state.ceilings);
     let (mut reference_ms, mut reference_cached) = (None, false);
     let ref_id = reference_id(case, suite);
     if !state.references.contains_key(&ref_id) {
@@ -756,12 +771,12 @@ fn run_case(
     };
     let (binding_ceiling, fraction_of_ceiling, predicted_ms) = match ops_per_pixel {
         Some(ops) if gpu_stats.median > 0.0 => {
-            let (c, ns) = state.ceilings.binding(&ops);
+            let (c, ns) = ceilings.binding(&ops);
             let ms = |ns: f64| ns * pixels as f64 * 1e-6;
             (
                 Some(c),
                 Some(ms(ns) / gpu_stats.median),
-                Some(state.ceilings.predict_pass_ns(&ops, pixels, background) * 1e-6),
+                Some(ceilings.predict_pass_ns(&ops, pixels, background) * 1e-6),
             )
         }
         _ => (None, None, None),
@@ -823,7 +838,15 @@ fn run_case(
         binding_ceiling,
         fraction_of_ceiling,
         predicted_ms,
+        ceilings: case_ceilings,
     })
+}
+
+/// The ceilings measured now (the FMA roofline, then the lookup benchmarks).
+fn measure_ceilings(ctx: &Context) -> Result<crate::plan::cost::Ceilings> {
+    let roofline = super::roofline::measure(ctx)?;
+    let lookups = super::roofline::measure_lookups(ctx, &roofline)?;
+    Ok(lookups.ceilings(&roofline, ctx.device_name()))
 }
 
 /// sqrt(Σ σ² / Σ ref²) over the covered pixels and rgb channels.

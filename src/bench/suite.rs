@@ -57,6 +57,7 @@ struct RawSuite {
     runs: Option<Spanned<i64>>,
     threshold: Option<Spanned<f64>>,
     focus_samples: Option<Spanned<i64>>,
+    ceilings_per_case: Option<bool>,
     #[serde(default)]
     matrix: Vec<Spanned<RawMatrix>>,
 }
@@ -178,6 +179,11 @@ pub struct Suite {
     /// The N at which the findings compare strategies and the image grids show them
     /// (each group's nearest measured N), default [`default_focus_samples`].
     pub focus_samples: u32,
+    /// Whether each case measures the ceilings again, just before and just after its
+    /// timed frames, and predicts its time from their mean (the run-start ceilings
+    /// otherwise): on a shared machine the load moves between the start of a run and
+    /// a case minutes later (docs/roofline.md).
+    pub ceilings_per_case: bool,
     /// The lightings the cases refer to.
     pub lightings: Vec<Lighting>,
     /// Every case, in run order.
@@ -300,6 +306,7 @@ impl Suite {
                 "focus_samples",
                 MAX_SAMPLES,
             )?,
+            ceilings_per_case: raw.ceilings_per_case.unwrap_or(false),
             lightings: Vec::new(),
             cases: Vec::new(),
             skipped: Vec::new(),

@@ -185,6 +185,27 @@ impl Ceilings {
         best
     }
 
+    /// The rates' harmonic means with `other`'s, i.e. the mean time per operation
+    /// (device, date and calibration are `self`'s): ceilings for a span measured at
+    /// its two ends.
+    pub fn mean(&self, other: &Ceilings) -> Ceilings {
+        let m = |a: f64, b: f64| 2.0 / (1.0 / a + 1.0 / b);
+        Ceilings {
+            device: self.device.clone(),
+            date: self.date.clone(),
+            gflops: m(self.gflops, other.gflops),
+            transcendental_g: m(self.transcendental_g, other.transcendental_g),
+            integer_g: m(self.integer_g, other.integer_g),
+            texture_g: m(self.texture_g, other.texture_g),
+            texture0_g: m(self.texture0_g, other.texture0_g),
+            memory_g: m(self.memory_g, other.memory_g),
+            memory_random_g: m(self.memory_random_g, other.memory_random_g),
+            image_load_g: m(self.image_load_g, other.image_load_g),
+            image_store_g: m(self.image_store_g, other.image_store_g),
+            calibration: self.calibration,
+        }
+    }
+
     /// Checks that every rate is a positive number.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [

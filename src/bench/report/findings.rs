@@ -745,6 +745,7 @@ pub(crate) mod tests {
             binding_ceiling: None,
             fraction_of_ceiling: None,
             predicted_ms: None,
+            ceilings: None,
         }
     }
 

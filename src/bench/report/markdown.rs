@@ -23,7 +23,8 @@ pub fn method(results: &Results) -> String {
          against the attainable FLOP/s of dependent FMA chains measured on the same device at the start of the \
          run ({peak}). Bound by, % of it, predicted ms: the cost model of the frame plan (src/plan/cost.rs, \
          docs/roofline.md): the pass's arithmetic, integer ops, transcendentals, texture samples and memory reads per pixel, \
-         each at the rate its microbenchmark measured at the start of the run ({ceil}); the largest term is the \
+         each at the rate its microbenchmark measured at the start of the run ({ceil}; where a case carries its own \
+         ceilings in results.json, measured just before and after its frames, at their harmonic mean); the largest term is the \
          ceiling that binds, its share of the median GPU time the fraction attained, the sum of the terms over \
          the object's pixels the predicted time.",
         runs = results.suite.runs,
