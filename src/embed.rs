@@ -530,13 +530,25 @@ pub(crate) fn plan_frame(
 ) -> FramePlan {
     let mut plan = FramePlan::with_mode(scene, env, mode);
     if *uber != Variant::default() {
+        // An uber variant that sets BASELINE_KERNELS keeps it for every variant of the
+        // pass, as the environment pass does (`lights_baseline`, docs/roofline.md).
+        let baseline = uber
+            .constants()
+            .any(|(id, v)| id == crate::shader::BASELINE_CONSTANT_ID && v != 0);
         for p in plan
             .passes
             .iter_mut()
             .filter(|p| p.kind == PassKind::Direct)
         {
-            for d in p.dispatches.iter_mut().filter(|d| d.brdf.is_none()) {
-                d.variant = uber.clone();
+            for d in p.dispatches.iter_mut() {
+                if d.brdf.is_none() {
+                    d.variant = uber.clone();
+                } else if baseline {
+                    d.variant = d
+                        .variant
+                        .clone()
+                        .with(crate::shader::BASELINE_CONSTANT_ID, 1);
+                }
             }
         }
     }

@@ -146,6 +146,16 @@ impl Renderer {
         })
     }
 
+    /// Makes later frames run the direct pass's kernels from before issue 16
+    /// (`BASELINE_KERNELS = 1` on each of its variants): the same image, kept to time
+    /// the current kernels against in one run (`lights_baseline`, docs/roofline.md).
+    pub fn set_direct_baseline(&mut self) {
+        self.uber_variant = self
+            .uber_variant
+            .clone()
+            .with(crate::shader::BASELINE_CONSTANT_ID, 1);
+    }
+
     /// How the direct pass is built.
     pub fn mode(&self) -> PlanMode {
         self.mode

@@ -103,6 +103,80 @@ fn sphere_frame_matches_f64_shading_for_every_brdf() {
     renderer.destroy(&gpu);
 }
 
+/// Seven different lights of all three kinds, each lighting part of the sphere.
+fn light_pool() -> Vec<Light> {
+    let mut pool = burnish::scene::default_lights();
+    pool.push(Light::Directional {
+        direction: DVec3::new(0.3, 0.8, 0.5),
+        irradiance: DVec3::new(0.5, 0.4, 0.3),
+    });
+    pool.push(Light::Spot {
+        position: DVec3::new(0.5, 0.5, 4.0),
+        direction: DVec3::new(-0.1, -0.1, -1.0).normalize(),
+        intensity: DVec3::new(40.0, 30.0, 10.0),
+        inner_cone: 0.1,
+        outer_cone: 0.3,
+    });
+    pool.push(Light::Point {
+        position: DVec3::new(2.0, -2.0, 5.0),
+        intensity: DVec3::new(3.0, 9.0, 27.0),
+    });
+    pool.push(Light::Directional {
+        direction: DVec3::new(-0.6, 0.1, 0.8).normalize(),
+        irradiance: DVec3::new(0.1, 0.3, 0.2),
+    });
+    pool
+}
+
+// The current direct kernel takes its first four lights from values read before the
+// light loop (shaders/pass/direct.comp, PRELOADED_LIGHTS) and the rest from the table;
+// the baseline (BASELINE_KERNELS = 1) reads each in the loop. Both, at every light
+// count around that split (a wrong index or clamp counts a light twice or drops one),
+// against the f64 shading of the same lights.
+#[test]
+fn direct_kernels_match_f64_shading_at_every_light_count() {
+    let gpu = Gpu::new();
+    let current = Renderer::new(&gpu).unwrap();
+    let mut baseline = Renderer::new(&gpu).unwrap();
+    baseline.set_direct_baseline();
+    let pool = light_pool();
+    for count in 0..=pool.len() {
+        let mut scene =
+            Scene::builtin("sphere", Some(showcase_material(BrdfKind::GgxAniso))).unwrap();
+        (scene.width, scene.height) = (64, 64);
+        scene.lights = pool[..count].to_vec();
+        for (name, r) in [("current", &current), ("baseline", &baseline)] {
+            let r = r.render(&gpu, &scene).unwrap();
+            let reference =
+                direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
+            let mask: Vec<bool> = r
+                .gbuffer
+                .material
+                .iter()
+                .map(|&m| m != BACKGROUND_ID)
+                .collect();
+            if count == 0 {
+                let lit = r
+                    .frame
+                    .pixels
+                    .iter()
+                    .zip(&mask)
+                    .filter(|(p, &m)| m && p[..3] != [0.0; 3])
+                    .count();
+                assert_eq!(lit, 0, "{name}: no lights, yet {lit} lit pixels");
+                continue;
+            }
+            let (rms, worst) = rms_relative(&r.frame.pixels, &reference, &mask);
+            assert!(
+                rms <= RMS_BOUND && worst <= WORST_BOUND,
+                "{name}, {count} lights: RMS relative error {rms:.3e}, worst {worst:.3e}"
+            );
+        }
+    }
+    current.destroy(&gpu);
+    baseline.destroy(&gpu);
+}
+
 #[test]
 fn naga_and_glslang_builds_of_the_shading_pass_agree() {
     let gpu = Gpu::new();

@@ -19,11 +19,8 @@ uint pcg_hash(uint v) {
 }
 
 #include "layout.glsl"
-
-// Which kernels (specialization constant, id from src/shader/mod.rs
-// BASELINE_CONSTANT_ID): 1 runs the code paths before issue 16's speed-ups (here the
-// 24-step long division for every point), kept to measure them against in one run.
-layout(constant_id = BASELINE_KERNELS_CONSTANT_ID) const uint BASELINE_KERNELS = 0u;
+// BASELINE_KERNELS = 1: here the 24-step long division for every point.
+#include "baseline.glsl"
 
 // floor(i * 2^24 / n) for i < n (i is reduced mod n), 1 <= n <= 2^31: binary long division.
 // The kernel before issue 16 (BASELINE_KERNELS = 1).

@@ -135,8 +135,12 @@ vec3 occluded(vec3 l, ivec2 px) {
 // that kind: the classification pass has already written background and
 // unknown-material pixels, and a mixed tile is in the list of every kind it holds, so
 // each pixel is written by exactly one dispatch. The material id is looked at alone first, so a pixel of another kind costs one load.
-ivec2 shading_pixel(uint width, uint height, uint material_count) {
+// With want_id, id is the pixel's material id, loaded once for a caller that needs it
+// (shading_point_of); else it is loaded only to classify (one-BRDF variants). Where
+// the invocation has no pixel, id is BACKGROUND_ID or the id that ruled the pixel out.
+ivec2 shading_pixel_and_id(uint width, uint height, uint material_count, bool want_id, out uint id) {
     ivec2 px;
+    id = BACKGROUND_ID;
     if (TILED == 0u) {
         px = ivec2(gl_GlobalInvocationID.xy);
     } else {
@@ -152,8 +156,10 @@ ivec2 shading_pixel(uint width, uint height, uint material_count) {
     if (px.x >= int(width) || px.y >= int(height)) {
         return ivec2(-1);
     }
+    if (BRDF_ONLY != BRDF_ALL || want_id) {
+        id = imageLoad(g_material, px).x;
+    }
     if (BRDF_ONLY != BRDF_ALL) {
-        uint id = imageLoad(g_material, px).x;
         bool unshaded = id == BACKGROUND_ID || id >= material_count;
         if (unshaded ? TILED != 0u : materials[id].kind != BRDF_ONLY) {
             return ivec2(-1);
@@ -162,10 +168,17 @@ ivec2 shading_pixel(uint width, uint height, uint material_count) {
     return px;
 }
 
-// eye: GpuView.eye (w = 1: camera position; w = 0: unit direction to the viewer).
-ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
+// shading_pixel_and_id without the id (a pass that loads it again in load_shading_point).
+ivec2 shading_pixel(uint width, uint height, uint material_count) {
+    uint id;
+    return shading_pixel_and_id(width, height, material_count, false, id);
+}
+
+// eye: GpuView.eye (w = 1: camera position; w = 0: unit direction to the viewer);
+// material: the pixel's material id (as shading_pixel_and_id loaded it).
+ShadingPoint shading_point_of(ivec2 px, uint material, vec4 eye, uint material_count) {
     ShadingPoint s;
-    s.material = imageLoad(g_material, px).x;
+    s.material = material;
     s.pos = vec3(0.0);
     s.wo = vec3(0.0, 0.0, 1.0);
     s.frame = make_frame(vec3(0.0, 0.0, 1.0), vec4(1.0, 0.0, 0.0, 1.0));
@@ -191,6 +204,11 @@ ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
     s.wo = to_local(s.frame, wo_world);
     s.state = SHADE_OK;
     return s;
+}
+
+// shading_point_of the pixel's material id, loaded here.
+ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
+    return shading_point_of(px, imageLoad(g_material, px).x, eye, material_count);
 }
 
 // The value written for a pixel in a state other than SHADE_OK (alpha 0 marks background).

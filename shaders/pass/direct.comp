@@ -7,6 +7,7 @@
 // The factored BRDF's table (shaders/include/brdf.glsl).
 #define FACTOR_BINDING 8
 #include "../include/shading.glsl"
+#include "../include/baseline.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
@@ -18,7 +19,8 @@ layout(push_constant) uniform Push { GpuView view; } pc;
 // overflow, and a light inside the surface illuminates nothing meaningful.
 const float MIN_LIGHT_DIST2 = 1.0e-12;
 
-vec3 shade(ShadingPoint s, ivec2 px) {
+// The kernel before issue 16 (BASELINE_KERNELS = 1): each light read in the loop.
+vec3 shade_baseline(ShadingPoint s, ivec2 px) {
     GpuMaterial m = pixel_material(s, px);
     vec3 radiance = vec3(0.0);
     for (uint i = 0u; i < pc.view.light_count; i++) {
@@ -52,13 +54,105 @@ vec3 shade(ShadingPoint s, ivec2 px) {
     return radiance;
 }
 
-void main() {
+// Lights read before any branch (BASELINE_KERNELS = 0). llvmpipe (Mesa 22.3,
+// emit_load_mem) loads a buffer value at a uniform index once per SIMD group and
+// broadcasts it only where lane 0 is known to be active, i.e. outside all control
+// flow; in the light loop each member is loaded lane by lane, a branch per lane. So
+// the first PRELOADED_LIGHTS lights are read at the top of main() (index clamped to
+// the table, which always holds one light) and the loop takes them from there.
+const uint PRELOADED_LIGHTS = 4u;
+
+struct Preloaded {
+    GpuLight l0;
+    GpuLight l1;
+    GpuLight l2;
+    GpuLight l3;
+};
+
+Preloaded preload_lights() {
+    uint last = max(pc.view.light_count, 1u) - 1u;
+    Preloaded p;
+    p.l0 = lights[0];
+    p.l1 = lights[min(1u, last)];
+    p.l2 = lights[min(2u, last)];
+    p.l3 = lights[min(3u, last)];
+    return p;
+}
+
+GpuLight light_at(uint i, Preloaded p) {
+    if (i == 0u) {
+        return p.l0;
+    }
+    if (i == 1u) {
+        return p.l1;
+    }
+    if (i == 2u) {
+        return p.l2;
+    }
+    if (i == 3u) {
+        return p.l3;
+    }
+    return lights[i];
+}
+
+// shade_baseline's arithmetic, with the lights from light_at and the material given.
+vec3 shade(ShadingPoint s, GpuMaterial m, Preloaded p) {
+    vec3 radiance = vec3(0.0);
+    for (uint i = 0u; i < pc.view.light_count; i++) {
+        GpuLight light = light_at(i, p);
+        vec3 wi_world;
+        vec3 e;
+        if (light.kind != 1u) {
+            vec3 d = light.position.xyz - s.pos;
+            float r2 = dot(d, d);
+            if (r2 < MIN_LIGHT_DIST2) {
+                continue;
+            }
+            wi_world = d * inversesqrt(r2);
+            e = light.color.rgb / r2;
+            if (light.kind == 2u) {
+                float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
+                e *= a * a;
+            }
+        } else {
+            wi_world = light.position.xyz;
+            e = light.color.rgb;
+        }
+        vec3 wi = to_local(s.frame, wi_world);
+        if (wi.z > 0.0) {
+            radiance += brdf_eval(m, wi, s.wo) * e * wi.z;
+        }
+    }
+    return radiance;
+}
+
+void main_baseline() {
     ivec2 px = shading_pixel(pc.view.width, pc.view.height, pc.view.material_count);
     if (px.x < 0) {
         return;
     }
     ShadingPoint s = load_shading_point(px, pc.view.eye, pc.view.material_count);
-    vec4 value = s.state == SHADE_OK ? vec4(shade(s, px), 1.0) : unshaded_value(s);
+    vec4 value = s.state == SHADE_OK ? vec4(shade_baseline(s, px), 1.0) : unshaded_value(s);
+    if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
+        value.rgb += imageLoad(out_radiance, px).rgb;
+    }
+    imageStore(out_radiance, px, value);
+}
+
+void main() {
+    if (BASELINE_KERNELS != 0u) {
+        main_baseline();
+        return;
+    }
+    Preloaded lit = preload_lights();
+    // The material id loaded once (shading_pixel_and_id), not again for the shading point.
+    uint id;
+    ivec2 px = shading_pixel_and_id(pc.view.width, pc.view.height, pc.view.material_count, true, id);
+    if (px.x < 0) {
+        return;
+    }
+    ShadingPoint s = shading_point_of(px, id, pc.view.eye, pc.view.material_count);
+    vec4 value = s.state == SHADE_OK ? vec4(shade(s, pixel_material(s, px), lit), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;
     }

@@ -162,6 +162,10 @@ pub struct CaseResult {
     /// The environment strategy; `None` (`"lights"` in the JSON) for point lights.
     #[serde(with = "strategy_or_lights")]
     pub strategy: Option<Strategy>,
+    /// Point lights only: the direct pass ran its kernels from before issue 16
+    /// (strategy [`LIGHTS_BASELINE`] in the reports; absent from the JSON when false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub direct_baseline: bool,
     /// Samples per pixel (0: none taken).
     pub samples: u32,
     /// FIS lod bias.
@@ -218,9 +222,22 @@ pub struct CaseResult {
 /// What `strategy` holds for a point-light case in `results.json` and the reports.
 pub const LIGHTS: &str = "lights";
 
+/// The point-light case whose direct pass runs the kernels from before issue 16
+/// (`BASELINE_KERNELS = 1`), timed against [`LIGHTS`] in one run; a suite asks for it
+/// in `strategies`.
+pub const LIGHTS_BASELINE: &str = "lights_baseline";
+
 /// A case's strategy name: the strategy's, [`LIGHTS`] for point lights.
 pub fn strategy_name(s: Option<Strategy>) -> &'static str {
     s.map_or(LIGHTS, Strategy::name)
+}
+
+/// [`strategy_name`], with [`LIGHTS_BASELINE`] for point lights on the old kernels.
+pub fn case_strategy_name(s: Option<Strategy>, direct_baseline: bool) -> &'static str {
+    match s {
+        None if direct_baseline => LIGHTS_BASELINE,
+        _ => strategy_name(s),
+    }
 }
 
 /// `strategy` as `results.json` spells it: the strategy's name or [`LIGHTS`].
@@ -246,9 +263,9 @@ mod strategy_or_lights {
 }
 
 impl CaseResult {
-    /// Its strategy's name ([`strategy_name`]).
+    /// Its strategy's name ([`case_strategy_name`]).
     pub fn strategy_name(&self) -> &'static str {
-        strategy_name(self.strategy)
+        case_strategy_name(self.strategy, self.direct_baseline)
     }
 
     /// The case as one line, as the suite names it ([`super::suite::case_label`]).
@@ -402,7 +419,8 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 /// GPU state shared by the cases: uploaded maps, one renderer per strategy, references.
 struct State {
     envs: HashMap<usize, (EnvMap, GpuEnvironment)>,
-    renderers: HashMap<Option<Strategy>, (Renderer, f64)>,
+    /// Keyed by strategy and [`CaseSpec::direct_baseline`].
+    renderers: HashMap<(Option<Strategy>, bool), (Renderer, f64)>,
     references: HashMap<String, Vec<[f64; 3]>>,
     /// Each reference's [`CaseResult::reference_noise`].
     noise: HashMap<String, Option<f64>>,
@@ -630,17 +648,21 @@ fn run_case(
             slot.insert((map, gpu));
         }
     }
-    if let std::collections::hash_map::Entry::Vacant(slot) = state.renderers.entry(case.strategy) {
+    let renderer_key = (case.strategy, case.direct_baseline);
+    if let std::collections::hash_map::Entry::Vacant(slot) = state.renderers.entry(renderer_key) {
         let t = Instant::now();
-        let r = match case.strategy {
+        let mut r = match case.strategy {
             Some(s) => Renderer::with_environment(ctx, s)?,
             None => Renderer::new(ctx)?,
         };
+        if case.direct_baseline {
+            r.set_direct_baseline();
+        }
         slot.insert((r, t.elapsed().as_secs_f64() * 1e3));
     }
     let (renderer, setup_ms) = state
         .renderers
-        .get(&case.strategy)
+        .get(&renderer_key)
         .ok_or_else(|| Error::InvalidArgument("renderer missing".into()))?;
     let env = state.envs.get(&case.lighting).map(|(_, g)| g);
     let lit = match (case.strategy, env) {
@@ -803,6 +825,7 @@ fn run_case(
         lighting: lighting.name.clone(),
         lighting_source: lighting.describe(),
         strategy: case.strategy,
+        direct_baseline: case.direct_baseline,
         samples: case.samples,
         lod_bias: case.lod_bias,
         reference_samples: (!point).then_some(case.reference_samples),

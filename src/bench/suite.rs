@@ -153,12 +153,15 @@ pub struct CaseSpec {
     pub lod_bias: Option<f32>,
     /// Samples per pixel of the reference (environment lightings).
     pub reference_samples: u32,
+    /// Point lights only: the direct pass's kernels from before issue 16
+    /// (`BASELINE_KERNELS = 1`, strategy `lights_baseline`), the same image.
+    pub direct_baseline: bool,
 }
 
 impl CaseSpec {
-    /// The strategy's name, `lights` for point lights.
+    /// The strategy's name, `lights` (or `lights_baseline`) for point lights.
     pub fn strategy_name(&self) -> &'static str {
-        super::harness::strategy_name(self.strategy)
+        super::harness::case_strategy_name(self.strategy, self.direct_baseline)
     }
 }
 
@@ -466,6 +469,7 @@ impl Parser<'_> {
             None => SUITE_STRATEGIES[..5].to_vec(),
             Some(list) => list
                 .iter()
+                .filter(|s| s.get_ref() != super::harness::LIGHTS_BASELINE)
                 .map(|s| {
                     let line = self.line_of(s.span());
                     let st = Strategy::from_name(s.get_ref())
@@ -520,6 +524,13 @@ impl Parser<'_> {
                 format!("matrix '{name}': brdfs, lighting, samples and lod_bias must not be empty"),
             ));
         }
+        // `lights_baseline` is no environment strategy: it adds, to each point-light
+        // lighting, the direct pass with its kernels before issue 16.
+        let lights_baseline = m
+            .strategies
+            .iter()
+            .flatten()
+            .any(|s| s.get_ref() == super::harness::LIGHTS_BASELINE);
         let mut lightings = Vec::new();
         for l in &m.lighting {
             if let Some(i) = self.lighting(l, suite, dir)? {
@@ -531,6 +542,7 @@ impl Parser<'_> {
             for scene in &scenes {
                 for (material, label) in &brdfs {
                     let case = |strategy, samples, lod_bias| CaseSpec {
+                        direct_baseline: false,
                         matrix: name.clone(),
                         scene: scene.clone(),
                         size,
@@ -543,6 +555,13 @@ impl Parser<'_> {
                         reference_samples,
                     };
                     if point {
+                        // The baseline first, as fis_baseline comes before fis.
+                        if lights_baseline {
+                            suite.cases.push(CaseSpec {
+                                direct_baseline: true,
+                                ..case(None, 0, None)
+                            });
+                        }
                         suite.cases.push(case(None, 0, None));
                         continue;
                     }
@@ -722,6 +741,22 @@ lod_bias = [0.0, 1.0]
         assert_eq!(s.lightings.len(), 2);
         assert_eq!(s.cases[0].material.params.alpha_x, 0.05);
         assert_eq!(s.cases.last().unwrap().strategy, None);
+    }
+
+    #[test]
+    fn lights_baseline_adds_the_old_direct_kernel_before_lights() {
+        let text = BASE.replace(
+            "\"prefiltered\", \"mc\"",
+            "\"prefiltered\", \"lights_baseline\", \"mc\"",
+        );
+        let s = Suite::parse(&text, "t.toml", None).unwrap();
+        // The sun's cases are as without it; point lights get two.
+        assert_eq!(s.cases.len(), 1 + 2 + 4 + 2);
+        let names: Vec<_> = s.cases[7..].iter().map(|c| s.describe(c)).collect();
+        assert!(names[0].ends_with("/ lights_baseline"), "{names:?}");
+        assert!(names[1].ends_with("/ lights"), "{names:?}");
+        assert!(s.cases[7].direct_baseline && !s.cases[8].direct_baseline);
+        assert!(s.cases[..7].iter().all(|c| !c.direct_baseline));
     }
 
     fn line_of_error(text: &str) -> (usize, String) {

@@ -98,8 +98,9 @@ pub const PER_PIXEL_CONSTANT_ID: u32 = 4;
 /// tables (`mis_alias`; `crate::pass::environment::Strategy::env_sampler`).
 pub const ENV_SAMPLER_CONSTANT_ID: u32 = 5;
 
-/// `constant_id` of `BASELINE_KERNELS` in `shaders/include/sequence.glsl` (emitted into
+/// `constant_id` of `BASELINE_KERNELS` in `shaders/include/baseline.glsl` (emitted into
 /// `layout.glsl` as a macro): 1 runs the kernels as they were before issue 16's
-/// speed-ups (the 24-step long division of every Hammersley point), so one run can
-/// time both (`fis_baseline`, docs/roofline.md); 0 (the default) the current ones.
+/// speed-ups (the 24-step long division of every Hammersley point; the direct pass's
+/// light reads in its loop), so one run can time both (`fis_baseline`,
+/// `lights_baseline`, docs/roofline.md); 0 (the default) the current ones.
 pub const BASELINE_CONSTANT_ID: u32 = 6;

@@ -17,6 +17,7 @@ shader_table!(
     "include/frame.glsl",
     "include/brdf.glsl",
     "include/gbuffer.glsl",
+    "include/baseline.glsl",
     "include/sequence.glsl",
     "include/warp.glsl",
     "include/env.glsl",

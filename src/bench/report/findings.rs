@@ -726,6 +726,7 @@ pub(crate) mod tests {
             lighting: "studio".into(),
             lighting_source: "studio.hdr".into(),
             strategy: Some(strategy),
+            direct_baseline: false,
             samples,
             lod_bias: (strategy == Strategy::Fis)
                 .then_some(crate::pass::environment::DEFAULT_LOD_BIAS),
