@@ -105,7 +105,7 @@ use crate::env::build::{EnvBuilder, EnvImage};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::GBuffer;
-use crate::gpu::{GpuLight, GpuMaterial, GpuView, ToGpu};
+use crate::gpu::{GpuLight, GpuMaterial, GpuView, ToGpu, MIN_TABLE_ENTRIES};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
 use crate::pass::tiles::{self, TileBins};
@@ -620,8 +620,8 @@ impl Slot {
         };
         Ok(Slot {
             tables,
-            material_capacity: scene.materials.len().max(1),
-            light_capacity: scene.lights.len().max(1),
+            material_capacity: scene.materials.len().max(MIN_TABLE_ENTRIES as usize),
+            light_capacity: scene.lights.len().max(MIN_TABLE_ENTRIES as usize),
             tiles,
             timer,
             version: 0,
@@ -1174,11 +1174,12 @@ impl ShadingPass {
     }
 }
 
-/// A table for upload: Vulkan cannot bind an empty buffer, so a zeroed entry stands in
-/// for none (the counts in the view keep the shaders from reading it).
+/// A table for upload, padded with zeroed entries to [`MIN_TABLE_ENTRIES`] (Vulkan
+/// cannot bind an empty buffer, and the direct pass reads that many; the counts in
+/// the view keep the shaders from using them).
 fn gpu_table<T, G: Default>(items: &[T], f: impl Fn(&T) -> G) -> Vec<G> {
     let mut v: Vec<G> = items.iter().map(f).collect();
-    if v.is_empty() {
+    while v.len() < MIN_TABLE_ENTRIES as usize {
         v.push(G::default());
     }
     v

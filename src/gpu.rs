@@ -384,6 +384,12 @@ impl ToGpu for crate::brdf::Material {
 /// Material id marking background pixels in the G-buffer.
 pub const BACKGROUND_ID: u32 = u32::MAX;
 
+/// Fewest entries of the material and light tables the direct pass binds, zeroed
+/// entries past the scene's: `shaders/pass/direct.comp` reads lights 0 to 3 (and
+/// material 0) at constant indices before any branch, whatever the counts (the one
+/// kind of buffer read llvmpipe does once per SIMD group, docs/roofline.md).
+pub const MIN_TABLE_ENTRIES: u32 = 4;
+
 /// Edge of a screen tile of the per-tile binning (`src/pass/tiles.rs`), in pixels: the
 /// 8×8 workgroup of the 2-D passes, so one workgroup shades one tile.
 pub const TILE_SIZE: u32 = 8;
@@ -497,6 +503,9 @@ pub fn glsl_layout() -> String {
         "const uint TILE_HEADER_WORDS = {TILE_HEADER_WORDS}u;\n"
     ));
     s.push_str(&format!("const uint TILE_GROUPS_X = {TILE_GROUPS_X}u;\n"));
+    s.push_str(&format!(
+        "const uint MIN_TABLE_ENTRIES = {MIN_TABLE_ENTRIES}u;\n"
+    ));
     // Macros, not constants: the bindings appear in layout qualifiers.
     for (name, value) in [
         (

@@ -128,10 +128,11 @@ fn light_pool() -> Vec<Light> {
     pool
 }
 
-// The current direct kernel takes its first four lights from values read before the
-// light loop (shaders/pass/direct.comp, PRELOADED_LIGHTS) and the rest from the table;
-// the baseline (BASELINE_KERNELS = 1) reads each in the loop. Both, at every light
-// count around that split (a wrong index or clamp counts a light twice or drops one),
+// The current direct kernel takes its first four lights and material 0 from values
+// read before the light loop (shaders/pass/direct.comp, PRELOADED) and the rest from
+// the tables; the baseline (BASELINE_KERNELS = 1) reads each where it is used. Both,
+// at every light count around that split (a wrong index counts a light twice or drops
+// one), on the sphere (material 0) and on the default scene (materials 0 to 7),
 // against the f64 shading of the same lights.
 #[test]
 fn direct_kernels_match_f64_shading_at_every_light_count() {
@@ -140,10 +141,16 @@ fn direct_kernels_match_f64_shading_at_every_light_count() {
     let mut baseline = Renderer::new(&gpu).unwrap();
     baseline.set_direct_baseline();
     let pool = light_pool();
-    for count in 0..=pool.len() {
-        let mut scene =
-            Scene::builtin("sphere", Some(showcase_material(BrdfKind::GgxAniso))).unwrap();
-        (scene.width, scene.height) = (64, 64);
+    for (scene_name, count) in (0..=pool.len())
+        .map(|n| ("sphere", n))
+        .chain([("default", 3), ("default", 6)])
+    {
+        let mut scene = if scene_name == "sphere" {
+            Scene::builtin("sphere", Some(showcase_material(BrdfKind::GgxAniso))).unwrap()
+        } else {
+            Scene::builtin(scene_name, None).unwrap()
+        };
+        (scene.width, scene.height) = (128, 64);
         scene.lights = pool[..count].to_vec();
         for (name, r) in [("current", &current), ("baseline", &baseline)] {
             let r = r.render(&gpu, &scene).unwrap();
@@ -163,13 +170,16 @@ fn direct_kernels_match_f64_shading_at_every_light_count() {
                     .zip(&mask)
                     .filter(|(p, &m)| m && p[..3] != [0.0; 3])
                     .count();
-                assert_eq!(lit, 0, "{name}: no lights, yet {lit} lit pixels");
+                assert_eq!(
+                    lit, 0,
+                    "{name}, {scene_name}: no lights, yet {lit} lit pixels"
+                );
                 continue;
             }
             let (rms, worst) = rms_relative(&r.frame.pixels, &reference, &mask);
             assert!(
                 rms <= RMS_BOUND && worst <= WORST_BOUND,
-                "{name}, {count} lights: RMS relative error {rms:.3e}, worst {worst:.3e}"
+                "{name}, {scene_name}, {count} lights: RMS relative error {rms:.3e}, worst {worst:.3e}"
             );
         }
     }

@@ -89,13 +89,8 @@ bool pixel_material_varies(ivec2 px) {
     return imageLoad(g_pixel_mra, px).a > 0.5;
 }
 
-// The material of shading point s at pixel px: its table entry, with, where the pixel
-// is marked, the per-pixel parameters mapped as the loader maps a material's factors
-// (src/scene/gltf.rs metallic_roughness): glTF 2.0 appendix B, f0 = mix(0.04, base,
-// metallic), kd = base (1 - metallic); KHR_materials_anisotropy, alpha = roughness^2
-// (at least 1e-3), alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha.
-GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
-    GpuMaterial m = materials[s.material];
+// Table entry m with, where pixel px is marked, its per-pixel parameters (pixel_material).
+GpuMaterial with_pixel_parameters(GpuMaterial m, ivec2 px) {
     // The test is on the specialization constant alone, so the variant without the
     // images is counted (src/shader/ops.rs) and compiled without this branch.
     if (PER_PIXEL_MATERIAL != 0u) {
@@ -110,6 +105,15 @@ GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
         }
     }
     return m;
+}
+
+// The material of shading point s at pixel px: its table entry, with, where the pixel
+// is marked, the per-pixel parameters mapped as the loader maps a material's factors
+// (src/scene/gltf.rs metallic_roughness): glTF 2.0 appendix B, f0 = mix(0.04, base,
+// metallic), kd = base (1 - metallic); KHR_materials_anisotropy, alpha = roughness^2
+// (at least 1e-3), alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha.
+GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
+    return with_pixel_parameters(materials[s.material], px);
 }
 
 // Environment (indirect) radiance l at pixel px times the pixel's occlusion (glTF 2.0

@@ -54,74 +54,94 @@ vec3 shade_baseline(ShadingPoint s, ivec2 px) {
     return radiance;
 }
 
-// Lights read before any branch (BASELINE_KERNELS = 0). llvmpipe (Mesa 22.3,
-// emit_load_mem) loads a buffer value at a uniform index once per SIMD group and
-// broadcasts it only where lane 0 is known to be active, i.e. outside all control
-// flow; in the light loop each member is loaded lane by lane, a branch per lane. So
-// the first PRELOADED_LIGHTS lights are read at the top of main() (index clamped to
-// the table, which always holds one light) and the loop takes them from there.
-const uint PRELOADED_LIGHTS = 4u;
+// The kernel since issue 16 (BASELINE_KERNELS = 0) reads the tables' first entries
+// before any branch. llvmpipe (Mesa 22.3, emit_load_mem) loads a buffer value once
+// per SIMD group and broadcasts it only where its index is uniform by construction
+// (constants, push constants) and no lane can be inactive, i.e. outside all control
+// flow; anywhere else (the light loop's index, a pixel's material id) it loads each
+// component lane by lane, a branch per lane. So lights 0 to PRELOADED - 1 and
+// material 0 are read at the top of main(), at constant indices (the tables hold at
+// least MIN_TABLE_ENTRIES, src/gpu.rs), and picked from there by selects; only later
+// lights and other materials come from the tables. More preloaded materials were
+// slower (measured, docs/roofline.md): each value is a SIMD register kept live.
+const uint PRELOADED = MIN_TABLE_ENTRIES;
 
 struct Preloaded {
     GpuLight l0;
     GpuLight l1;
     GpuLight l2;
     GpuLight l3;
+    GpuMaterial m0;
 };
 
-Preloaded preload_lights() {
-    uint last = max(pc.view.light_count, 1u) - 1u;
+Preloaded preload_tables() {
     Preloaded p;
     p.l0 = lights[0];
-    p.l1 = lights[min(1u, last)];
-    p.l2 = lights[min(2u, last)];
-    p.l3 = lights[min(3u, last)];
+    p.l1 = lights[1];
+    p.l2 = lights[2];
+    p.l3 = lights[3];
+    p.m0 = materials[0];
     return p;
 }
 
-GpuLight light_at(uint i, Preloaded p) {
+// Light i < PRELOADED (no loads in any branch).
+GpuLight preloaded_light(uint i, Preloaded p) {
     if (i == 0u) {
         return p.l0;
     }
     if (i == 1u) {
         return p.l1;
     }
-    if (i == 2u) {
-        return p.l2;
-    }
-    if (i == 3u) {
-        return p.l3;
-    }
-    return lights[i];
+    return i == 2u ? p.l2 : p.l3;
 }
 
-// shade_baseline's arithmetic, with the lights from light_at and the material given.
+// The table entry of material id (< material_count), material 0 preloaded, with the
+// per-pixel parameters of pixel px applied (pixel_material).
+GpuMaterial material_of(uint id, ivec2 px, Preloaded p) {
+    // An if, not ?: (glslang types a buffer struct and a local one differently there).
+    GpuMaterial m;
+    if (id == 0u) {
+        m = p.m0;
+    } else {
+        m = materials[id];
+    }
+    return with_pixel_parameters(m, px);
+}
+
+// Light's contribution to the radiance towards s.wo (shade_baseline's arithmetic).
+vec3 light_term(ShadingPoint s, GpuMaterial m, GpuLight light) {
+    vec3 wi_world;
+    vec3 e;
+    if (light.kind != 1u) {
+        vec3 d = light.position.xyz - s.pos;
+        float r2 = dot(d, d);
+        if (r2 < MIN_LIGHT_DIST2) {
+            return vec3(0.0);
+        }
+        wi_world = d * inversesqrt(r2);
+        e = light.color.rgb / r2;
+        if (light.kind == 2u) {
+            float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
+            e *= a * a;
+        }
+    } else {
+        wi_world = light.position.xyz;
+        e = light.color.rgb;
+    }
+    vec3 wi = to_local(s.frame, wi_world);
+    return wi.z > 0.0 ? brdf_eval(m, wi, s.wo) * e * wi.z : vec3(0.0);
+}
+
+// Two loops, so that a frame of at most PRELOADED lights has no load in any loop
+// (gallivm runs both sides of a branch, each lane masked).
 vec3 shade(ShadingPoint s, GpuMaterial m, Preloaded p) {
     vec3 radiance = vec3(0.0);
-    for (uint i = 0u; i < pc.view.light_count; i++) {
-        GpuLight light = light_at(i, p);
-        vec3 wi_world;
-        vec3 e;
-        if (light.kind != 1u) {
-            vec3 d = light.position.xyz - s.pos;
-            float r2 = dot(d, d);
-            if (r2 < MIN_LIGHT_DIST2) {
-                continue;
-            }
-            wi_world = d * inversesqrt(r2);
-            e = light.color.rgb / r2;
-            if (light.kind == 2u) {
-                float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
-                e *= a * a;
-            }
-        } else {
-            wi_world = light.position.xyz;
-            e = light.color.rgb;
-        }
-        vec3 wi = to_local(s.frame, wi_world);
-        if (wi.z > 0.0) {
-            radiance += brdf_eval(m, wi, s.wo) * e * wi.z;
-        }
+    uint n = pc.view.light_count;
+    for (uint i = 0u; i < min(n, PRELOADED); i++) {
+        radiance += light_term(s, m, preloaded_light(i, p));
+    }
+    for (uint i = PRELOADED; i < n; i++) {
+        radiance += light_term(s, m, lights[i]);
     }
     return radiance;
 }
@@ -144,7 +164,7 @@ void main() {
         main_baseline();
         return;
     }
-    Preloaded lit = preload_lights();
+    Preloaded tables = preload_tables();
     // The material id loaded once (shading_pixel_and_id), not again for the shading point.
     uint id;
     ivec2 px = shading_pixel_and_id(pc.view.width, pc.view.height, pc.view.material_count, true, id);
@@ -152,7 +172,7 @@ void main() {
         return;
     }
     ShadingPoint s = shading_point_of(px, id, pc.view.eye, pc.view.material_count);
-    vec4 value = s.state == SHADE_OK ? vec4(shade(s, pixel_material(s, px), lit), 1.0) : unshaded_value(s);
+    vec4 value = s.state == SHADE_OK ? vec4(shade(s, material_of(s.material, px, tables), tables), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;
     }

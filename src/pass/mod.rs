@@ -76,11 +76,13 @@ pub(crate) fn material_tables(materials: &[Material]) -> Result<(Vec<GpuMaterial
             ..m.to_gpu()
         })
         .collect();
-    // Vulkan cannot bind an empty buffer; a zeroed entry stands in, and the counts in
-    // the view keep the shaders from reading it.
-    if m.is_empty() {
-        m.push(GpuMaterial::default());
-    }
+    // Zeroed entries pad it (Vulkan cannot bind an empty buffer, and the direct pass
+    // reads the first MIN_TABLE_ENTRIES whatever the count); the counts in the view
+    // keep the shaders from using them.
+    m.resize(
+        m.len().max(crate::gpu::MIN_TABLE_ENTRIES as usize),
+        GpuMaterial::default(),
+    );
     Ok((m, words))
 }
 
@@ -132,9 +134,11 @@ impl SceneTables {
     ) -> Result<(Buffer, Buffer, Buffer)> {
         let (m, words) = material_tables(materials)?;
         let mut l: Vec<GpuLight> = lights.iter().map(|l| l.to_gpu()).collect();
-        if l.is_empty() {
-            l.push(GpuLight::default());
-        }
+        // Padded as the materials are (material_tables).
+        l.resize(
+            l.len().max(crate::gpu::MIN_TABLE_ENTRIES as usize),
+            GpuLight::default(),
+        );
         let usage = raw::BufferUsageFlags::STORAGE_BUFFER;
         let materials = Buffer::from_slice(ctx, &m, usage, "scene.materials")?;
         let lights = match Buffer::from_slice(ctx, &l, usage, "scene.lights") {
