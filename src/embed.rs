@@ -105,7 +105,7 @@ use crate::env::build::{EnvBuilder, EnvImage};
 use crate::env::GpuEnvironment;
 use crate::gbuffer::analytic::{self, AnalyticGeometry};
 use crate::gbuffer::GBuffer;
-use crate::gpu::{GpuLight, GpuMaterial, GpuView, ToGpu};
+use crate::gpu::{GpuLight, GpuMaterial, GpuView, ToGpu, MIN_TABLE_ENTRIES};
 use crate::pass::direct;
 use crate::pass::environment::{EnvSettings, EnvironmentPass, Strategy};
 use crate::pass::tiles::{self, TileBins};
@@ -530,13 +530,25 @@ pub(crate) fn plan_frame(
 ) -> FramePlan {
     let mut plan = FramePlan::with_mode(scene, env, mode);
     if *uber != Variant::default() {
+        // An uber variant that sets BASELINE_KERNELS keeps it for every variant of the
+        // pass, as the environment pass does (`lights_baseline`, docs/roofline.md).
+        let baseline = uber
+            .constants()
+            .any(|(id, v)| id == crate::shader::BASELINE_CONSTANT_ID && v != 0);
         for p in plan
             .passes
             .iter_mut()
             .filter(|p| p.kind == PassKind::Direct)
         {
-            for d in p.dispatches.iter_mut().filter(|d| d.brdf.is_none()) {
-                d.variant = uber.clone();
+            for d in p.dispatches.iter_mut() {
+                if d.brdf.is_none() {
+                    d.variant = uber.clone();
+                } else if baseline {
+                    d.variant = d
+                        .variant
+                        .clone()
+                        .with(crate::shader::BASELINE_CONSTANT_ID, 1);
+                }
             }
         }
     }
@@ -608,8 +620,8 @@ impl Slot {
         };
         Ok(Slot {
             tables,
-            material_capacity: scene.materials.len().max(1),
-            light_capacity: scene.lights.len().max(1),
+            material_capacity: scene.materials.len().max(MIN_TABLE_ENTRIES as usize),
+            light_capacity: scene.lights.len().max(MIN_TABLE_ENTRIES as usize),
             tiles,
             timer,
             version: 0,
@@ -1162,11 +1174,12 @@ impl ShadingPass {
     }
 }
 
-/// A table for upload: Vulkan cannot bind an empty buffer, so a zeroed entry stands in
-/// for none (the counts in the view keep the shaders from reading it).
+/// A table for upload, padded with zeroed entries to [`MIN_TABLE_ENTRIES`] (Vulkan
+/// cannot bind an empty buffer, and the direct pass reads that many; the counts in
+/// the view keep the shaders from using them).
 fn gpu_table<T, G: Default>(items: &[T], f: impl Fn(&T) -> G) -> Vec<G> {
     let mut v: Vec<G> = items.iter().map(f).collect();
-    if v.is_empty() {
+    while v.len() < MIN_TABLE_ENTRIES as usize {
         v.push(G::default());
     }
     v

@@ -89,13 +89,8 @@ bool pixel_material_varies(ivec2 px) {
     return imageLoad(g_pixel_mra, px).a > 0.5;
 }
 
-// The material of shading point s at pixel px: its table entry, with, where the pixel
-// is marked, the per-pixel parameters mapped as the loader maps a material's factors
-// (src/scene/gltf.rs metallic_roughness): glTF 2.0 appendix B, f0 = mix(0.04, base,
-// metallic), kd = base (1 - metallic); KHR_materials_anisotropy, alpha = roughness^2
-// (at least 1e-3), alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha.
-GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
-    GpuMaterial m = materials[s.material];
+// Table entry m with, where pixel px is marked, its per-pixel parameters (pixel_material).
+GpuMaterial with_pixel_parameters(GpuMaterial m, ivec2 px) {
     // The test is on the specialization constant alone, so the variant without the
     // images is counted (src/shader/ops.rs) and compiled without this branch.
     if (PER_PIXEL_MATERIAL != 0u) {
@@ -110,6 +105,15 @@ GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
         }
     }
     return m;
+}
+
+// The material of shading point s at pixel px: its table entry, with, where the pixel
+// is marked, the per-pixel parameters mapped as the loader maps a material's factors
+// (src/scene/gltf.rs metallic_roughness): glTF 2.0 appendix B, f0 = mix(0.04, base,
+// metallic), kd = base (1 - metallic); KHR_materials_anisotropy, alpha = roughness^2
+// (at least 1e-3), alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha.
+GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
+    return with_pixel_parameters(materials[s.material], px);
 }
 
 // Environment (indirect) radiance l at pixel px times the pixel's occlusion (glTF 2.0
@@ -135,8 +139,12 @@ vec3 occluded(vec3 l, ivec2 px) {
 // that kind: the classification pass has already written background and
 // unknown-material pixels, and a mixed tile is in the list of every kind it holds, so
 // each pixel is written by exactly one dispatch. The material id is looked at alone first, so a pixel of another kind costs one load.
-ivec2 shading_pixel(uint width, uint height, uint material_count) {
+// With want_id, id is the pixel's material id, loaded once for a caller that needs it
+// (shading_point_of); else it is loaded only to classify (one-BRDF variants). Where
+// the invocation has no pixel, id is BACKGROUND_ID or the id that ruled the pixel out.
+ivec2 shading_pixel_and_id(uint width, uint height, uint material_count, bool want_id, out uint id) {
     ivec2 px;
+    id = BACKGROUND_ID;
     if (TILED == 0u) {
         px = ivec2(gl_GlobalInvocationID.xy);
     } else {
@@ -152,8 +160,10 @@ ivec2 shading_pixel(uint width, uint height, uint material_count) {
     if (px.x >= int(width) || px.y >= int(height)) {
         return ivec2(-1);
     }
+    if (BRDF_ONLY != BRDF_ALL || want_id) {
+        id = imageLoad(g_material, px).x;
+    }
     if (BRDF_ONLY != BRDF_ALL) {
-        uint id = imageLoad(g_material, px).x;
         bool unshaded = id == BACKGROUND_ID || id >= material_count;
         if (unshaded ? TILED != 0u : materials[id].kind != BRDF_ONLY) {
             return ivec2(-1);
@@ -162,10 +172,17 @@ ivec2 shading_pixel(uint width, uint height, uint material_count) {
     return px;
 }
 
-// eye: GpuView.eye (w = 1: camera position; w = 0: unit direction to the viewer).
-ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
+// shading_pixel_and_id without the id (a pass that loads it again in load_shading_point).
+ivec2 shading_pixel(uint width, uint height, uint material_count) {
+    uint id;
+    return shading_pixel_and_id(width, height, material_count, false, id);
+}
+
+// eye: GpuView.eye (w = 1: camera position; w = 0: unit direction to the viewer);
+// material: the pixel's material id (as shading_pixel_and_id loaded it).
+ShadingPoint shading_point_of(ivec2 px, uint material, vec4 eye, uint material_count) {
     ShadingPoint s;
-    s.material = imageLoad(g_material, px).x;
+    s.material = material;
     s.pos = vec3(0.0);
     s.wo = vec3(0.0, 0.0, 1.0);
     s.frame = make_frame(vec3(0.0, 0.0, 1.0), vec4(1.0, 0.0, 0.0, 1.0));
@@ -191,6 +208,11 @@ ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
     s.wo = to_local(s.frame, wo_world);
     s.state = SHADE_OK;
     return s;
+}
+
+// shading_point_of the pixel's material id, loaded here.
+ShadingPoint load_shading_point(ivec2 px, vec4 eye, uint material_count) {
+    return shading_point_of(px, imageLoad(g_material, px).x, eye, material_count);
 }
 
 // The value written for a pixel in a state other than SHADE_OK (alpha 0 marks background).
