@@ -236,8 +236,9 @@ gpu_struct! {
         height: u32 => "uint",
         /// 1 when the map has no luminance and the table samples the sphere uniformly.
         uniform_fallback: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// Float offset (into the floats after the header) of the guide tables
+        /// ([`crate::env::EnvSampling::guide_floats`]).
+        guide_base: u32 => "uint",
     }
 }
 

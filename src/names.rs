@@ -117,7 +117,8 @@ mod tests {
                 "split",
                 "split_table",
                 "reference",
-                "fis_baseline"
+                "fis_baseline",
+                "mis_baseline"
             ]
         );
         assert_eq!(PlanMode::names(), ["uber", "planned"]);

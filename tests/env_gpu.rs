@@ -17,6 +17,9 @@ mod pooled;
 /// `ENV_SAMPLER` values (`shaders/include/env_sampling.glsl`).
 const BISECT: u32 = 0;
 const ALIAS: u32 = 1;
+/// The bisection over the whole CDFs (`mis_baseline`); `BISECT` searches the guide
+/// tables' bracket.
+const BISECT_FULL: u32 = 2;
 
 fn assert_level_close(gpu: &[[f32; 4]], cpu: &MipLevel, what: &str) {
     let scale = cpu
@@ -223,7 +226,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         ];
         let ud = DVec2::new(f(u[0]), f(u[1]));
         let cpu = match sampler {
-            BISECT => sampling.sample(ud),
+            BISECT | BISECT_FULL => sampling.sample(ud),
             _ => sampling.sample_alias(ud),
         };
         let gdir = DVec3::new(f(r0[0]), f(r0[1]), f(r0[2]));
@@ -248,7 +251,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         // direction within rounding of a texel edge), and the uv returned is the
         // direction's.
         let density = match sampler {
-            BISECT => sampling.pdf(gdir),
+            BISECT | BISECT_FULL => sampling.pdf(gdir),
             _ => sampling.pdf_alias(gdir),
         };
         if rel(f(r0[3]), density) >= 1e-5 {
@@ -275,7 +278,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         // env_pdf agrees unless d lies within f32 rounding of a texel edge (then the two
         // may pick neighbouring texels, each correctly).
         let cpu_pdf = match sampler {
-            BISECT => sampling.pdf(dd),
+            BISECT | BISECT_FULL => sampling.pdf(dd),
             _ => sampling.pdf_alias(dd),
         };
         if rel(f(r1[0]), cpu_pdf) > 1e-5 {
@@ -313,6 +316,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
 
 fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
     check_sampler_against_cpu(map, seed, BISECT);
+    check_sampler_against_cpu(map, seed, BISECT_FULL);
     check_sampler_against_cpu(map, seed, ALIAS);
 }
 
@@ -370,7 +374,7 @@ fn gpu_texel_chi2(
     let results = run_sample_test(gpu, sampling, &queries, sampler);
     let (w, h) = (map.width(), map.height());
     let probability = |s: &EnvSampling, x: u32, y: u32| match sampler {
-        BISECT => s.texel_probability(x, y),
+        BISECT | BISECT_FULL => s.texel_probability(x, y),
         _ => s.alias_texel_probability(x, y),
     };
     let density = |x: u32, y: u32| probability(sampling, x, y) / env::texel_solid_angle(y, w, h);
@@ -420,7 +424,7 @@ fn gpu_alias_sampler_passes_chi2() {
     let map = holes_map(None);
     let sampling = EnvSampling::build_bilinear(&map);
     let n = 400_000;
-    for sampler in [ALIAS, BISECT] {
+    for sampler in [ALIAS, BISECT, BISECT_FULL] {
         let (chi2, dof, p, impossible) =
             gpu_texel_chi2(&gpu, &sampling, &sampling, &map, sampler, n);
         eprintln!(
@@ -558,4 +562,87 @@ fn alias_tables_of_a_1k_map() {
         "{worst:e}"
     );
     check_sampler_against_cpu(&map, 4, ALIAS);
+    // The guide tables on a real map: the CPU mirror, and the full bisection bit for bit.
+    check_sampler_against_cpu(&map, 4, BISECT);
+    check_guided_is_full(&Gpu::new(), &s);
+}
+
+/// u for the guide tables' edge cases: random points, and for the marginal and some
+/// rows every cell boundary k/m and every CDF entry, each with the f32 on either side.
+fn guide_edge_queries(sampling: &EnvSampling, seed: u64) -> Vec<[f32; 4]> {
+    let (w, h) = (sampling.width(), sampling.height());
+    let t = sampling.table();
+    let marginal = &t[..=h as usize];
+    let row = |y: u32| &t[(h + 1 + y * (w + 1)) as usize..][..=w as usize];
+    let around = |x: f32| [x.next_down(), x, x.next_up()];
+    let edges = |cdf: &[f32], n: u32| -> Vec<f32> {
+        let m = env::sampling::guide_cells(n);
+        let cells = (0..=m).map(move |k| k as f32 / m as f32);
+        cdf.iter().copied().chain(cells).flat_map(around).collect()
+    };
+    let ys = edges(marginal, h);
+    let mut xs = Vec::new();
+    for y in [0, h / 3, h / 2, h - 1] {
+        xs.extend(edges(row(y), w));
+    }
+    let mut rng = Rng::new(seed);
+    let mut queries = Vec::new();
+    let mut push = |u: [f32; 2]| {
+        queries.push([u[0], u[1], 0.5, 0.5]);
+        queries.push([0.0, 1.0, 0.0, 0.0]);
+    };
+    for (i, &y) in ys.iter().enumerate() {
+        push([rng.uniform() as f32, y]);
+        push([xs[i % xs.len()], y]);
+    }
+    for &x in &xs {
+        push([x, rng.uniform() as f32]);
+    }
+    for _ in 0..4096 {
+        push([rng.uniform() as f32, rng.uniform() as f32]);
+    }
+    queries
+}
+
+/// The GPU's guided search (`ENV_SAMPLER = 0`) returns exactly what its full
+/// bisection (`ENV_SAMPLER = 2`, `mis_baseline`) does: direction, pdf and uv, bit for
+/// bit, for every query of `guide_edge_queries`.
+fn check_guided_is_full(gpu: &Gpu, sampling: &EnvSampling) {
+    let queries = guide_edge_queries(sampling, 31);
+    let guided = run_sample_test(gpu, sampling, &queries, BISECT);
+    let full = run_sample_test(gpu, sampling, &queries, BISECT_FULL);
+    for i in 0..queries.len() / 2 {
+        let q = queries[2 * i];
+        for k in [0, 3] {
+            let (g, f) = (guided[4 * i + k], full[4 * i + k]);
+            assert_eq!(
+                g.map(f32::to_bits),
+                f.map(f32::to_bits),
+                "{}x{} u ({}, {}): guided {g:?} vs full {f:?}",
+                sampling.width(),
+                sampling.height(),
+                q[0],
+                q[1]
+            );
+        }
+    }
+}
+
+#[test]
+fn gpu_guided_search_is_the_full_bisection_bit_for_bit() {
+    let gpu = Gpu::new();
+    let peaky = {
+        let (w, h) = (64u32, 32u32);
+        let texels = (0..w * h)
+            .map(|i| if i == 17 * w + 40 { [1e6; 3] } else { [1.0; 3] })
+            .collect();
+        EnvMap::from_texels(w, h, texels).unwrap().0
+    };
+    let sun = common::sun_map();
+    let black = EnvMap::constant([0.0; 3], 16, 8).unwrap();
+    for map in [holes_map(None), random_map(37, 19, 8), peaky, sun, black] {
+        for sampling in [EnvSampling::build(&map), EnvSampling::build_bilinear(&map)] {
+            check_guided_is_full(&gpu, &sampling);
+        }
+    }
 }

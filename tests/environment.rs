@@ -126,7 +126,8 @@ fn furnace_case(strategy: Strategy) -> (u32, f64) {
         | Strategy::FisShared
         | Strategy::FisBaseline
         | Strategy::Mis
-        | Strategy::MisAlias => (256, 0.02),
+        | Strategy::MisAlias
+        | Strategy::MisBaseline => (256, 0.02),
         Strategy::Grid => (4096, 0.06),
         Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(
@@ -269,7 +270,12 @@ fn longest_sample_loops_run_to_the_end() {
     let mut m = Material::new(BrdfKind::Lambert);
     m.params.kd = DVec3::splat(0.5);
     let n = burnish::pass::environment::MAX_SAMPLES;
-    for strategy in [Strategy::Mc, Strategy::Mis, Strategy::MisAlias] {
+    for strategy in [
+        Strategy::Mc,
+        Strategy::Mis,
+        Strategy::MisAlias,
+        Strategy::MisBaseline,
+    ] {
         let f = render_sphere(&gpu, m, &map, EnvSettings::new(strategy, n), 8);
         for &(i, _) in &f.pixels {
             let v = f.frame[i][0];

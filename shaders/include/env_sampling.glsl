@@ -7,11 +7,15 @@
 // Layout: GpuEnvTableHeader, then marginal[0..=H], then row r's conditional CDF at
 // float offset (H + 1) + r * (W + 1); then (EnvSampling::alias_floats, only in the
 // buffers GpuEnvironment holds) the alias tables: H marginal entries, then W entries
-// per row, 4 floats each (ENV_ALIAS_* below).
+// per row, 4 floats each (ENV_ALIAS_* below). The guide tables (EnvSampling::
+// guide_floats) at float offset env_header.guide_base: the marginal's m_H + 1 u32
+// entries, then m_W + 1 per row (m = env_guide_cells(n), the power of two >= n).
 //
 // ENV_SAMPLER (specialization constant ENV_SAMPLER_CONSTANT_ID) picks how a texel is
-// drawn: ENV_SAMPLER_BISECT searches the CDFs (2 x 24 dependent steps, the tables of
-// every buffer); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
+// drawn: ENV_SAMPLER_BISECT (the default) searches the CDFs within the bracket the
+// guide tables give (Chen & Asau 1974), ENV_SAMPLER_BISECT_FULL over the whole CDF
+// (2 x 24 dependent steps; `mis_baseline`): the same texel for every u, bit for bit
+// (src/env/sampling.rs, "Guide tables"); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
 // (Walker 1977; Vose 1991), O(1). The alias tables are built from the CDFs' f32
 // differences and draw their distribution to within 2^-12 (relative); the pdf either
 // returns is the exact density of what it draws. The alias one maps u to texels
@@ -31,6 +35,7 @@ const float ENV_ONE_MINUS_EPSILON = 0.99999994;
 
 const uint ENV_SAMPLER_BISECT = 0u;
 const uint ENV_SAMPLER_ALIAS = 1u;
+const uint ENV_SAMPLER_BISECT_FULL = 2u;
 #ifndef ENV_SAMPLER_DEFAULT
 #define ENV_SAMPLER_DEFAULT 0u
 #endif
@@ -97,9 +102,12 @@ EnvAliasPick env_alias_pick(uint base, uint n, float u) {
 // loop counts against llvmpipe's limit of 65,535 loop iterations per invocation
 // (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS), past which lavapipe silently ends the
 // *outer* loop early. Measured: a 4,096-sample MIS loop stopped after 3,641 samples.
-uint env_search(uint base, uint n, float u) {
-    uint lo = 0u;
-    uint hi = n;
+//
+// env_bisect is that search within [lo, hi), given cdf[lo] <= u < cdf[hi]. Still 24
+// guarded steps from a guide table's bracket (which can be wide: a peaky map puts
+// many entries in one cell); the steps past the bracket's width are masked off, and
+// so are their loads.
+uint env_bisect(uint base, uint lo, uint hi, float u) {
     for (int k = 0; k < 24; k++) {
         if (hi - lo > 1u) {
             uint mid = (lo + hi) / 2u;
@@ -111,6 +119,26 @@ uint env_search(uint base, uint n, float u) {
         }
     }
     return lo;
+}
+
+uint env_search(uint base, uint n, float u) {
+    return env_bisect(base, 0u, n, u);
+}
+
+// Cells of the guide table of an n-entry CDF: the power of two >= n (guide_cells in
+// src/env/sampling.rs), so u * m and its floor are exact.
+uint env_guide_cells(uint n) {
+    return n <= 1u ? 1u : 2u << uint(findMSB(n - 1u));
+}
+
+// env_search's answer for the CDF at `base`, bisecting only the bracket
+// [g[k], g[k + 1] + 1) of u's cell k = floor(u m) in the guide table g at `guide`.
+uint env_search_guided(uint base, uint guide, uint m, float u) {
+    // min: only for u outside [0, 1).
+    uint k = min(uint(u * float(m)), m - 1u);
+    uint lo = floatBitsToUint(env_table[guide + k]);
+    uint hi = floatBitsToUint(env_table[guide + k + 1u]) + 1u;
+    return env_bisect(base, lo, hi, u);
 }
 
 // Draws a direction from u in [0, 1)^2 with density proportional to luminance.
@@ -133,12 +161,25 @@ EnvSample env_sample(vec2 u) {
         du = c.rest;
         pdf = r.value * c.value;
     } else {
-        row = env_search(0u, h, u.y);
+        uint mh = env_guide_cells(h);
+        uint mw = env_guide_cells(w);
+        uint guide = env_header.guide_base;
+        // if/else, not ?: (naga may emit both calls of a select).
+        if (ENV_SAMPLER == ENV_SAMPLER_BISECT_FULL) {
+            row = env_search(0u, h, u.y);
+        } else {
+            row = env_search_guided(0u, guide, mh, u.y);
+        }
         float m0 = env_table[row];
         float m1 = env_table[row + 1u];
         dv = (u.y - m0) / (m1 - m0);
         uint base = h + 1u + row * (w + 1u);
-        col = env_search(base, w, u.x);
+        uint row_guide = guide + mh + 1u + row * (mw + 1u);
+        if (ENV_SAMPLER == ENV_SAMPLER_BISECT_FULL) {
+            col = env_search(base, w, u.x);
+        } else {
+            col = env_search_guided(base, row_guide, mw, u.x);
+        }
         float c0 = env_table[base + col];
         float c1 = env_table[base + col + 1u];
         du = (u.x - c0) / (c1 - c0);

@@ -142,7 +142,7 @@ struct GpuEnvTableHeader {
     uint width;
     uint height;
     uint uniform_fallback;
-    uint pad0;
+    uint guide_base;
 };
 
 struct GpuEnvParams {

@@ -11,7 +11,8 @@
 // compensated (Kahan) f32 where the CPU sums in f64, so entries may differ in their
 // last bits (tests/embed.rs bounds the effect on a mis frame). After its CDF each
 // stage writes the alias table of what it built (alias_table: the twin of `sweep` in
-// src/env/sampling.rs, in f32), the row's in stage 0, the marginal's in stage 1.
+// src/env/sampling.rs, in f32), the row's in stage 0, the marginal's in stage 1,
+// then its guide table (guide_table: the twin of `guide_table` there, exact in f32).
 
 #include "../include/layout.glsl"
 #include "../include/env.glsl"
@@ -51,6 +52,32 @@ float weight(int x, int y, float omega) {
 // Float offset of the alias tables (after the CDFs; EnvSampling::alias_floats).
 uint alias_base() {
     return pc.p.height + 1u + pc.p.height * (pc.p.width + 1u);
+}
+
+// Float offset of the guide tables (after the alias tables; EnvSampling::guide_floats),
+// and the cells m of an n-entry CDF's table (the power of two >= n).
+uint guide_base() {
+    return alias_base() + 4u * (pc.p.height + pc.p.height * pc.p.width);
+}
+
+uint guide_cells(uint n) {
+    return n <= 1u ? 1u : 2u << uint(findMSB(n - 1u));
+}
+
+// Writes the guide table of the n-entry CDF at `cdf_base` at `out_base`: entry j the
+// largest i <= n - 1 with cdf[i] <= j / m, as u32 bits. cdf[i] * m and float(j) are
+// exact (m a power of two, j <= 2^24), so the comparison is the CPU's f64 one.
+void guide_table(uint cdf_base, uint n, uint out_base) {
+    uint m = guide_cells(n);
+    float mf = float(m);
+    uint i = 0u;
+    for (uint j = 0u; j <= m; j++) {
+        float x = float(j);
+        while (i + 1u < n && table.cdf[cdf_base + i + 1u] * mf <= x) {
+            i++;
+        }
+        table.cdf[out_base + j] = uintBitsToFloat(i);
+    }
 }
 
 // n p_k of the CDF at `cdf_base` (n + 1 entries): the weight of index k, mean 1.
@@ -169,6 +196,7 @@ void row_cdf(uint y, bool uniform_weights) {
     table.cdf[base + w] = 1.0;
     table.cdf[y + 1u] = sum;
     alias_table(base, w, alias_base() + 4u * (pc.p.height + y * w), false);
+    guide_table(base, w, guide_base() + guide_cells(pc.p.height) + 1u + y * (guide_cells(w) + 1u));
 }
 
 void main() {
@@ -215,8 +243,9 @@ void main() {
     }
     table.cdf[h] = 1.0;
     alias_table(0u, h, alias_base(), true);
+    guide_table(0u, h, guide_base());
     table.header.width = pc.p.width;
     table.header.height = h;
     table.header.uniform_fallback = fallback ? 1u : 0u;
-    table.header.pad0 = 0u;
+    table.header.guide_base = guide_base();
 }

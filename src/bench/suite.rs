@@ -33,7 +33,7 @@ pub const ROOFLINE: &str = include_str!("suites/roofline.toml");
 pub const SUITE_SCENES: [&str; 3] = ["sphere", "plane", "disc"];
 
 /// The environment strategies a suite may time (the reference is what they are compared to).
-pub const SUITE_STRATEGIES: [Strategy; 11] = [
+pub const SUITE_STRATEGIES: [Strategy; 12] = [
     Strategy::Prefiltered,
     Strategy::Grid,
     Strategy::Mc,
@@ -45,6 +45,7 @@ pub const SUITE_STRATEGIES: [Strategy; 11] = [
     Strategy::Split,
     Strategy::SplitTable,
     Strategy::FisBaseline,
+    Strategy::MisBaseline,
 ];
 
 #[derive(Deserialize)]

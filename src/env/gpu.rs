@@ -188,21 +188,20 @@ pub struct GpuSplit {
 }
 
 /// The light table's buffer: [`super::EnvSampling::upload`]'s header and table, then
-/// the cells of the per-pixel sampler ([`super::split::LightCells::floats`]).
+/// the cells of the per-pixel sampler ([`super::split::LightCells::floats`]), then the
+/// guide tables (the header's `guide_base`).
 fn upload_light_table(
     ctx: &Context,
     table: &super::EnvSampling,
     cells: &super::split::LightCells,
 ) -> Result<crate::vk::Buffer> {
-    let header = crate::gpu::GpuEnvTableHeader {
-        width: table.width(),
-        height: table.height(),
-        uniform_fallback: u32::from(table.is_uniform_fallback()),
-        pad0: 0,
-    };
+    let cell_floats = cells.floats();
+    // The guide tables after the cells (no alias tables here: split never reads them).
+    let header = table.header(table.table().len() + cell_floats.len())?;
     let mut bytes = bytemuck::bytes_of(&header).to_vec();
     bytes.extend_from_slice(bytemuck::cast_slice(table.table()));
-    bytes.extend_from_slice(bytemuck::cast_slice(&cells.floats()));
+    bytes.extend_from_slice(bytemuck::cast_slice(&cell_floats));
+    bytes.extend_from_slice(bytemuck::cast_slice(table.guide_floats()));
     crate::vk::Buffer::from_slice(
         ctx,
         &bytes,

@@ -71,6 +71,22 @@
 //! sample is the product of the two values read, no solid angle computed per sample,
 //! and `env_pdf` reads the same floats ([`EnvSampling::alias_floats`], after the CDFs
 //! in the buffer [`EnvSampling::upload`] makes).
+//!
+//! # Guide tables (the bisection's bracket, same samples)
+//!
+//! Chen & Asau (1974)'s index table for each CDF c[0..=n]: with m the power of two
+//! ≥ n ([`guide_cells`]), g[j] = max{i ≤ n − 1 : c[i] ≤ j/m} for j = 0..=m
+//! ([`guide_table`]; exact: j/m is dyadic, compared with the f32 entries). For u in
+//! cell k = ⌊u·m⌋ (exact in f32, m a power of two), k/m ≤ u < (k + 1)/m, so
+//! c[g[k]] ≤ u, and c[g[k + 1] + 1] > (k + 1)/m > u (or g[k + 1] + 1 = n, c[n] = 1 > u):
+//! the answer of the full search, the unique i with c[i] ≤ u < c[i + 1], lies in
+//! [g[k], g[k + 1] + 1), and bisecting that bracket keeps the invariant c[lo] ≤ u <
+//! c[hi] that gives it. So the samples are bit-identical to the full bisection's,
+//! with a bracket of one or two entries for most u. Zero-width intervals (black
+//! texels, rows of zero marginal width) change nothing: both searches return the max
+//! i with c[i] ≤ u. Stored as u32 bits in floats ([`EnvSampling::guide_floats`]): the
+//! marginal's m_H + 1 entries, then m_W + 1 per row, at the float offset the header's
+//! `guide_base` gives ([`EnvSampling::upload`] puts them after the alias tables).
 
 use std::f64::consts::PI;
 
@@ -88,11 +104,44 @@ pub const ONE_MINUS_EPSILON: f32 = 0.999_999_94;
 /// own value, alias's value.
 pub const ALIAS_ENTRY_FLOATS: usize = 4;
 
-/// Floats of the CDF tables and the alias tables of a `w`×`h` map (what
-/// [`EnvSampling::upload`] stores after the header).
+/// Floats of the CDF tables, the alias tables and the guide tables of a `w`×`h` map
+/// (what [`EnvSampling::upload`] stores after the header).
 pub fn table_floats(w: u32, h: u32) -> u64 {
+    let gf = guide_floats(w, h);
     let (w, h) = (u64::from(w), u64::from(h));
-    h + 1 + h * (w + 1) + ALIAS_ENTRY_FLOATS as u64 * (h + h * w)
+    h + 1 + h * (w + 1) + ALIAS_ENTRY_FLOATS as u64 * (h + h * w) + gf
+}
+
+/// Cells m of the guide table of an `n`-entry CDF: the power of two ≥ n, so that u·m
+/// and ⌊u·m⌋ are exact in f32 (`env_guide_cells` in GLSL).
+pub fn guide_cells(n: u32) -> u32 {
+    n.next_power_of_two()
+}
+
+/// Floats of the guide tables of a `w`×`h` map: m_H + 1 for the marginal, m_W + 1 per
+/// row ([`guide_cells`]).
+pub fn guide_floats(w: u32, h: u32) -> u64 {
+    let (mw, mh) = (u64::from(guide_cells(w)), u64::from(guide_cells(h)));
+    mh + 1 + u64::from(h) * (mw + 1)
+}
+
+/// The guide table of the CDF `cdf` (n + 1 entries, `cdf[0] = 0`, non-decreasing):
+/// g[j] = max{i ≤ n − 1 : cdf[i] ≤ j/m} for j = 0..=m, m = [`guide_cells`]`(n)`
+/// (module docs). A sweep, as `guide_table` in `env_build_table.comp` does it.
+pub fn guide_table(cdf: &[f32]) -> Vec<u32> {
+    let n = cdf.len() - 1;
+    let m = guide_cells(n as u32) as usize;
+    let mut g = Vec::with_capacity(m + 1);
+    let mut i = 0usize;
+    for j in 0..=m {
+        // j/m is dyadic: exact in f64, and the comparison with an f32 entry exact.
+        let x = j as f64 / m as f64;
+        while i + 1 < n && f64::from(cdf[i + 1]) <= x {
+            i += 1;
+        }
+        g.push(i as u32);
+    }
+    g
 }
 
 /// One sample of [`EnvSampling::sample`].
@@ -114,6 +163,8 @@ pub struct EnvSampling {
     table: Vec<f32>,
     /// The alias tables ([`EnvSampling::alias_floats`]).
     alias: Vec<f32>,
+    /// The guide tables ([`EnvSampling::guide_floats`]).
+    guide: Vec<f32>,
 }
 
 impl EnvSampling {
@@ -194,8 +245,10 @@ impl EnvSampling {
             uniform_fallback,
             table,
             alias: Vec::new(),
+            guide: Vec::new(),
         };
         s.alias = s.build_alias();
+        s.guide = s.build_guide();
         s
     }
 
@@ -233,6 +286,56 @@ impl EnvSampling {
     /// entries, then W entries per row, [`ALIAS_ENTRY_FLOATS`] each.
     pub fn alias_floats(&self) -> &[f32] {
         &self.alias
+    }
+
+    /// The guide tables (module docs), built from [`EnvSampling::table`]: the
+    /// marginal's m_H + 1 entries, then m_W + 1 per row ([`guide_cells`]), each a u32
+    /// index stored as the bits of an f32 (as the alias indices are).
+    pub fn guide_floats(&self) -> &[f32] {
+        &self.guide
+    }
+
+    fn build_guide(&self) -> Vec<f32> {
+        let mut out = Vec::with_capacity(guide_floats(self.width, self.height) as usize);
+        let mut push = |cdf: &[f32]| out.extend(guide_table(cdf).into_iter().map(f32::from_bits));
+        push(self.marginal());
+        for y in 0..self.height {
+            push(self.conditional(y));
+        }
+        out
+    }
+
+    /// The guide table of the marginal (`row` = None) or of a row's conditional CDF.
+    fn guide(&self, row: Option<u32>) -> &[f32] {
+        let mh = guide_cells(self.height) as usize + 1;
+        match row {
+            None => &self.guide[..mh],
+            Some(r) => {
+                let mw = guide_cells(self.width) as usize + 1;
+                &self.guide[mh + r as usize * mw..][..mw]
+            }
+        }
+    }
+
+    /// The texel (column, row) that [`EnvSampling::sample`] draws for `u`: by the guide
+    /// tables (`guided`, what `env_sample` does by default) or by the full bisection
+    /// (`ENV_SAMPLER_BISECT_FULL`, `mis_baseline`); the same texel either way (module
+    /// docs).
+    pub fn sample_texel(&self, u: DVec2, guided: bool) -> (u32, u32) {
+        let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
+        let (ux, uy) = (clamp(u.x), clamp(u.y));
+        let row = if guided {
+            search_guided(self.marginal(), self.guide(None), uy)
+        } else {
+            search(self.marginal(), uy)
+        };
+        let c = self.conditional(row as u32);
+        let col = if guided {
+            search_guided(c, self.guide(Some(row as u32)), ux)
+        } else {
+            search(c, ux)
+        };
+        (col as u32, row as u32)
     }
 
     /// Probability with which the alias tables draw texel (x, y) (their entries'
@@ -324,11 +427,11 @@ impl EnvSampling {
         let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
         let (ux, uy) = (clamp(u.x), clamp(u.y));
         let m = self.marginal();
-        let row = search(m, uy);
+        let row = search_guided(m, self.guide(None), uy);
         let (m0, m1) = (f64::from(m[row]), f64::from(m[row + 1]));
         let dv = (uy - m0) / (m1 - m0);
         let c = self.conditional(row as u32);
-        let col = search(c, ux);
+        let col = search_guided(c, self.guide(Some(row as u32)), ux);
         let (c0, c1) = (f64::from(c[col]), f64::from(c[col + 1]));
         let du = (ux - c0) / (c1 - c0);
         let (direction, omega) = self.place(row, col, du, dv);
@@ -376,17 +479,30 @@ impl EnvSampling {
         self.texel_probability(x, y) / super::texel_solid_angle(y, self.width, self.height)
     }
 
-    /// Uploads header + table as a storage buffer for `shaders/include/env_sampling.glsl`.
-    pub fn upload(&self, ctx: &Context) -> Result<Buffer> {
-        let header = GpuEnvTableHeader {
+    /// The header of a buffer holding these tables with the guide tables at float
+    /// offset `guide_base` (after the header).
+    pub fn header(&self, guide_base: usize) -> Result<GpuEnvTableHeader> {
+        let guide_base = u32::try_from(guide_base).map_err(|_| {
+            crate::Error::InvalidArgument(format!(
+                "environment sampling table of {guide_base} floats before its guide tables"
+            ))
+        })?;
+        Ok(GpuEnvTableHeader {
             width: self.width,
             height: self.height,
             uniform_fallback: u32::from(self.uniform_fallback),
-            pad0: 0,
-        };
+            guide_base,
+        })
+    }
+
+    /// Uploads header + CDFs + alias tables + guide tables as a storage buffer for
+    /// `shaders/include/env_sampling.glsl`.
+    pub fn upload(&self, ctx: &Context) -> Result<Buffer> {
+        let header = self.header(self.table.len() + self.alias.len())?;
         let mut bytes = bytemuck::bytes_of(&header).to_vec();
         bytes.extend_from_slice(bytemuck::cast_slice(&self.table));
         bytes.extend_from_slice(bytemuck::cast_slice(&self.alias));
+        bytes.extend_from_slice(bytemuck::cast_slice(&self.guide));
         Buffer::from_slice(
             ctx,
             &bytes,
@@ -486,7 +602,23 @@ fn sweep(s: &[f64]) -> (Vec<f64>, Vec<usize>) {
 /// The `i` with `cdf[i] ≤ u < cdf[i + 1]`, for `cdf[0] = 0 ≤ u < 1 = cdf[last]`
 /// (the same binary search as `env_search` in GLSL).
 fn search(cdf: &[f32], u: f64) -> usize {
-    let (mut lo, mut hi) = (0usize, cdf.len() - 1);
+    bisect(cdf, 0, cdf.len() - 1, u)
+}
+
+/// [`search`]'s answer, bisecting only the bracket the guide table `guide` of `cdf`
+/// gives for u's cell (module docs; `env_search_guided` in GLSL).
+fn search_guided(cdf: &[f32], guide: &[f32], u: f64) -> usize {
+    let m = guide.len() - 1;
+    // Exact (m a power of two); the min only guards u outside [0, 1).
+    let k = ((u * m as f64) as usize).min(m - 1);
+    let lo = guide[k].to_bits() as usize;
+    let hi = guide[k + 1].to_bits() as usize + 1;
+    bisect(cdf, lo, hi, u)
+}
+
+/// The `i` with `cdf[i] ≤ u < cdf[i + 1]` in `[lo, hi)`, given `cdf[lo] ≤ u < cdf[hi]`.
+fn bisect(cdf: &[f32], lo: usize, hi: usize, u: f64) -> usize {
+    let (mut lo, mut hi) = (lo, hi);
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
         if f64::from(cdf[mid]) <= u {
@@ -756,5 +888,146 @@ mod tests {
             let smp = s.sample(u);
             assert!((smp.direction.length() - 1.0).abs() < 1e-9 && smp.pdf.is_finite());
         }
+    }
+
+    /// The i with cdf[i] ≤ u < cdf[i + 1], by a linear scan: independent of the
+    /// bisection and of the guide tables.
+    fn linear_search(cdf: &[f32], u: f64) -> usize {
+        (0..cdf.len() - 1)
+            .rev()
+            .find(|&i| f64::from(cdf[i]) <= u)
+            .unwrap_or(0)
+    }
+
+    /// Maps for the guide tables: smooth, holes (black texels and a black row), a
+    /// peaky one (one texel 10^6 times the rest, so one guide cell spans many CDF
+    /// entries), a sun, a black map (uniform fallback), odd and power-of-two sizes.
+    fn guide_maps() -> Vec<EnvMap> {
+        let mut maps = vec![gradient_map()];
+        let (w, h) = (37u32, 19u32);
+        let holes = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if y == 9 || y == 0 || ((2..6).contains(&y) && (x + y) % 3 == 0) || x == 36 {
+                    [0.0; 3]
+                } else {
+                    let v = 0.1 + (x as f32 * 0.37).sin().abs() * (1.0 + y as f32);
+                    [v; 3]
+                }
+            })
+            .collect();
+        maps.push(EnvMap::from_texels(w, h, holes).unwrap().0);
+        let (w, h) = (64u32, 32u32);
+        let peaky = (0..w * h)
+            .map(|i| if i == 17 * w + 40 { [1e6; 3] } else { [1.0; 3] })
+            .collect();
+        maps.push(EnvMap::from_texels(w, h, peaky).unwrap().0);
+        let dir = DVec3::new(-0.4, 0.5, 0.3);
+        maps.push(EnvMap::sun(128, 64, dir, 0.02, [6.8e4; 3], [0.01, 0.01, 0.02]).unwrap());
+        maps.push(EnvMap::constant([0.0; 3], 16, 8).unwrap());
+        maps.push(EnvMap::constant([1.0; 3], 1, 1).unwrap());
+        maps
+    }
+
+    /// The guide tables hold their definition, g[j] = max{i ≤ n − 1 : c[i] ≤ j/m},
+    /// checked by a scan over i for every j (not the sweep that built them).
+    #[test]
+    fn guide_tables_hold_their_definition() {
+        for map in guide_maps() {
+            for s in [EnvSampling::build(&map), EnvSampling::build_bilinear(&map)] {
+                let (w, h) = (s.width(), s.height());
+                assert_eq!(s.guide_floats().len() as u64, guide_floats(w, h));
+                let check = |cdf: &[f32], g: &[f32], what: &str| {
+                    let n = cdf.len() - 1;
+                    let m = g.len() - 1;
+                    assert!(
+                        m >= n && m.is_power_of_two() && m < 2 * n.max(1),
+                        "{what}: m {m} n {n}"
+                    );
+                    for (j, e) in g.iter().enumerate() {
+                        let x = j as f64 / m as f64;
+                        let want = (0..n)
+                            .filter(|&i| f64::from(cdf[i]) <= x)
+                            .max()
+                            .unwrap_or(0);
+                        assert_eq!(e.to_bits() as usize, want, "{what}: entry {j} of {m}");
+                    }
+                };
+                check(s.marginal(), s.guide(None), &format!("{w}x{h} marginal"));
+                for y in 0..h {
+                    check(
+                        s.conditional(y),
+                        s.guide(Some(y)),
+                        &format!("{w}x{h} row {y}"),
+                    );
+                }
+            }
+        }
+    }
+
+    /// The guided search finds the texel the full bisection finds, and both the one a
+    /// linear scan finds, for random u, every guide cell's boundaries k/m and the f32
+    /// on either side of them, every CDF entry and its neighbours, and 0 and 1.
+    #[test]
+    fn guided_search_finds_the_full_searchs_texel() {
+        let mut next = rng(23);
+        for map in guide_maps() {
+            for s in [EnvSampling::build(&map), EnvSampling::build_bilinear(&map)] {
+                let (w, h) = (s.width(), s.height());
+                let mut us: Vec<f64> = (0..4000).map(|_| next()).collect();
+                let mut edges = |cdf: &[f32], m: u32| {
+                    let cells = (0..=m).map(|k| (k as f32) / m as f32);
+                    for x in cdf.iter().copied().chain(cells) {
+                        for v in [x.next_down(), x, x.next_up()] {
+                            us.push(f64::from(v));
+                        }
+                    }
+                };
+                edges(s.marginal(), guide_cells(h));
+                for y in [0, h / 2, h - 1] {
+                    edges(s.conditional(y), guide_cells(w));
+                }
+                let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
+                for (a, &uy) in us.iter().enumerate() {
+                    // Pair each u with a random one and with another edge.
+                    for ux in [next(), us[(a * 7 + 3) % us.len()]] {
+                        let u = DVec2::new(ux, uy);
+                        let full = s.sample_texel(u, false);
+                        let guided = s.sample_texel(u, true);
+                        let row = linear_search(s.marginal(), clamp(uy));
+                        let col = linear_search(s.conditional(row as u32), clamp(ux));
+                        assert_eq!(full, (col as u32, row as u32), "{w}x{h} u {u}: full search");
+                        assert_eq!(guided, full, "{w}x{h} u {u}: guided vs full");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The point of the tables: on a smooth map the bracket is a few entries, so a
+    /// row's search takes about one step where the full bisection takes ⌈log2 n⌉ = 5.
+    #[test]
+    fn guide_brackets_are_narrow_on_a_smooth_map() {
+        let s = EnvSampling::build_bilinear(&gradient_map());
+        let mut next = rng(29);
+        let n = 10_000;
+        let mut steps = 0u32;
+        for _ in 0..n {
+            let u = next();
+            let c = s.conditional(7);
+            let g = s.guide(Some(7));
+            let m = g.len() - 1;
+            let k = (u * m as f64) as usize;
+            let (lo, hi) = (g[k].to_bits() as usize, g[k + 1].to_bits() as usize + 1);
+            assert!(
+                f64::from(c[lo]) <= u && u < f64::from(c[hi]),
+                "u {u}: [{lo}, {hi})"
+            );
+            // Steps of the bisection of a bracket of this width.
+            steps += (hi - lo).next_power_of_two().trailing_zeros();
+        }
+        let mean = f64::from(steps) / f64::from(n);
+        eprintln!("mean bisection steps in the bracket {mean:.3}");
+        assert!(mean < 1.5, "mean bisection steps in the bracket {mean}");
     }
 }
