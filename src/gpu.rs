@@ -498,6 +498,10 @@ pub fn glsl_layout() -> String {
         "const uint FACTOR_HEADER_WORDS = {}u;\n",
         crate::brdf::factorized::HEADER_WORDS
     ));
+    s.push_str(&format!(
+        "const uint FACTOR_ALBEDO_SIZE = {}u;\n",
+        crate::brdf::factorized::ALBEDO_SIZE
+    ));
     s.push_str(&format!("const uint TILE_SIZE = {TILE_SIZE}u;\n"));
     s.push_str(&format!("const uint TILE_BINS = {TILE_BINS}u;\n"));
     s.push_str(&format!(

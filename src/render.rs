@@ -253,18 +253,6 @@ impl Renderer {
         scene.validate()?;
         if let Some(e) = &env {
             self.check_environment(e)?;
-            if e.settings.strategy == Strategy::Prefiltered
-                && scene
-                    .materials
-                    .iter()
-                    .any(|m| m.kind == crate::brdf::BrdfKind::Factorized)
-            {
-                return Err(crate::Error::InvalidArgument(
-                    "the prefiltered strategy maps each analytic BRDF's parameters to a GGX \
-                     lobe; a factorized material has none (use grid, mc, fis, mis or the reference)"
-                        .into(),
-                ));
-            }
         }
         check_device_limits(ctx, scene.width, scene.height)?;
         let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;

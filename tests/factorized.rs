@@ -405,8 +405,8 @@ fn sphere_render_against_the_direct_brdf() {
 /// furnace (constant map, no lights) gives the factored BRDF's directional albedo
 /// within 2 % (6 % for the 4096-direction grid, as in tests/environment.rs; the
 /// sampling strategies use 1024 samples, since the q-only sampler, which ignores p,
-/// measured 2.1 % at 256), the reference shades every sphere pixel, and the
-/// prefiltered strategy refuses it with an error naming the reason.
+/// measured 2.1 % at 256; 2 % for prefiltered too (measured 0.66 %), whose albedo is the table's 32² grid of
+/// quadratures), and the reference shades every sphere pixel.
 #[test]
 fn environment_strategies_render_the_factored_brdf() {
     use burnish::brdf::frame::Frame;
@@ -418,7 +418,7 @@ fn environment_strategies_render_the_factored_brdf() {
     let t = table();
     let gpu = Gpu::new();
     let white = EnvMap::constant([1.0; 3], 64, 32).unwrap();
-    let map = GpuEnvironment::upload(&gpu, &white).unwrap();
+    let map = GpuEnvironment::upload_with_prefiltered(&gpu, &white).unwrap();
     let mut scene = Scene::builtin("sphere", Some(factored())).unwrap();
     (scene.width, scene.height) = (32, 32);
     scene.lights.clear();
@@ -443,6 +443,8 @@ fn environment_strategies_render_the_factored_brdf() {
         (Strategy::FisShared, 1024, 0.02),
         (Strategy::Mis, 1024, 0.02),
         (Strategy::Grid, 4096, 0.06),
+        // The table's albedo grid (32², midpoint rule over ωh), interpolated.
+        (Strategy::Prefiltered, 1, 0.02),
     ] {
         let renderer = Renderer::with_environment(&gpu, strategy).unwrap();
         let r = renderer
@@ -499,18 +501,6 @@ fn environment_strategies_render_the_factored_brdf() {
         .filter(|p| p[3] > 0.0 && p[0] > 0.0 && p[0].is_finite())
         .count();
     assert!(lit > 100, "the reference shaded {lit} pixels");
-    let renderer = Renderer::with_environment(&gpu, Strategy::Prefiltered).unwrap();
-    let err = renderer.render_lit(
-        &gpu,
-        &scene,
-        Some(Environment {
-            map: &map,
-            settings: EnvSettings::new(Strategy::Prefiltered, 1),
-        }),
-    );
-    renderer.destroy(&gpu);
-    let msg = err.err().map(|e| e.to_string()).unwrap_or_default();
-    assert!(msg.contains("factorized"), "prefiltered: {msg:?}");
     map.destroy(&gpu);
     assert!(failures.is_empty(), "{failures:?}");
 }

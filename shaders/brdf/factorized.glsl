@@ -86,6 +86,21 @@ float factorized_pdf(GpuMaterial m, vec3 wo, vec3 wi) {
     return factorized_half_pdf(m.factor, h) / (4.0 * hw);
 }
 
+// The prefiltered strategy's lobe: (alpha_x, alpha_y) of the equivalent GGX, and the
+// directional albedo A(wo) = alpha p(wo) r(wo), r bilinear on its
+// FACTOR_ALBEDO_SIZE^2 grid after the cell densities (src/brdf/factorized.rs, "The
+// prefiltered strategy's lobe").
+vec2 factorized_lobe(uint t) {
+    return vec2(factor_words[t + 2u], factor_words[t + 3u]);
+}
+
+float factorized_albedo(uint t, vec3 wo) {
+    uint n = factor_size(t);
+    uint m = n - 1u;
+    float r = factor_lookup(factor_tables(t, n).z + m * m, FACTOR_ALBEDO_SIZE, wo);
+    return exp(factor_words[t + 1u] + factor_lookup(t + FACTOR_HEADER_WORDS, n, wo)) * r;
+}
+
 // First k in [0, len) with u < cdf[base + k] (len - 1 when none): binary search.
 uint factor_pick(uint base, uint len, float u) {
     uint lo = 0u;

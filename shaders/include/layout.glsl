@@ -15,6 +15,7 @@ const uint BRDF_ASHIKHMIN_SHIRLEY = 6u;
 const uint BRDF_GGX_ANISO = 7u;
 const uint BRDF_FACTORIZED = 8u;
 const uint FACTOR_HEADER_WORDS = 4u;
+const uint FACTOR_ALBEDO_SIZE = 32u;
 const uint TILE_SIZE = 8u;
 const uint TILE_BINS = 8u;
 const uint TILE_HEADER_WORDS = 32u;

@@ -6,9 +6,12 @@
 //   diffuse  = kd' E(n) / pi                               (E from SH9 irradiance)
 // Every BRDF is mapped to an equivalent isotropic GGX lobe (alpha), a specular scale
 // and a diffuse albedo (lobe_of below; the mapping is documented in
-// src/pass/prefiltered.rs). Anisotropy bends the reflection normal (Filament, at a
+// src/pass/prefiltered.rs; a factored BRDF carries its own lobe and tabulated albedo,
+// src/brdf/factorized.rs). Anisotropy bends the reflection normal (Filament, at a
 // quarter of its strength), and R leans towards n by alpha^2 (Filament).
 
+// The factored BRDFs' tables (shaders/include/brdf.glsl): after the per-pixel slots.
+#define FACTOR_BINDING 14
 #include "../include/shading.glsl"
 #include "../include/env.glsl"
 
@@ -104,6 +107,13 @@ Lobe lobe_of(GpuMaterial m, float nv) {
         l.f0 = m.specular.rgb;
         l.scale = vec3(1.0);
         break;
+    case BRDF_FACTORIZED: {
+        // The table's fitted lobe; its albedo replaces F0 A + B (main), diffuse in it.
+        vec2 a = factorized_lobe(m.factor);
+        set_aniso(l, a.x, a.y);
+        l.diffuse = vec3(0.0);
+        break;
+    }
     default:
         l.scale = vec3(0.0);
         l.diffuse = vec3(0.0);
@@ -166,6 +176,10 @@ void main() {
     vec3 pre = textureLod(sampler2D(pf_tex, pf_smp), env_direction_to_uv(r), lod).rgb;
     vec2 ab = textureLod(sampler2D(dfg_tex, dfg_smp), vec2(nv, rough), 0.0).rg;
     vec3 spec = pre * (l.f0 * ab.x + l.f90 * ab.y) * l.scale;
+    if (m.kind == BRDF_FACTORIZED) {
+        // The tabulated directional albedo (the whole BRDF's: lobe and diffuse part).
+        spec = pre * factorized_albedo(m.factor, s.wo);
+    }
     vec3 diffuse = l.diffuse * irradiance(n) * INV_PI;
     imageStore(out_radiance, px, vec4(occluded(spec + diffuse, px), 1.0));
 }

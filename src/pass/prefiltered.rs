@@ -21,6 +21,7 @@
 //! | Ward, Ward–GMD | (αx+αy)/2 | (αx−αy)/(αx+αy) | 1 (1) | ks | kd |
 //! | Ashikhmin–Shirley | from αu = √(2/(nu+2)), αv = √(2/(nv+2)) as Ward | as Ward | rs (1) | 1 | rd(1−rs)·g(n·v) |
 //! | GGX | (αx+αy)/2 | (αx−αy)/(αx+αy) | f0 (1) | 1 | kd |
+//! | factorized | from the table's fitted (αx, αy) as Ward | as Ward | – | its albedo A(ωo) in place of F0·A + B | 0 (in A) |
 //!
 //! * Blinn-Phong's exponent maps to a Beckmann-like α = √(2/(n+2)) (Walter et al. 2007),
 //!   used as GGX's. Phong's lobe is around R, whose angle to wi is about twice the
@@ -36,6 +37,11 @@
 //!   g(w) = 1 − (1 − w·n/2)⁵, has directional albedo exactly rd(1−rs)·g(wo) under uniform
 //!   light (g(wi) integrates to 23/28 against cos θ/π), used as kd′; its specular has
 //!   Schlick's Fresnel with rs.
+//! * A factored BRDF has no parameters to map: its table carries the GGX lobe whose
+//!   half-vector slopes have q's medians and its tabulated directional albedo
+//!   ([`crate::brdf::factorized`], "The prefiltered strategy's lobe"), which replaces
+//!   the DFG term and holds the diffuse part too, so a white furnace returns the
+//!   factored BRDF's albedo up to its grid's interpolation.
 //! * Anisotropy (Filament's parametrization, αt = α(1+a), αb = α(1−a)): the reflection
 //!   normal is bent (Filament `getReflectedVector`, `shaders/src/surface_light_indirect.fs`):
 //!   d = b if a ≥ 0 else t, anisotropicTangent = d × v, anisotropicNormal =
@@ -67,7 +73,7 @@
 //!
 //! Bindings: 0–6 as in `shaders/include/shading.glsl`, then the radiance chain (7) and
 //! its sampler (8), the DFG table (9) and its sampler (10), the SH9 buffer (11), the
-//! per-pixel material images (12, 13).
+//! per-pixel material images (12, 13), the factored BRDFs' table (14).
 
 use crate::env::prefilter::Prefiltered;
 use crate::gbuffer::GBuffer;
@@ -80,15 +86,27 @@ use crate::Result;
 /// The pass's shader file.
 pub const SHADER: &str = "pass/env_prefiltered.comp";
 
-/// The shading slots 0–6, then the split-sum tables.
-pub(crate) const BINDINGS: [BindingKind; 14] =
-    super::with_pixel_slots(super::shading_layout::<12>(&[
+/// The shading slots 0–6, then the split-sum tables, the per-pixel slots (12, 13) and
+/// the factored BRDFs' table (14).
+pub(crate) const BINDINGS: [BindingKind; 15] =
+    with_factor_slot(super::with_pixel_slots(super::shading_layout::<12>(&[
         BindingKind::SampledImage,  // 7: prefiltered radiance chain
         BindingKind::Sampler,       // 8: its sampler
         BindingKind::SampledImage,  // 9: DFG table
         BindingKind::Sampler,       // 10: its sampler
         BindingKind::StorageBuffer, // 11: SH9 irradiance
-    ]));
+    ])));
+
+/// `layout` and a storage buffer after it (`FACTOR_BINDING` 14 in the shader).
+const fn with_factor_slot(layout: [BindingKind; 14]) -> [BindingKind; 15] {
+    let mut out = [BindingKind::StorageBuffer; 15];
+    let mut i = 0;
+    while i < 14 {
+        out[i] = layout[i];
+        i += 1;
+    }
+    out
+}
 
 /// Push-constant size of the pass.
 pub(crate) const PUSH_SIZE: u32 = std::mem::size_of::<GpuPrefilteredParams>() as u32;
@@ -126,6 +144,7 @@ pub(crate) fn record_with(
         Binding::Buffer(&prefiltered.irradiance),
     ]);
     super::push_pixel_bindings(&mut bindings, gbuffer, tables);
+    bindings.push(Binding::Buffer(&tables.factor));
     super::dispatch_shading(
         pipeline,
         ctx,
