@@ -118,7 +118,7 @@ mod tests {
                 "split_table",
                 "reference",
                 "fis_baseline",
-                "mis_baseline"
+                "mis_guided"
             ]
         );
         assert_eq!(PlanMode::names(), ["uber", "planned"]);

@@ -17,9 +17,9 @@ mod pooled;
 /// `ENV_SAMPLER` values (`shaders/include/env_sampling.glsl`).
 const BISECT: u32 = 0;
 const ALIAS: u32 = 1;
-/// The bisection over the whole CDFs (`mis_baseline`); `BISECT` searches the guide
-/// tables' bracket.
-const BISECT_FULL: u32 = 2;
+/// The bisection within the guide tables' bracket (`mis_guided`); `BISECT` searches
+/// the whole CDFs.
+const GUIDED: u32 = 2;
 
 fn assert_level_close(gpu: &[[f32; 4]], cpu: &MipLevel, what: &str) {
     let scale = cpu
@@ -226,7 +226,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         ];
         let ud = DVec2::new(f(u[0]), f(u[1]));
         let cpu = match sampler {
-            BISECT | BISECT_FULL => sampling.sample(ud),
+            BISECT | GUIDED => sampling.sample(ud),
             _ => sampling.sample_alias(ud),
         };
         let gdir = DVec3::new(f(r0[0]), f(r0[1]), f(r0[2]));
@@ -251,7 +251,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         // direction within rounding of a texel edge), and the uv returned is the
         // direction's.
         let density = match sampler {
-            BISECT | BISECT_FULL => sampling.pdf(gdir),
+            BISECT | GUIDED => sampling.pdf(gdir),
             _ => sampling.pdf_alias(gdir),
         };
         if rel(f(r0[3]), density) >= 1e-5 {
@@ -278,7 +278,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
         // env_pdf agrees unless d lies within f32 rounding of a texel edge (then the two
         // may pick neighbouring texels, each correctly).
         let cpu_pdf = match sampler {
-            BISECT | BISECT_FULL => sampling.pdf(dd),
+            BISECT | GUIDED => sampling.pdf(dd),
             _ => sampling.pdf_alias(dd),
         };
         if rel(f(r1[0]), cpu_pdf) > 1e-5 {
@@ -316,7 +316,7 @@ fn check_sampler_against_cpu(map: &EnvMap, seed: u64, sampler: u32) {
 
 fn check_gpu_against_cpu(map: &EnvMap, seed: u64) {
     check_sampler_against_cpu(map, seed, BISECT);
-    check_sampler_against_cpu(map, seed, BISECT_FULL);
+    check_sampler_against_cpu(map, seed, GUIDED);
     check_sampler_against_cpu(map, seed, ALIAS);
 }
 
@@ -374,7 +374,7 @@ fn gpu_texel_chi2(
     let results = run_sample_test(gpu, sampling, &queries, sampler);
     let (w, h) = (map.width(), map.height());
     let probability = |s: &EnvSampling, x: u32, y: u32| match sampler {
-        BISECT | BISECT_FULL => s.texel_probability(x, y),
+        BISECT | GUIDED => s.texel_probability(x, y),
         _ => s.alias_texel_probability(x, y),
     };
     let density = |x: u32, y: u32| probability(sampling, x, y) / env::texel_solid_angle(y, w, h);
@@ -424,7 +424,7 @@ fn gpu_alias_sampler_passes_chi2() {
     let map = holes_map(None);
     let sampling = EnvSampling::build_bilinear(&map);
     let n = 400_000;
-    for sampler in [ALIAS, BISECT, BISECT_FULL] {
+    for sampler in [ALIAS, BISECT, GUIDED] {
         let (chi2, dof, p, impossible) =
             gpu_texel_chi2(&gpu, &sampling, &sampling, &map, sampler, n);
         eprintln!(
@@ -604,13 +604,13 @@ fn guide_edge_queries(sampling: &EnvSampling, seed: u64) -> Vec<[f32; 4]> {
     queries
 }
 
-/// The GPU's guided search (`ENV_SAMPLER = 0`) returns exactly what its full
-/// bisection (`ENV_SAMPLER = 2`, `mis_baseline`) does: direction, pdf and uv, bit for
+/// The GPU's guided search (`ENV_SAMPLER = 2`, `mis_guided`) returns exactly what its
+/// full bisection (`ENV_SAMPLER = 0`, the default) does: direction, pdf and uv, bit for
 /// bit, for every query of `guide_edge_queries`.
 fn check_guided_is_full(gpu: &Gpu, sampling: &EnvSampling) {
     let queries = guide_edge_queries(sampling, 31);
-    let guided = run_sample_test(gpu, sampling, &queries, BISECT);
-    let full = run_sample_test(gpu, sampling, &queries, BISECT_FULL);
+    let guided = run_sample_test(gpu, sampling, &queries, GUIDED);
+    let full = run_sample_test(gpu, sampling, &queries, BISECT);
     for i in 0..queries.len() / 2 {
         let q = queries[2 * i];
         for k in [0, 3] {

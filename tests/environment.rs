@@ -127,7 +127,7 @@ fn furnace_case(strategy: Strategy) -> (u32, f64) {
         | Strategy::FisBaseline
         | Strategy::Mis
         | Strategy::MisAlias
-        | Strategy::MisBaseline => (256, 0.02),
+        | Strategy::MisGuided => (256, 0.02),
         Strategy::Grid => (4096, 0.06),
         Strategy::Reference | Strategy::Prefiltered | Strategy::Split | Strategy::SplitTable => {
             unreachable!(
@@ -274,7 +274,7 @@ fn longest_sample_loops_run_to_the_end() {
         Strategy::Mc,
         Strategy::Mis,
         Strategy::MisAlias,
-        Strategy::MisBaseline,
+        Strategy::MisGuided,
     ] {
         let f = render_sphere(&gpu, m, &map, EnvSettings::new(strategy, n), 8);
         for &(i, _) in &f.pixels {

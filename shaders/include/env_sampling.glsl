@@ -12,10 +12,11 @@
 // entries, then m_W + 1 per row (m = env_guide_cells(n), the power of two >= n).
 //
 // ENV_SAMPLER (specialization constant ENV_SAMPLER_CONSTANT_ID) picks how a texel is
-// drawn: ENV_SAMPLER_BISECT (the default) searches the CDFs within the bracket the
-// guide tables give (Chen & Asau 1974), ENV_SAMPLER_BISECT_FULL over the whole CDF
-// (2 x 24 dependent steps; `mis_baseline`): the same texel for every u, bit for bit
-// (src/env/sampling.rs, "Guide tables"); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
+// drawn: ENV_SAMPLER_BISECT (the default) searches the whole CDFs (2 x 24 guarded
+// dependent steps), ENV_SAMPLER_GUIDED only the bracket the guide tables give (Chen &
+// Asau 1974; `mis_guided`): the same texel for every u, bit for bit
+// (src/env/sampling.rs, "Guide tables"); on llvmpipe, which runs the masked steps
+// anyway, the guided search is not faster (docs/roofline.md); ENV_SAMPLER_ALIAS reads one marginal and one conditional alias entry
 // (Walker 1977; Vose 1991), O(1). The alias tables are built from the CDFs' f32
 // differences and draw their distribution to within 2^-12 (relative); the pdf either
 // returns is the exact density of what it draws. The alias one maps u to texels
@@ -35,7 +36,7 @@ const float ENV_ONE_MINUS_EPSILON = 0.99999994;
 
 const uint ENV_SAMPLER_BISECT = 0u;
 const uint ENV_SAMPLER_ALIAS = 1u;
-const uint ENV_SAMPLER_BISECT_FULL = 2u;
+const uint ENV_SAMPLER_GUIDED = 2u;
 #ifndef ENV_SAMPLER_DEFAULT
 #define ENV_SAMPLER_DEFAULT 0u
 #endif
@@ -165,20 +166,20 @@ EnvSample env_sample(vec2 u) {
         uint mw = env_guide_cells(w);
         uint guide = env_header.guide_base;
         // if/else, not ?: (naga may emit both calls of a select).
-        if (ENV_SAMPLER == ENV_SAMPLER_BISECT_FULL) {
-            row = env_search(0u, h, u.y);
-        } else {
+        if (ENV_SAMPLER == ENV_SAMPLER_GUIDED) {
             row = env_search_guided(0u, guide, mh, u.y);
+        } else {
+            row = env_search(0u, h, u.y);
         }
         float m0 = env_table[row];
         float m1 = env_table[row + 1u];
         dv = (u.y - m0) / (m1 - m0);
         uint base = h + 1u + row * (w + 1u);
         uint row_guide = guide + mh + 1u + row * (mw + 1u);
-        if (ENV_SAMPLER == ENV_SAMPLER_BISECT_FULL) {
-            col = env_search(base, w, u.x);
-        } else {
+        if (ENV_SAMPLER == ENV_SAMPLER_GUIDED) {
             col = env_search_guided(base, row_guide, mw, u.x);
+        } else {
+            col = env_search(base, w, u.x);
         }
         float c0 = env_table[base + col];
         float c1 = env_table[base + col + 1u];

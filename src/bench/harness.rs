@@ -387,7 +387,7 @@ pub fn estimated_cost(suite: &Suite) -> Vec<f64> {
             let px = f64::from(c.size * c.size);
             let weight = match c.strategy {
                 Some(Strategy::Grid) => 0.3,
-                Some(Strategy::Mis | Strategy::MisAlias | Strategy::MisBaseline) => 2.4,
+                Some(Strategy::Mis | Strategy::MisAlias | Strategy::MisGuided) => 2.4,
                 _ => 1.0,
             };
             let frames = (suite.runs + 1) as f64;

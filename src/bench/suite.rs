@@ -45,7 +45,7 @@ pub const SUITE_STRATEGIES: [Strategy; 12] = [
     Strategy::Split,
     Strategy::SplitTable,
     Strategy::FisBaseline,
-    Strategy::MisBaseline,
+    Strategy::MisGuided,
 ];
 
 #[derive(Deserialize)]

@@ -49,7 +49,7 @@ pub struct RenderArgs {
     /// Equirectangular environment map (.hdr or .exr) lighting the scene.
     #[arg(long)]
     env: Option<PathBuf>,
-    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_alias, split, split_table, reference, fis_baseline (fis with the kernels before issue 16's speed-ups, to time against), mis_baseline (mis with the full CDF bisection, no guide tables: the same image, to time against).
+    /// Environment strategy: prefiltered, grid, mc, fis, fis_aniso, fis_shared, mis, mis_alias, split, split_table, reference, fis_baseline (fis with the kernels before issue 16's speed-ups, to time against), mis_guided (mis with its CDF bisections narrowed by guide tables: the same image, not faster on lavapipe).
     #[arg(long, default_value = "fis")]
     strategy: String,
     /// Samples (grid directions) per pixel for the environment [default: 40, or

@@ -318,9 +318,8 @@ impl EnvSampling {
     }
 
     /// The texel (column, row) that [`EnvSampling::sample`] draws for `u`: by the guide
-    /// tables (`guided`, what `env_sample` does by default) or by the full bisection
-    /// (`ENV_SAMPLER_BISECT_FULL`, `mis_baseline`); the same texel either way (module
-    /// docs).
+    /// tables (`guided`: `ENV_SAMPLER_GUIDED`, `mis_guided`) or by the full bisection
+    /// (what `env_sample` does by default); the same texel either way (module docs).
     pub fn sample_texel(&self, u: DVec2, guided: bool) -> (u32, u32) {
         let clamp = |x: f64| x.clamp(0.0, f64::from(ONE_MINUS_EPSILON));
         let (ux, uy) = (clamp(u.x), clamp(u.y));

@@ -15,7 +15,7 @@
 //! | `split_table` | `split` with the lights sampled by their table for every pixel, not per pixel (the earlier estimator, kept to compare) | the residual's blur only |
 //! | `reference` | progressive `mis` to ≥ 65,536 samples per pixel, Kahan-compensated f32 sums | converged |
 //! | `fis_baseline` | `fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`), the same image; kept to time against (docs/roofline.md) | as `fis` |
-//! | `mis_baseline` | `mis` with the environment samples found by the full CDF bisection (`ENV_SAMPLER = 2`), not narrowed by the guide tables: the same image bit for bit; kept to time against (docs/roofline.md) | as `mis` |
+//! | `mis_guided` | `mis` with each environment sample's CDF bisection narrowed to the bracket the guide tables give (Chen & Asau 1974; `ENV_SAMPLER = 2`): the same image bit for bit; not faster on lavapipe, so not the default (docs/roofline.md) | as `mis` |
 //!
 //! The FIS bias defaults to 0.5 ([`DEFAULT_LOD_BIAS`]), measured: over both maps, GGX
 //! and Ward at αx/αy = 1 … 10, it has the lowest geometric-mean error at N = 40 and
@@ -66,10 +66,10 @@ pub enum Strategy {
     /// `Fis` with the kernels before issue 16's speed-ups (`BASELINE_KERNELS = 1`,
     /// [`BASELINE_CONSTANT_ID`]): the same image, kept to time against (docs/roofline.md).
     FisBaseline,
-    /// `Mis` with the full CDF bisection (`ENV_SAMPLER = 2`) instead of the bracket
-    /// the guide tables give: the same samples and image, kept to time against
-    /// (docs/roofline.md).
-    MisBaseline,
+    /// `Mis` with each CDF bisection narrowed to the bracket the guide tables give
+    /// (`ENV_SAMPLER = 2`): the same samples and image; not faster on lavapipe, whose
+    /// masked steps still run (docs/roofline.md), so not the default.
+    MisGuided,
 }
 
 crate::named!(Strategy, "strategy");
@@ -89,7 +89,7 @@ impl Strategy {
         Strategy::SplitTable,
         Strategy::Reference,
         Strategy::FisBaseline,
-        Strategy::MisBaseline,
+        Strategy::MisGuided,
     ];
 
     /// The name used on the command line ([`crate::names`]).
@@ -111,7 +111,7 @@ impl Strategy {
             Strategy::Fis | Strategy::FisAniso | Strategy::FisShared | Strategy::FisBaseline => {
                 "pass/env_fis.comp"
             }
-            Strategy::Mis | Strategy::MisAlias | Strategy::MisBaseline => "pass/env_mis.comp",
+            Strategy::Mis | Strategy::MisAlias | Strategy::MisGuided => "pass/env_mis.comp",
             Strategy::Split | Strategy::SplitTable => "pass/env_split.comp",
             Strategy::Reference => "pass/env_reference.comp",
         }
@@ -154,13 +154,13 @@ impl Strategy {
     }
 
     /// The `ENV_SAMPLER` value ([`ENV_SAMPLER_CONSTANT_ID`]) this strategy sets, where
-    /// it differs from its shader's default (0, the CDF bisection within the guide
-    /// tables' bracket): `mis_alias` 1, the alias tables; `mis_baseline` 2, the full
-    /// bisection. `None` for the others.
+    /// it differs from its shader's default (0, the CDF bisection): `mis_alias` 1, the
+    /// alias tables; `mis_guided` 2, the bisection within the guide tables' bracket.
+    /// `None` for the others.
     pub fn env_sampler(self) -> Option<u32> {
         match self {
             Strategy::MisAlias => Some(1),
-            Strategy::MisBaseline => Some(2),
+            Strategy::MisGuided => Some(2),
             _ => None,
         }
     }

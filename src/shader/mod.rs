@@ -96,9 +96,9 @@ pub const FIS_CONSTANT_ID: u32 = 3;
 pub const PER_PIXEL_CONSTANT_ID: u32 = 4;
 
 /// `constant_id` of `ENV_SAMPLER` in `shaders/include/env_sampling.glsl`: how an
-/// environment sample picks its texel, 0 the CDF bisection within the guide tables'
-/// bracket (the default), 1 the alias tables (`mis_alias`), 2 the full CDF bisection
-/// (`mis_baseline`: the same texels as 0; `crate::pass::environment::Strategy::env_sampler`).
+/// environment sample picks its texel, 0 the CDF bisection (the default), 1 the alias
+/// tables (`mis_alias`), 2 the bisection within the guide tables' bracket
+/// (`mis_guided`: the same texels as 0; `crate::pass::environment::Strategy::env_sampler`).
 pub const ENV_SAMPLER_CONSTANT_ID: u32 = 5;
 
 /// `constant_id` of `BASELINE_KERNELS` in `shaders/include/baseline.glsl` (emitted into
