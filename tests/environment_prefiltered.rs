@@ -529,3 +529,59 @@ fn anisotropic_lookup_beats_the_isotropic_floor_on_a_patchy_map() {
     pass.destroy(&gpu);
     env.destroy(&gpu);
 }
+
+/// A factored BRDF's prefiltered lobe (fitted to q's median slopes, with its tabulated
+/// albedo; src/brdf/factorized.rs) against the f64 convolution of the same factored
+/// BRDF on the patchy map, beside the analytic GGX it was factored from with its
+/// hand mapping (src/pass/prefiltered.rs) against its own convolution: the fitted lobe
+/// must be about as good an approximation (within 1.25× the analytic error; measured
+/// 0.97×), and the lobe fitted to the factored q must be GGX's own (αx, αy) within 10 %
+/// (measured 2.2 % and 0.4 %).
+#[test]
+fn factored_lobe_approximates_as_well_as_the_analytic_mapping() {
+    use burnish::brdf::factorized;
+    use burnish::factor::{self, Options};
+    let gpu = Gpu::new();
+    let map = patchy_map();
+    let env = GpuEnvironment::upload_with_prefiltered(&gpu, &map).unwrap();
+    let mut ggx = Material::new(BrdfKind::GgxAniso);
+    (ggx.params.kd, ggx.params.f0) = (DVec3::ZERO, DVec3::ONE);
+    (ggx.params.alpha_x, ggx.params.alpha_y) = (0.3, 0.15);
+    let ggx = Material {
+        kind: ggx.kind,
+        params: ggx.params.rounded_to_f32(),
+    };
+    let (f, _) = factor::factor_cached(&ggx, &Options::new(32)).unwrap();
+    let table = std::sync::Arc::new(f.table().unwrap());
+    let lobe = table.lobe;
+    let factored = factorized::material(table);
+    let materials = vec![ggx.clone(), factored];
+    let pass = EnvironmentPass::new(&gpu, Strategy::Prefiltered).unwrap();
+    let mut errors = Vec::new();
+    for (id, m) in materials.iter().enumerate() {
+        let (gb, frames) = sphere_gbuffer(id as u32);
+        let truth: Vec<DVec3> = frames
+            .iter()
+            .map(|f| convolve_f64(m, f, f.to_local(DVec3::Z), &map))
+            .collect();
+        let px = shade(&gpu, &pass, &env, &materials, &gb);
+        assert!(px.iter().flatten().all(|v| v.is_finite() && *v >= 0.0));
+        errors.push(rel_rmse(&px, &truth));
+    }
+    pass.destroy(&gpu);
+    env.destroy(&gpu);
+    println!(
+        "GGX (0.3, 0.15): analytic mapping {:.4}, factored 32² (fitted lobe {:.4}, {:.4}) {:.4} relative RMSE against their f64 convolutions",
+        errors[0], lobe[0], lobe[1], errors[1]
+    );
+    assert!(
+        (lobe[0] as f64 / 0.3 - 1.0).abs() < 0.1 && (lobe[1] as f64 / 0.15 - 1.0).abs() < 0.1,
+        "fitted lobe {lobe:?} for GGX (0.3, 0.15)"
+    );
+    assert!(
+        errors[1] < 1.25 * errors[0],
+        "the factored lobe ({:.4}) is much worse than the analytic mapping ({:.4})",
+        errors[1],
+        errors[0]
+    );
+}

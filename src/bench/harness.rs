@@ -782,7 +782,10 @@ fn run_case(
         for p in plan.passes.iter_mut() {
             if p.kind == crate::plan::PassKind::Direct {
                 for d in p.dispatches.iter_mut() {
-                    d.variant = d.variant.clone().with(crate::shader::BASELINE_CONSTANT_ID, 1);
+                    d.variant = d
+                        .variant
+                        .clone()
+                        .with(crate::shader::BASELINE_CONSTANT_ID, 1);
                 }
             }
         }
