@@ -401,7 +401,7 @@ fn sphere_render_against_the_direct_brdf() {
     );
 }
 
-/// Every environment strategy that takes a factorized material renders it: a white
+/// Every environment strategy renders a factorized material: a white
 /// furnace (constant map, no lights) gives the factored BRDF's directional albedo
 /// within 2 % (6 % for the 4096-direction grid, as in tests/environment.rs; the
 /// sampling strategies use 1024 samples, since the q-only sampler, which ignores p,
@@ -442,6 +442,11 @@ fn environment_strategies_render_the_factored_brdf() {
         (Strategy::FisAniso, 1024, 0.02),
         (Strategy::FisShared, 1024, 0.02),
         (Strategy::Mis, 1024, 0.02),
+        (Strategy::MisAlias, 1024, 0.02),
+        (Strategy::MisGuided, 1024, 0.02),
+        // A constant map has no bright regions to split off: fis's residual alone.
+        (Strategy::Split, 1024, 0.02),
+        (Strategy::SplitTable, 1024, 0.02),
         (Strategy::Grid, 4096, 0.06),
         // The table's albedo grid (32², midpoint rule over ωh), interpolated.
         (Strategy::Prefiltered, 1, 0.02),
