@@ -394,3 +394,33 @@ fn preconditioned_cg_needs_few_iterations_for_ward_gmd() {
         f.residual
     );
 }
+
+/// The Gauss–Newton refinement (`Options::refine`) aims at the linear cos-weighted
+/// error: measured on independent pairs (not the fit's own), three steps lower it for
+/// Ward (measured 0.1195 → 0.1039 at 16², 2¹⁶ error pairs) and Poulin–Fournier
+/// (0.358 → 0.222), and an exactly factored BRDF stays recovered to 1e-4.
+#[test]
+fn refinement_lowers_the_linear_error_on_independent_pairs() {
+    let refined = |n| Options {
+        refine: 3,
+        ..Options::new(n)
+    };
+    let exact = factor::factor(&Exact, &refined(16)).unwrap();
+    let e = factor::relative_error(&Exact, &exact, 1 << 16);
+    assert!(e < 1e-4, "exact form refined: {e}");
+    let ward = Material::new(BrdfKind::Ward);
+    let pf = PoulinFournier::default();
+    for (name, s, ratio) in [
+        ("ward", &ward as &dyn Source, 0.95),
+        ("poulin_fournier", &pf as &dyn Source, 0.8),
+    ] {
+        let plain = factor::factor(s, &Options::new(16)).unwrap();
+        let better = factor::factor(s, &refined(16)).unwrap();
+        let (e0, e1) = (
+            factor::relative_error(s, &plain, 1 << 16),
+            factor::relative_error(s, &better, 1 << 16),
+        );
+        println!("{name} 16²: error {e0:.4} → {e1:.4} refined");
+        assert!(e1 < ratio * e0, "{name}: {e0} → {e1}");
+    }
+}

@@ -49,6 +49,10 @@ pub struct FactorArgs {
     /// Map size N (N × N vertices per map).
     #[arg(long)]
     size: usize,
+    /// Gauss–Newton steps on the linear error after the log-space fit (0: none; see
+    /// docs/factorization.md, "Refinement").
+    #[arg(long, default_value_t = 0)]
+    refine: usize,
     /// Output directory.
     #[arg(long)]
     output: PathBuf,
@@ -172,7 +176,10 @@ pub fn run(cmd: BrdfCommand) -> anyhow::Result<()> {
         BrdfCommand::Factor(args) => {
             let source =
                 crate::factor::source_from_cli(&args.brdf, &args.params, args.table.as_deref())?;
-            let opt = crate::factor::Options::new(args.size);
+            let opt = crate::factor::Options {
+                refine: args.refine,
+                ..crate::factor::Options::new(args.size)
+            };
             let r = crate::factor::factor_to_dir(source.as_ref(), &opt, &args.output)?;
             println!(
                 "{}: {n}x{n} maps, alpha {:.6e}, relative error {:.4e} (cos-weighted L2), {:.2} s{}",

@@ -47,6 +47,12 @@
 //! - **Weights** w = cos θi cos θo (f/f̄ + 0.05)^e, e = [`Options::value_weight`] = 2, normalized to mean 1, f̄ the weighted
 //!   mean of f: a log residual δ is a relative error, so f² δ² approximates the squared
 //!   linear error that [`relative_error`] measures; the 0.05 keeps the tails in the fit.
+//! - **Refinement** ([`Options::refine`] steps, none by default): Gauss–Newton on the
+//!   linear error Σ cos θi cos θo (f̃ − f)² / ρ(pair), ρ the fitting pairs' density (so
+//!   the sum estimates the integral [`relative_error`] measures). With
+//!   f̃(x + δ) ≈ f̃ (1 + A δ) a step is the same weighted least-squares solve, targets
+//!   (f − f̃)/f̃ clamped to [−1, 1], weights cos θi cos θo f̃²/ρ; halved up to three
+//!   times until the sum falls.
 //! - **Smoothness**: second differences Δ² along both grid axes of both maps, with
 //!   λ = [`Options::smoothness`] × M / (number of difference terms); it fills texels
 //!   that no pair reaches, and fades with resolution (a smooth function's Δ² is O(1/N²)).
@@ -163,6 +169,10 @@ pub struct Options {
     /// Exponent e of the value weight (f/f̄ + 0.05)^e (2 by default; 0 is the plain
     /// log-space fit).
     pub value_weight: i32,
+    /// Gauss–Newton steps on the linear cos-weighted error after the log-space fit
+    /// (module docs, **Refinement**); 0 by default (docs/factorization.md: it lowers
+    /// the error at most sizes but costs 2–4× the time at 128²).
+    pub refine: usize,
 }
 
 impl Options {
@@ -176,6 +186,7 @@ impl Options {
             max_iterations: 3000,
             seed: 0x5eed,
             value_weight: 2,
+            refine: 0,
         }
     }
 
@@ -193,6 +204,12 @@ impl Options {
             return Err(Error::InvalidArgument(format!(
                 "factorization map size {}: must be between {lo} and {hi}",
                 self.size
+            )));
+        }
+        if self.refine > MAX_REFINE {
+            return Err(Error::InvalidArgument(format!(
+                "factorization refinement steps {}: at most {MAX_REFINE}",
+                self.refine
             )));
         }
         if !(self.smoothness >= 0.0 && self.smoothness.is_finite()) {
@@ -465,7 +482,12 @@ pub fn factor_monitored(
     samples.iter_mut().for_each(|r| r.w /= w_mean);
 
     spans.mark("samples");
-    let (x, o) = solve(&samples, opt, &mut spans, monitor);
+    let (mut x, o) = solve(&samples, opt, &mut spans, monitor);
+    for _ in 0..opt.refine {
+        if !refine_step(&mut x, &samples, &f, &cos, opt, &mut spans) {
+            break;
+        }
+    }
     let (mut ln_p, mut ln_q) = (x[..nn].to_vec(), x[nn..].to_vec());
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (mp, mq) = (max(&ln_p), max(&ln_q));
@@ -487,6 +509,88 @@ pub fn factor_monitored(
     }
     Ok(fact)
 }
+
+/// The density of [`fit_pairs`]' pairs per dωi dωo (up to a constant): the mixture of
+/// ωi, ωo uniform over the square and of ωo, ωh uniform with ωi the mirror, each square
+/// point of solid-angle density 1/(2 s³) (dω = ½ s³ dc), the mirror's Jacobian 4 ωo·ωh.
+fn pair_density(s: &Sample) -> f64 {
+    let sq = |w: DVec3| {
+        let t = w.x.abs() + w.y.abs() + w.z;
+        1.0 / (2.0 * t * t * t)
+    };
+    let uniform = sq(s.wi) * sq(s.wo);
+    let mirror = sq(s.wo) * sq(s.h) / (4.0 * s.wo.dot(s.h)).max(1e-9);
+    0.5 * (uniform + mirror)
+}
+
+/// ln f̃ of a sample under x = [ln p | ln q] (before the gauge).
+fn ln_fit(x: &[f64], n: usize, s: &Sample) -> f64 {
+    let nn = n * n;
+    let (p, q) = (&x[..nn], &x[nn..]);
+    param::lookup(p, n, s.wi) + param::lookup(p, n, s.wo) + param::lookup(q, n, s.h)
+}
+
+/// Σ c (f̃ − f)² over the samples, the linear error the refinement lowers.
+fn linear_objective(x: &[f64], n: usize, samples: &[Sample], f: &[f64], cos: &[f64]) -> f64 {
+    samples
+        .par_iter()
+        .zip(f.par_iter().zip(cos.par_iter()))
+        .map(|(s, (&fv, &c))| c * (ln_fit(x, n, s).exp() - fv).powi(2))
+        .sum()
+}
+
+/// One Gauss–Newton step on Σ c (f̃ − f)²: with f̃(x + δ) ≈ f̃ (1 + A δ), the step
+/// solves the weighted least squares A δ ≈ r, r = (f − f̃)/f̃ clamped to [−1, 1], with
+/// weights c f̃², by the same solver; halved up to three times until the objective
+/// falls. Returns whether a step was taken.
+fn refine_step(
+    x: &mut Vec<f64>,
+    samples: &[Sample],
+    f: &[f64],
+    cos: &[f64],
+    opt: &Options,
+    spans: &mut Spans,
+) -> bool {
+    let n = opt.size;
+    let mut step: Vec<Sample> = samples
+        .par_iter()
+        .zip(f.par_iter().zip(cos.par_iter()))
+        .map(|(s, (&fv, &c))| {
+            let ft = ln_fit(x, n, s).exp();
+            Sample {
+                wi: s.wi,
+                wo: s.wo,
+                h: s.h,
+                y: ((fv - ft) / ft).clamp(-1.0, 1.0),
+                w: c * ft * ft / pair_density(s),
+            }
+        })
+        .collect();
+    let w_mean = step.iter().map(|r| r.w).sum::<f64>() / step.len() as f64;
+    if !(w_mean > 0.0 && w_mean.is_finite()) {
+        return false;
+    }
+    step.iter_mut().for_each(|r| r.w /= w_mean);
+    let (delta, _) = solve(&step, opt, spans, &mut |_, _, _| {});
+    let e0 = linear_objective(x, n, samples, f, cos);
+    let mut t = 1.0;
+    for _ in 0..4 {
+        let xt: Vec<f64> = x.iter().zip(&delta).map(|(a, d)| a + t * d).collect();
+        let e = linear_objective(&xt, n, samples, f, cos);
+        if e < e0 && xt.iter().all(|v| v.is_finite()) {
+            *x = xt;
+            spans.mark(&format!(
+                "refinement step ×{t}: objective {e0:.4e} → {e:.4e}"
+            ));
+            return true;
+        }
+        t *= 0.5;
+    }
+    false
+}
+
+/// The most refinement steps [`Options::refine`] accepts (each is a full solve).
+pub const MAX_REFINE: usize = 8;
 
 /// The least-squares solve: [ln p | ln q] (before the gauge) and CG's outcome.
 fn solve(
