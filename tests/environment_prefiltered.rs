@@ -555,7 +555,7 @@ fn factored_lobe_approximates_as_well_as_the_analytic_mapping() {
     let table = std::sync::Arc::new(f.table().unwrap());
     let lobe = table.lobe;
     let factored = factorized::material(table);
-    let materials = vec![ggx.clone(), factored];
+    let materials = vec![ggx, factored];
     let pass = EnvironmentPass::new(&gpu, Strategy::Prefiltered).unwrap();
     let mut errors = Vec::new();
     for (id, m) in materials.iter().enumerate() {
