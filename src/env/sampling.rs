@@ -74,17 +74,17 @@
 //!
 //! # Guide tables (the bisection's bracket, same samples)
 //!
-//! Chen & Asau (1974)'s index table for each CDF c[0..=n]: with m the power of two
-//! ≥ n ([`guide_cells`]), g[j] = max{i ≤ n − 1 : c[i] ≤ j/m} for j = 0..=m
+//! Chen & Asau (1974)'s index table for each CDF `c[0..=n]`: with m the power of two
+//! ≥ n ([`guide_cells`]), `g[j] = max{i ≤ n − 1 : c[i] ≤ j/m}` for j = 0..=m
 //! ([`guide_table`]; exact: j/m is dyadic, compared with the f32 entries). For u in
 //! cell k = ⌊u·m⌋ (exact in f32, m a power of two), k/m ≤ u < (k + 1)/m, so
-//! c[g[k]] ≤ u, and c[g[k + 1] + 1] > (k + 1)/m > u (or g[k + 1] + 1 = n, c[n] = 1 > u):
-//! the answer of the full search, the unique i with c[i] ≤ u < c[i + 1], lies in
-//! [g[k], g[k + 1] + 1), and bisecting that bracket keeps the invariant c[lo] ≤ u <
-//! c[hi] that gives it. So the samples are bit-identical to the full bisection's,
+//! `c[g[k]] ≤ u`, and `c[g[k + 1] + 1] > (k + 1)/m > u` (or `g[k + 1] + 1 = n`, `c[n] = 1 > u`):
+//! the answer of the full search, the unique i with `c[i] ≤ u < c[i + 1]`, lies in
+//! `[g[k], g[k + 1] + 1)`, and bisecting that bracket keeps the invariant `c[lo] ≤ u <
+//! c[hi]` that gives it. So the samples are bit-identical to the full bisection's,
 //! with a bracket of one or two entries for most u. Zero-width intervals (black
 //! texels, rows of zero marginal width) change nothing: both searches return the max
-//! i with c[i] ≤ u. Stored as u32 bits in floats ([`EnvSampling::guide_floats`]): the
+//! i with `c[i] ≤ u`. Stored as u32 bits in floats ([`EnvSampling::guide_floats`]): the
 //! marginal's m_H + 1 entries, then m_W + 1 per row, at the float offset the header's
 //! `guide_base` gives ([`EnvSampling::upload`] puts them after the alias tables).
 
@@ -126,7 +126,7 @@ pub fn guide_floats(w: u32, h: u32) -> u64 {
 }
 
 /// The guide table of the CDF `cdf` (n + 1 entries, `cdf[0] = 0`, non-decreasing):
-/// g[j] = max{i ≤ n − 1 : cdf[i] ≤ j/m} for j = 0..=m, m = [`guide_cells`]`(n)`
+/// `g[j] = max{i ≤ n − 1 : cdf[i] ≤ j/m}` for j = 0..=m, m = [`guide_cells`]`(n)`
 /// (module docs). A sweep, as `guide_table` in `env_build_table.comp` does it.
 pub fn guide_table(cdf: &[f32]) -> Vec<u32> {
     let n = cdf.len() - 1;
