@@ -1,8 +1,9 @@
 #version 450
 // Memory ceiling (src/bench/roofline.rs, Lookups::Memory): how many storage-buffer
 // reads per second this device does when each address depends on the previous read,
-// at random places in a table the size of a 1k map's sampling CDFs (2 MiB): the
-// access pattern of the CDF bisection in env_sampling.glsl.
+// at random places in a table of 4 KiB (the host's MEMORY_CHAIN_TABLE_LEN: one row's
+// CDF of a 1k map, the span a CDF bisection of env_sampling.glsl walks; until
+// 2026-12-24 it was the whole 2 MiB buffer, which over-charged the bisections 2.6x).
 //
 // The host fills the table with 1.0, so results[i].x = READS proves every read was
 // made; the read value enters the next address, so the reads cannot be reordered.

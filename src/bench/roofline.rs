@@ -243,8 +243,13 @@ pub const LOOKUP_INVOCATIONS: u32 = 16_384;
 pub const TEXTURE_SIZE: (u32, u32) = (1024, 512);
 /// Its radiance: every trilinear read of a constant chain returns it.
 const TEXTURE_RADIANCE: [f32; 3] = [1.0, 2.0, 4.0];
-/// Floats in the memory benchmark's table: 2^19 = 2 MiB, about a 1k map's CDFs.
+/// Floats in the independent-read benchmark's table: 2^19 = 2 MiB, about a 1k map's
+/// CDFs.
 pub const MEMORY_TABLE_LEN: u32 = 1 << 19;
+/// Floats in the dependent-read benchmark's table: 2^10 = 4 KiB, one row's CDF of a
+/// 1k map, the span a CDF bisection walks (a bisection reads within one row's CDF
+/// or the marginal, never across the whole buffer).
+pub const MEMORY_CHAIN_TABLE_LEN: u32 = 1 << 10;
 /// The transcendental benchmark's first argument and step per iteration: arguments
 /// stay in (0, 1), where every function of the mix is defined.
 const TRANSCENDENTAL_X0: f32 = 0.1;
@@ -341,8 +346,8 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
     Ok(Lookups {
         texture: measure_texture(ctx, &rates, 2.5, 1.0)?,
         texture_lod0: measure_texture(ctx, &rates, 0.0, 0.0)?,
-        memory: measure_memory(ctx, &rates, MEMORY_SHADER)?,
-        memory_random: measure_memory(ctx, &rates, MEMORY_RANDOM_SHADER)?,
+        memory: measure_memory(ctx, &rates, MEMORY_SHADER, MEMORY_CHAIN_TABLE_LEN)?,
+        memory_random: measure_memory(ctx, &rates, MEMORY_RANDOM_SHADER, MEMORY_TABLE_LEN)?,
         transcendental: measure_transcendental(ctx, &rates)?,
         integer,
         image_load: measure_image_load(ctx, &rates)?,
@@ -512,21 +517,22 @@ fn measure_texture(
     r
 }
 
-/// The dependent (`MEMORY_SHADER`) or independent (`MEMORY_RANDOM_SHADER`) reads:
-/// the same table, the same check.
+/// The dependent (`MEMORY_SHADER`) or independent (`MEMORY_RANDOM_SHADER`) reads
+/// over a table of `len` floats (a power of two) of ones: the same check.
 fn measure_memory(
     ctx: &Context,
     rates: &OverheadRates,
     shader: &'static str,
+    len: u32,
 ) -> Result<LookupRate> {
     let table = Buffer::from_slice(
         ctx,
-        &vec![1.0f32; MEMORY_TABLE_LEN as usize],
+        &vec![1.0f32; len as usize],
         raw::BufferUsageFlags::STORAGE_BUFFER,
         "roofline.memory_table",
     )?;
     let mut push = Vec::with_capacity(8);
-    push.extend_from_slice(&(MEMORY_TABLE_LEN - 1).to_le_bytes());
+    push.extend_from_slice(&(len - 1).to_le_bytes());
     push.extend_from_slice(&LOOKUP_INVOCATIONS.to_le_bytes());
     let want = [LOOKUP_ITERATIONS as f32, 0.0, 0.0, 0.0];
     let check = |out: &[[f32; 4]]| {

@@ -63,9 +63,10 @@ pub struct Ceilings {
     /// `textureLod` reads at level 0 of the same chain (bilinear, 8 MiB), G/s.
     #[serde(default)]
     pub texture0_g: f64,
-    /// Dependent storage-buffer reads at random addresses of a 2 MiB table, G/s.
+    /// Dependent storage-buffer reads at random addresses of a 4 KiB table (one CDF
+    /// row of a 1k map, what a bisection walks), G/s.
     pub memory_g: f64,
-    /// Independent storage-buffer reads at random addresses of the same table (no
+    /// Independent storage-buffer reads at random addresses of a 2 MiB table (no
     /// address depends on a read), G/s.
     #[serde(default)]
     pub memory_random_g: f64,
