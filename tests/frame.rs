@@ -35,6 +35,24 @@ fn rms_relative(gpu: &[[f32; 4]], reference: &[DVec3], mask: &[bool]) -> (f64, f
     ((sum / n.max(1) as f64).sqrt(), worst)
 }
 
+/// Renders `scene` and shades its G-buffer in f64 with the same lights: the frame, the
+/// reference and the surface mask.
+fn render_against_f64(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    scene: &Scene,
+) -> (burnish::render::Rendered, Vec<DVec3>, Vec<bool>) {
+    let r = renderer.render(gpu, scene).unwrap();
+    let reference = direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
+    let mask = r
+        .gbuffer
+        .material
+        .iter()
+        .map(|&m| m != BACKGROUND_ID)
+        .collect();
+    (r, reference, mask)
+}
+
 /// Bounds of [`rms_relative`]'s two figures for the sphere frames.
 const RMS_BOUND: f64 = 1e-5;
 const WORST_BOUND: f64 = 1e-4;
@@ -52,15 +70,7 @@ fn sphere_frame_matches_f64_shading_for_every_brdf() {
             direction: DVec3::new(0.3, 0.8, 0.5),
             irradiance: DVec3::new(0.5, 0.4, 0.3),
         });
-        let r = renderer.render(&gpu, &scene).unwrap();
-        let reference =
-            direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
-        let mask: Vec<bool> = r
-            .gbuffer
-            .material
-            .iter()
-            .map(|&m| m != BACKGROUND_ID)
-            .collect();
+        let (r, reference, mask) = render_against_f64(&gpu, &renderer, &scene);
         assert!(
             mask.iter().filter(|&&m| m).count() > 192 * 192 / 2,
             "sphere covers the frame"
@@ -153,15 +163,7 @@ fn direct_kernels_match_f64_shading_at_every_light_count() {
         (scene.width, scene.height) = (128, 64);
         scene.lights = pool[..count].to_vec();
         for (name, r) in [("current", &current), ("baseline", &baseline)] {
-            let r = r.render(&gpu, &scene).unwrap();
-            let reference =
-                direct::reference(&scene.materials, &scene.lights, &scene.view(), &r.gbuffer);
-            let mask: Vec<bool> = r
-                .gbuffer
-                .material
-                .iter()
-                .map(|&m| m != BACKGROUND_ID)
-                .collect();
+            let (r, reference, mask) = render_against_f64(&gpu, r, &scene);
             if count == 0 {
                 let lit = r
                     .frame

@@ -21,13 +21,48 @@ fn f64x3(v: [f32; 3]) -> DVec3 {
     DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
 }
 
+/// Samples the GPU's sequence `seq` at `(index, seed)` pairs and the same points given
+/// explicitly from the CPU, and asserts identical bits (direction and pdf); `what`
+/// names query k in a failure.
+fn assert_sequence_is_explicit(
+    gpu: &Gpu,
+    pass: &BrdfSamplePass,
+    seq: Sequence,
+    points: &[(u32, u32)],
+    what: &dyn Fn(usize) -> String,
+) {
+    let m = [Material::new(burnish::brdf::BrdfKind::GgxAniso)];
+    let queries: Vec<SampleQuery> = points
+        .iter()
+        .map(|&(i, seed)| SampleQuery {
+            wo: [0.3, 0.4, 0.8660254],
+            material: 0,
+            index: i,
+            seed,
+            u: seq.point(i, seed),
+        })
+        .collect();
+    let a = pass
+        .sample(gpu, &queries, &m, UniformSource::Sequence(seq))
+        .unwrap();
+    let b = pass
+        .sample(gpu, &queries, &m, UniformSource::Explicit)
+        .unwrap();
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(
+            x.wi.map(f32::to_bits) == y.wi.map(f32::to_bits) && x.pdf.to_bits() == y.pdf.to_bits(),
+            "{}: {x:?} vs {y:?}",
+            what(k)
+        );
+    }
+}
+
 /// The GPU's sequence points are bit for bit the CPU's: sampling with the sequence and
 /// with the CPU-computed points given explicitly yields identical bits.
 #[test]
 fn gpu_sequences_bit_exact() {
     let gpu = Gpu::new();
     let pass = BrdfSamplePass::new(&gpu).unwrap();
-    let m = [Material::new(burnish::brdf::BrdfKind::GgxAniso)];
     for kind in SequenceKind::ALL {
         for rotate in [false, true] {
             let seq = Sequence {
@@ -35,28 +70,10 @@ fn gpu_sequences_bit_exact() {
                 count: 4099,
                 rotate,
             };
-            let queries: Vec<SampleQuery> = (0..4099u32)
-                .map(|i| SampleQuery {
-                    wo: [0.3, 0.4, 0.8660254],
-                    material: 0,
-                    index: i,
-                    seed: i / 7,
-                    u: seq.point(i, i / 7),
-                })
-                .collect();
-            let a = pass
-                .sample(&gpu, &queries, &m, UniformSource::Sequence(seq))
-                .unwrap();
-            let b = pass
-                .sample(&gpu, &queries, &m, UniformSource::Explicit)
-                .unwrap();
-            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
-                assert!(
-                    x.wi.map(f32::to_bits) == y.wi.map(f32::to_bits)
-                        && x.pdf.to_bits() == y.pdf.to_bits(),
-                    "{kind:?} rotate={rotate} point {i}: {x:?} vs {y:?}"
-                );
-            }
+            let points: Vec<(u32, u32)> = (0..4099u32).map(|i| (i, i / 7)).collect();
+            assert_sequence_is_explicit(&gpu, &pass, seq, &points, &|i| {
+                format!("{kind:?} rotate={rotate} point {i}")
+            });
         }
     }
     pass.destroy(&gpu);
@@ -70,7 +87,6 @@ fn gpu_sequences_bit_exact() {
 fn gpu_frac24_edge_counts_bit_exact() {
     let gpu = Gpu::new();
     let pass = BrdfSamplePass::new(&gpu).unwrap();
-    let m = [Material::new(burnish::brdf::BrdfKind::GgxAniso)];
     for count in [
         1u32, 2, 3, 5, 6, 7, 40, 1000, 4097, 65_521, 65_535, 65_536, 100_003,
     ] {
@@ -82,30 +98,10 @@ fn gpu_frac24_edge_counts_bit_exact() {
         let mut idx: Vec<u32> = (0..64u32.min(count)).collect();
         idx.extend((0..64u32).map(|k| count - 1 - (k * 977) % count));
         idx.extend([count, count + 1, 3 * count + 2, u32::MAX - 1]);
-        let queries: Vec<SampleQuery> = idx
-            .iter()
-            .map(|&i| SampleQuery {
-                wo: [0.3, 0.4, 0.8660254],
-                material: 0,
-                index: i,
-                seed: 0,
-                u: seq.point(i, 0),
-            })
-            .collect();
-        let a = pass
-            .sample(&gpu, &queries, &m, UniformSource::Sequence(seq))
-            .unwrap();
-        let b = pass
-            .sample(&gpu, &queries, &m, UniformSource::Explicit)
-            .unwrap();
-        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-            assert!(
-                x.wi.map(f32::to_bits) == y.wi.map(f32::to_bits)
-                    && x.pdf.to_bits() == y.pdf.to_bits(),
-                "N = {count}, i = {}: {x:?} vs {y:?}",
-                idx[k]
-            );
-        }
+        let points: Vec<(u32, u32)> = idx.iter().map(|&i| (i, 0)).collect();
+        assert_sequence_is_explicit(&gpu, &pass, seq, &points, &|k| {
+            format!("N = {count}, i = {}", idx[k])
+        });
     }
     pass.destroy(&gpu);
 }
