@@ -19,41 +19,6 @@ layout(push_constant) uniform Push { GpuView view; } pc;
 // overflow, and a light inside the surface illuminates nothing meaningful.
 const float MIN_LIGHT_DIST2 = 1.0e-12;
 
-// The kernel before issue 16 (BASELINE_KERNELS = 1): each light read in the loop.
-vec3 shade_baseline(ShadingPoint s, ivec2 px) {
-    GpuMaterial m = pixel_material(s, px);
-    vec3 radiance = vec3(0.0);
-    for (uint i = 0u; i < pc.view.light_count; i++) {
-        GpuLight light = lights[i];
-        vec3 wi_world;
-        vec3 e;
-        if (light.kind != 1u) {
-            vec3 d = light.position.xyz - s.pos;
-            float r2 = dot(d, d);
-            if (r2 < MIN_LIGHT_DIST2) {
-                continue;
-            }
-            wi_world = d * inversesqrt(r2);
-            e = light.color.rgb / r2;
-            if (light.kind == 2u) {
-                // KHR_lights_punctual spot cone: a = clamp(cos(theta) * scale + offset,
-                // 0, 1), intensity * a^2, theta between the axis and the light-to-point
-                // direction.
-                float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
-                e *= a * a;
-            }
-        } else {
-            wi_world = light.position.xyz;
-            e = light.color.rgb;
-        }
-        vec3 wi = to_local(s.frame, wi_world);
-        if (wi.z > 0.0) {
-            radiance += brdf_eval(m, wi, s.wo) * e * wi.z;
-        }
-    }
-    return radiance;
-}
-
 // The kernel since issue 16 (BASELINE_KERNELS = 0) reads the tables' first entries
 // before any branch. llvmpipe (Mesa 22.3, emit_load_mem) loads a buffer value once
 // per SIMD group and broadcasts it only where its index is uniform by construction
@@ -108,7 +73,7 @@ GpuMaterial material_of(uint id, ivec2 px, Preloaded p) {
     return with_pixel_parameters(m, px);
 }
 
-// Light's contribution to the radiance towards s.wo (shade_baseline's arithmetic).
+// Light's contribution to the radiance towards s.wo (both kernels' arithmetic).
 vec3 light_term(ShadingPoint s, GpuMaterial m, GpuLight light) {
     vec3 wi_world;
     vec3 e;
@@ -121,6 +86,9 @@ vec3 light_term(ShadingPoint s, GpuMaterial m, GpuLight light) {
         wi_world = d * inversesqrt(r2);
         e = light.color.rgb / r2;
         if (light.kind == 2u) {
+            // KHR_lights_punctual spot cone: a = clamp(cos(theta) * scale + offset,
+            // 0, 1), intensity * a^2, theta between the axis and the light-to-point
+            // direction.
             float a = clamp(dot(-wi_world, light.spot.xyz) * light.spot.w + light.spot_offset, 0.0, 1.0);
             e *= a * a;
         }
@@ -130,6 +98,17 @@ vec3 light_term(ShadingPoint s, GpuMaterial m, GpuLight light) {
     }
     vec3 wi = to_local(s.frame, wi_world);
     return wi.z > 0.0 ? brdf_eval(m, wi, s.wo) * e * wi.z : vec3(0.0);
+}
+
+// The kernel before issue 16 (BASELINE_KERNELS = 1): each light read in the loop,
+// the material through pixel_material.
+vec3 shade_baseline(ShadingPoint s, ivec2 px) {
+    GpuMaterial m = pixel_material(s, px);
+    vec3 radiance = vec3(0.0);
+    for (uint i = 0u; i < pc.view.light_count; i++) {
+        radiance += light_term(s, m, lights[i]);
+    }
+    return radiance;
 }
 
 // Two loops, so that a frame of at most PRELOADED lights has no load in any loop

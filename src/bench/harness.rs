@@ -776,20 +776,9 @@ fn run_case(
     };
     // The cost model: the pass as the frame plan runs it, over the covered pixels.
     let pixels = covered.iter().filter(|&&c| c).count() as u64;
-    let mut plan = crate::plan::FramePlan::new(&scene, lit.as_ref().map(|l| &l.settings));
-    if case.direct_baseline {
-        // Count the kernel the renderer ran (`Renderer::set_direct_baseline`).
-        for p in plan.passes.iter_mut() {
-            if p.kind == crate::plan::PassKind::Direct {
-                for d in p.dispatches.iter_mut() {
-                    d.variant = d
-                        .variant
-                        .clone()
-                        .with(crate::shader::BASELINE_CONSTANT_ID, 1);
-                }
-            }
-        }
-    }
+    // The renderer's own plan, so the counts are of the kernels it ran (its
+    // `set_direct_baseline` included).
+    let plan = renderer.plan(&scene, lit.as_ref().map(|l| &l.settings));
     let pass = if point {
         plan.direct()
     } else {

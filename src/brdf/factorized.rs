@@ -131,11 +131,7 @@ impl FactorTable {
                     .map(|&k| (ln_q[k] as f64).exp())
                     .sum::<f64>()
                     / 4.0;
-                let c = DVec2::new(
-                    -1.0 + (2 * i + 1) as f64 / m as f64,
-                    -1.0 + (2 * j + 1) as f64 / m as f64,
-                );
-                let d = param::from_square(c);
+                let d = param::from_square(param::cell_centre(i, j, m));
                 let s = d.x.abs() + d.y.abs() + d.z;
                 w[j * m + i] = qbar * s * s * s;
             }
@@ -200,11 +196,7 @@ impl FactorTable {
         let mut y = Vec::with_capacity(m * m);
         for (k, &wt) in weights.iter().enumerate() {
             let (i, j) = (k % m, k / m);
-            let c = DVec2::new(
-                -1.0 + (2 * i + 1) as f64 / m as f64,
-                -1.0 + (2 * j + 1) as f64 / m as f64,
-            );
-            let h = param::from_square(c).normalize();
+            let h = param::from_square(param::cell_centre(i, j, m)).normalize();
             let z = h.z.max(1e-6);
             x.push(((h.x / z).abs(), wt * h.z));
             y.push(((h.y / z).abs(), wt * h.z));
@@ -234,11 +226,7 @@ impl FactorTable {
         let step = 2.0 / m as f64;
         let mut sum = 0.0;
         for k in 0..m * m {
-            let c = DVec2::new(
-                -1.0 + ((k % m) as f64 + 0.5) * step,
-                -1.0 + ((k / m) as f64 + 0.5) * step,
-            );
-            let h = param::from_square(c);
+            let h = param::from_square(param::cell_centre(k % m, k / m, m));
             let hw = h.dot(wo);
             let wi = 2.0 * hw * h - wo;
             if hw > 0.0 && wi.z > 0.0 {
@@ -254,12 +242,7 @@ impl FactorTable {
     /// The directional albedo A(ωo) = α p(ωo) r(ωo) the prefiltered strategy reads,
     /// r interpolated on its grid as the GPU does.
     pub fn albedo(&self, wo: DVec3) -> f64 {
-        let cell = param::cell(param::to_square(wo), ALBEDO_SIZE);
-        let r: f64 = cell
-            .taps(ALBEDO_SIZE)
-            .iter()
-            .map(|&(k, wt)| wt * self.albedo[k] as f64)
-            .sum();
+        let r = lookup_grid(&self.albedo, ALBEDO_SIZE, wo);
         (self.ln_alpha as f64 + self.lookup(&self.ln_p, wo)).exp() * r
     }
 
@@ -283,12 +266,7 @@ impl FactorTable {
     }
 
     fn lookup(&self, values: &[f32], w: DVec3) -> f64 {
-        let n = self.size;
-        let cell = param::cell(param::to_square(w), n);
-        cell.taps(n)
-            .iter()
-            .map(|&(k, wt)| wt * values[k] as f64)
-            .sum()
+        lookup_grid(values, self.size, w)
     }
 
     /// f(ωi, ωo) for directions above the horizon (the caller applies the horizon rule).
@@ -350,6 +328,16 @@ impl FactorTable {
         let wi = 2.0 * hw * h - wo;
         finish(wi, self.pdf(wo, wi), |wi| DVec3::splat(self.eval(wi, wo)))
     }
+}
+
+/// Bilinear interpolation of the size-`n` grid `values` (f32, as the GPU reads them) at
+/// direction w, in f64.
+fn lookup_grid(values: &[f32], n: usize, w: DVec3) -> f64 {
+    let cell = param::cell(param::to_square(w), n);
+    cell.taps(n)
+        .iter()
+        .map(|&(k, wt)| wt * values[k] as f64)
+        .sum()
 }
 
 /// The value below which half the total weight lies (weights ≥ 0, total > 0), by

@@ -87,6 +87,13 @@ pub fn lookup(values: &[f64], n: usize, w: DVec3) -> f64 {
     cell(to_square(w), n).lerp(n, values)
 }
 
+/// The centre, in square coordinates, of cell (i, j) of the square cut into
+/// `cells` × `cells` equal cells (the cells of a size-`cells + 1` grid).
+pub fn cell_centre(i: usize, j: usize, cells: usize) -> DVec2 {
+    let m = cells as f64;
+    DVec2::new(-1.0 + (2 * i + 1) as f64 / m, -1.0 + (2 * j + 1) as f64 / m)
+}
+
 /// The direction of vertex (i, j) of a size-`n` grid.
 pub fn vertex(i: usize, j: usize, n: usize) -> DVec3 {
     let m = (n - 1) as f64;
