@@ -77,13 +77,13 @@ fn analytic() -> Vec<Material> {
     BrdfKind::ALL.iter().map(|&k| Material::new(k)).collect()
 }
 
-/// The error falls strictly from 8² to 16² to 32² for every analytic BRDF but two, and
-/// for Poulin–Fournier. Lambert is exact at every size (to CG's tolerance). Phong only falls from 8²: its
-/// lobe about the mirror direction is not a function of ωh, and the value-weighted log
-/// fit (weight (f/f̄ + 0.05)², Options::value_weight) trades tail against peak
-/// differently at each size, so its linear error rises from 16² to 32² (measured
-/// 0.455 → 0.718; not a solver problem: CG reaches its residual tolerance, and without the
-/// smoothness term it is worse, 0.763 — docs/factorization.md).
+/// The error (the mixture estimate of `factor::error`, 2²⁰ pairs, with its standard error)
+/// falls as the map size grows, 8² → 16² → 32², for every analytic BRDF and for
+/// Poulin–Fournier: no step rises by more than twice the two estimates' combined
+/// standard error, and 32² is below 8² by more than that. Lambert is exact at every size
+/// (to CG's tolerance). The defaults (scaled smoothness, three validated Gauss–Newton
+/// steps from the coarser level) are what makes this hold; the plain log fit rose for
+/// Phong, Ward–GMD and Ashikhmin–Shirley (docs/factorization.md).
 #[test]
 fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
     let mut sources: Vec<Box<dyn Source>> = analytic()
@@ -92,42 +92,55 @@ fn error_falls_with_map_size_for_every_analytic_brdf_and_poulin_fournier() {
         .collect();
     sources.push(Box::new(PoulinFournier::default()));
     for s in &sources {
-        let errs: Vec<f64> = [8, 16, 32]
+        let errs: Vec<factor::ErrorEstimate> = [8, 16, 32]
             .iter()
             .map(|&n| {
                 let f = factor::factor(s.as_ref(), &Options::new(n)).unwrap();
                 let o = Options::new(n);
                 assert!(
-                    f.iterations < o.max_iterations && f.residual <= o.tolerance,
+                    f.iterations < o.max_iterations * (1 + o.refine) && f.residual <= o.tolerance,
                     "{}: CG stopped early at {n}² ({} iterations, residual {:e})",
                     s.key(),
                     f.iterations,
                     f.residual
                 );
-                factor::relative_error(s.as_ref(), &f, 1 << 16)
+                // Poulin–Fournier's integral is slow and its estimate settled at 2¹⁸.
+                let pairs = if s.key().contains("PoulinFournier") {
+                    1 << 18
+                } else {
+                    1 << 20
+                };
+                factor::estimate(s.as_ref(), &f, pairs)
             })
             .collect();
-        println!("{}: {errs:?}", s.key());
+        let shown: Vec<String> = errs
+            .iter()
+            .map(|e| format!("{:.4} ± {:.4}", e.value, e.std_error))
+            .collect();
+        println!("{}: {shown:?}", s.key());
         if s.key().contains("Lambert") {
-            // A constant: exact at every size, up to CG's stopping point (its error is
-            // about 10× the relative residual: 2.0·10⁻⁶, 6.9·10⁻⁷, 5.5·10⁻⁷ measured at
-            // the default 10⁻⁷).
-            assert!(errs.iter().all(|&e| e < 1e-5), "{errs:?}");
-        } else if s.key().contains("kind: Phong") {
-            assert!(
-                errs[1] < errs[0] && errs[2] < errs[0],
-                "{}: {errs:?}",
-                s.key()
-            );
-            assert!(errs[2] < 0.8, "{}: {errs:?}", s.key());
-        } else {
-            assert!(
-                errs[1] < errs[0] && errs[2] < errs[1],
-                "{}: {errs:?}",
-                s.key()
-            );
-            assert!(errs[2] < 0.8, "{}: {errs:?}", s.key());
+            // A constant: exact at every size, up to CG's stopping point.
+            assert!(errs.iter().all(|e| e.value < 1e-5), "{shown:?}");
+            continue;
         }
+        let margin = |a: &factor::ErrorEstimate, b: &factor::ErrorEstimate| {
+            2.0 * a.std_error.hypot(b.std_error)
+        };
+        for k in 0..2 {
+            assert!(
+                errs[k + 1].value < errs[k].value + margin(&errs[k], &errs[k + 1]),
+                "{}: rises from {}² to {}²: {shown:?}",
+                s.key(),
+                8 << k,
+                16 << k
+            );
+        }
+        assert!(
+            errs[2].value < errs[0].value - margin(&errs[0], &errs[2]),
+            "{}: 32² not below 8²: {shown:?}",
+            s.key()
+        );
+        assert!(errs[2].value < 0.6, "{}: {shown:?}", s.key());
     }
 }
 
@@ -385,7 +398,13 @@ fn cli_writes_the_maps_scale_and_error() {
 #[test]
 fn preconditioned_cg_needs_few_iterations_for_ward_gmd() {
     let m = Material::new(BrdfKind::WardGmd);
-    let o = Options::new(64);
+    // The log-space solve alone, with the smoothness weight it was measured with (10⁻³
+    // before the weight was scaled by ((N − 1)/7)²).
+    let o = Options {
+        refine: 0,
+        smoothness: 1e-3 / (63.0f64 / 7.0).powi(2),
+        ..Options::new(64)
+    };
     let f = factor::factor(&m, &o).unwrap();
     assert!(
         f.residual <= o.tolerance && f.iterations <= 200,
@@ -401,8 +420,9 @@ fn preconditioned_cg_needs_few_iterations_for_ward_gmd() {
 /// (0.358 → 0.222), and an exactly factored BRDF stays recovered to 1e-4.
 #[test]
 fn refinement_lowers_the_linear_error_on_independent_pairs() {
-    let refined = |n| Options {
-        refine: 3,
+    let refined = Options::new;
+    let plain = |n| Options {
+        refine: 0,
         ..Options::new(n)
     };
     let exact = factor::factor(&Exact, &refined(16)).unwrap();
@@ -414,7 +434,7 @@ fn refinement_lowers_the_linear_error_on_independent_pairs() {
         ("ward", &ward as &dyn Source, 0.95),
         ("poulin_fournier", &pf as &dyn Source, 0.8),
     ] {
-        let plain = factor::factor(s, &Options::new(16)).unwrap();
+        let plain = factor::factor(s, &plain(16)).unwrap();
         let better = factor::factor(s, &refined(16)).unwrap();
         let (e0, e1) = (
             factor::relative_error(s, &plain, 1 << 16),
@@ -422,5 +442,73 @@ fn refinement_lowers_the_linear_error_on_independent_pairs() {
         );
         println!("{name} 16²: error {e0:.4} → {e1:.4} refined");
         assert!(e1 < ratio * e0, "{name}: {e0} → {e1}");
+    }
+}
+
+/// The mixture estimate of the error (`factor::error`) against an independent method: a
+/// deterministic product midpoint rule in (cos θ, φ) for both directions (96 × 96 per
+/// direction, 85 million pairs), on Ward with broad lobes (αx 0.4, αy 0.5, so the rule
+/// resolves them) factored at 8². They must agree within three standard errors plus 1 %
+/// of the rule's own error.
+#[test]
+fn error_estimate_matches_a_product_quadrature() {
+    let mut m = Material::new(BrdfKind::Ward);
+    m.params.set(ParamName::AlphaX, 0.4).unwrap();
+    m.params.set(ParamName::AlphaY, 0.5).unwrap();
+    let f = factor::factor(&m, &Options::new(8)).unwrap();
+    let k = 96usize;
+    let dirs: Vec<DVec3> = (0..k * k)
+        .map(|j| {
+            // cos θ uniform: dω = d(cos θ) dφ, and the cos θ weight is the midpoint's.
+            let c = ((j / k) as f64 + 0.5) / k as f64;
+            let phi = std::f64::consts::TAU * ((j % k) as f64 + 0.5) / k as f64;
+            let s = (1.0 - c * c).sqrt();
+            DVec3::new(s * phi.cos(), s * phi.sin(), c)
+        })
+        .collect();
+    let (mut num, mut den) = (0.0, 0.0);
+    for wo in &dirs {
+        for wi in &dirs {
+            let (a, b) = (m.eval(*wi, *wo).x, f.eval(*wi, *wo));
+            let w = wi.z * wo.z;
+            num += (b - a) * (b - a) * w;
+            den += a * a * w;
+        }
+    }
+    let rule = (num / den).sqrt();
+    let e = factor::estimate(&m, &f, 1 << 18);
+    println!(
+        "quadrature {rule:.5}, estimate {:.5} ± {:.5}",
+        e.value, e.std_error
+    );
+    assert!(
+        (e.value - rule).abs() < 3.0 * e.std_error + 0.01 * rule,
+        "estimate {} ± {} against the quadrature's {rule}",
+        e.value,
+        e.std_error
+    );
+}
+
+/// For Ward–GMD, whose values grow without bound towards grazing, the estimate
+/// converges: four independent point sets of 2¹⁸ pairs agree with each other within
+/// four combined standard errors, and the standard error is below 5 % of the value. (The
+/// cosine-pair estimate it replaced read 0.26, 1.19 and 0.80 for one 32² fit with 2¹⁸,
+/// 2²² and 2²⁴ pairs.)
+#[test]
+fn error_estimate_converges_for_ward_gmd() {
+    let m = Material::new(BrdfKind::WardGmd);
+    let f = factor::factor(&m, &Options::new(32)).unwrap();
+    let e: Vec<factor::ErrorEstimate> = (1..=4)
+        .map(|seed| factor::error::estimate_seeded(&m, &f, 1 << 18, seed))
+        .collect();
+    println!("{e:?}");
+    for a in &e {
+        assert!(a.std_error < 0.05 * a.value, "{a:?}");
+        for b in &e {
+            assert!(
+                (a.value - b.value).abs() < 4.0 * a.std_error.hypot(b.std_error),
+                "{a:?} vs {b:?}"
+            );
+        }
     }
 }

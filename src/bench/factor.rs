@@ -3,7 +3,7 @@
 //!
 //! For each source (the analytic BRDFs and Poulin–Fournier, default parameters):
 //! - the relative cos-weighted L2 error of the factored form against the source
-//!   ([`factor::relative_error`], 2¹⁸ pairs) at each map size, with the factorization's
+//!   ([`factor::estimate`], 2¹⁸ pairs, with its standard error) at each map size, with the factorization's
 //!   wall time (not cached: the time is the measurement) and CG iterations;
 //! - GPU time per pixel of the direct pass on the sphere (`frame`², both sides through
 //!   the uber shader, since a factored scene always runs it, see [`crate::plan`]),
@@ -80,6 +80,8 @@ pub struct ErrorRow {
     pub size: usize,
     /// Relative cos-weighted L2 error.
     pub error: f64,
+    /// Its standard error ([`factor::estimate`]).
+    pub std_error: f64,
     /// Wall time of the factorization, seconds.
     pub seconds: f64,
     /// CG iterations.
@@ -247,11 +249,12 @@ fn run_with(
             let t = Instant::now();
             let f = factor::factor(source.as_ref(), &Options::new(n))?;
             let seconds = t.elapsed().as_secs_f64();
-            let error = factor::relative_error(source.as_ref(), &f, cfg.error_pairs);
+            let e = factor::error::estimate(source.as_ref(), &f, cfg.error_pairs);
             errors.push(ErrorRow {
                 source: name.clone(),
                 size: n,
-                error,
+                error: e.value,
+                std_error: e.std_error,
                 seconds,
                 iterations: f.iterations,
             });
@@ -306,8 +309,9 @@ impl FactorReport {
         let c = &self.config;
         let mut s = format!(
             "{}. Error: relative cos-weighted L2 error of the factored form against the BRDF \
-             ({} direction pairs, default parameters); in brackets the factorization's wall time \
-             (uncached, one run) and CG iterations.\n\n| BRDF |",
+             ({} direction pairs drawn from a mixture of densities, default parameters; ± its \
+             standard error, see `src/factor/error.rs`); in brackets the factorization's wall time \
+             (uncached, one run, coarser levels of the refinement included) and CG iterations.\n\n| BRDF |",
             self.machine, c.error_pairs
         );
         for n in &c.sizes {
@@ -321,8 +325,9 @@ impl FactorReport {
             for &n in &c.sizes {
                 match self.error(name, n) {
                     Some(r) => s.push_str(&format!(
-                        " {} ({:.1} s, {} it) |",
+                        " {} ± {} ({:.1} s, {} it) |",
                         fmt_error(r.error),
+                        fmt_error(r.std_error),
                         r.seconds,
                         r.iterations
                     )),
@@ -401,18 +406,18 @@ impl FactorReport {
     /// factor.csv: one row per factorization and per timing.
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "table,source,size,lights,error,seconds,iterations,direct_ns,factored_ns,ratio\n",
+            "table,source,size,lights,error,std_error,seconds,iterations,direct_ns,factored_ns,ratio\n",
         );
         for r in &self.errors {
             s.push_str(&format!(
-                "error,{},{},,{:e},{},{},,,\n",
-                r.source, r.size, r.error, r.seconds, r.iterations
+                "error,{},{},,{:e},{:e},{},{},,,\n",
+                r.source, r.size, r.error, r.std_error, r.seconds, r.iterations
             ));
         }
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
         for t in &self.timings {
             s.push_str(&format!(
-                "timing,{},{},{},,,,{},{},{}\n",
+                "timing,{},{},{},,,,,{},{},{}\n",
                 t.source,
                 self.config.maps,
                 t.lights,

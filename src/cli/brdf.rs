@@ -49,9 +49,9 @@ pub struct FactorArgs {
     /// Map size N (N × N vertices per map).
     #[arg(long)]
     size: usize,
-    /// Gauss–Newton steps on the linear error after the log-space fit (0: none; see
-    /// docs/factorization.md, "Refinement").
-    #[arg(long, default_value_t = 0)]
+    /// Gauss–Newton steps on the linear error after the log-space fit (0: the log fit
+    /// alone; see docs/factorization.md, "Refinement").
+    #[arg(long, default_value_t = crate::factor::DEFAULT_REFINE)]
     refine: usize,
     /// Output directory.
     #[arg(long)]

@@ -47,21 +47,35 @@
 //! - **Weights** w = cos θi cos θo (f/f̄ + 0.05)^e, e = [`Options::value_weight`] = 2, normalized to mean 1, f̄ the weighted
 //!   mean of f: a log residual δ is a relative error, so f² δ² approximates the squared
 //!   linear error that [`relative_error`] measures; the 0.05 keeps the tails in the fit.
-//! - **Refinement** ([`Options::refine`] steps, none by default): Gauss–Newton on the
-//!   linear error Σ cos θi cos θo (f̃ − f)² / ρ(pair), ρ the fitting pairs' density (so
-//!   the sum estimates the integral [`relative_error`] measures). With
-//!   f̃(x + δ) ≈ f̃ (1 + A δ) a step is the same weighted least-squares solve, targets
-//!   (f − f̃)/f̃ clamped to [−1, 1], weights cos θi cos θo f̃²/ρ; halved up to three
-//!   times until the sum falls.
 //! - **Smoothness**: second differences Δ² along both grid axes of both maps, with
-//!   λ = [`Options::smoothness`] × M / (number of difference terms); it fills texels
-//!   that no pair reaches, and fades with resolution (a smooth function's Δ² is O(1/N²)).
+//!   λ = [`Options::smoothness`] × ((N − 1)/([`SMOOTHNESS_REFERENCE`] − 1))² × M / (number
+//!   of difference terms). A smooth function's Δ² is O(1/(N − 1)²), so the factor
+//!   (N − 1)² keeps the penalty's pull on the *function* the same at every size: the
+//!   discrete problems approximate one continuous one, better as N grows (without it the
+//!   pull faded with N and the finer maps were rough at the horizon, where pairs carry
+//!   little weight: Ward–GMD's p spiked 2,000× there at 32²). It also fills texels no
+//!   pair reaches.
+//! - **Refinement** ([`Options::refine`] = [`DEFAULT_REFINE`] steps by default):
+//!   Gauss–Newton on the linear error Σ cos θi cos θo (f̃ − f)² / ρ(pair), ρ the fitting
+//!   pairs' density (so the sum estimates the integral [`relative_error`] measures).
+//!   With f̃(x + δ) ≈ f̃ (1 + A δ) a step is the same weighted least-squares solve, targets
+//!   (f − f̃)/f̃ clamped to [−1, 1], weights cos θi cos θo f̃²/ρ; its length is halved up
+//!   to three times until the error on independent **validation** pairs
+//!   ([`VALIDATION_PAIRS`], an [`error::PairSet`]) falls, and the refinement stops when a
+//!   step gains less than [`REFINE_GAIN`]. **Coarse to fine**: above [`COARSEST`]² the
+//!   fit starts from the refined fit at half the size, interpolated onto the grid (no log
+//!   solve at that size), so a finer map starts from the coarser one's error and the
+//!   validation keeps it from rising; the log fit is solved at the coarsest level, or at
+//!   every size with `refine` 0.
 //!
 //! Factorizations are cached under [`crate::cache::cache_dir`]`/factor/`,
 //! keyed by an FNV-1a hash of the source's description, the options and this format.
 
+pub mod error;
 pub mod param;
 pub mod solver;
+
+pub use error::{estimate, relative_error, ErrorEstimate};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -88,6 +102,19 @@ pub trait Source: Sync {
     fn eval(&self, wi: DVec3, wo: DVec3) -> f64;
     /// A text that identifies the function completely (the cache key is its hash).
     fn key(&self) -> String;
+    /// Whether [`Source::sample`] and [`Source::pdf`] are the source's own importance
+    /// sampler (the error estimate uses it as one strategy; [`error`]).
+    fn can_sample(&self) -> bool {
+        false
+    }
+    /// ωi for ωo, drawn from the source's sampler; `None` for a failed sample.
+    fn sample(&self, _wo: DVec3, _u: DVec2) -> Option<DVec3> {
+        None
+    }
+    /// The density of [`Source::sample`] at ωi.
+    fn pdf(&self, _wo: DVec3, _wi: DVec3) -> f64 {
+        0.0
+    }
 }
 
 /// An analytic material's **red** channel (the command line sets grey parameters).
@@ -97,6 +124,15 @@ impl Source for Material {
     }
     fn key(&self) -> String {
         format!("material {self:?}")
+    }
+    fn can_sample(&self) -> bool {
+        true
+    }
+    fn sample(&self, wo: DVec3, u: DVec2) -> Option<DVec3> {
+        Material::sample(self, wo, u).map(|s| s.wi)
+    }
+    fn pdf(&self, wo: DVec3, wi: DVec3) -> f64 {
+        Material::pdf(self, wo, wi)
     }
 }
 
@@ -169,9 +205,9 @@ pub struct Options {
     /// Exponent e of the value weight (f/f̄ + 0.05)^e (2 by default; 0 is the plain
     /// log-space fit).
     pub value_weight: i32,
-    /// Gauss–Newton steps on the linear cos-weighted error after the log-space fit
-    /// (module docs, **Refinement**); 0 by default (docs/factorization.md: it lowers
-    /// the error at most sizes but costs 2–4× the time at 128²).
+    /// Gauss–Newton steps on the linear cos-weighted error, validated on independent
+    /// pairs, from the coarser level's fit (module docs, **Refinement**);
+    /// [`DEFAULT_REFINE`] by default, 0 for the plain log-space fit at every size.
     pub refine: usize,
 }
 
@@ -181,12 +217,12 @@ impl Options {
         Options {
             size,
             pairs: 0,
-            smoothness: 1e-3,
+            smoothness: 3e-3,
             tolerance: 1e-7,
             max_iterations: 3000,
             seed: 0x5eed,
             value_weight: 2,
-            refine: 0,
+            refine: DEFAULT_REFINE,
         }
     }
 
@@ -432,7 +468,8 @@ pub fn factor(source: &dyn Source, opt: &Options) -> Result<Factorization> {
 }
 
 /// [`factor`], calling `monitor(iteration, x, relative residual)` after every CG
-/// iteration of the size-N solve, x = [ln p | ln q] before the gauge is fixed (so α = 1:
+/// iteration of the size-N log-space solve (there is one only when [`Options::refine`]
+/// is 0 or N ≤ [`COARSEST`]; otherwise the fit starts from the coarser level's), x = [ln p | ln q] before the gauge is fixed (so α = 1:
 /// a [`Factorization`] with `ln_alpha` 0 and these maps evaluates to the current f̃).
 /// How the stopping rule was chosen (`examples/factor_sweep.rs`, docs/factorization.md).
 pub fn factor_monitored(
@@ -482,10 +519,60 @@ pub fn factor_monitored(
     samples.iter_mut().for_each(|r| r.w /= w_mean);
 
     spans.mark("samples");
-    let (mut x, o) = solve(&samples, opt, &mut spans, monitor);
+    let (mut x, mut o) = if opt.refine > 0 && n > COARSEST {
+        // Coarse to fine: the refined fit at about half the size, interpolated onto this
+        // grid, starts the refinement, so a finer map starts from (nearly) the coarser
+        // one's error; the log fit is solved at the coarsest level only (at every larger
+        // size the interpolated refined fit had the lower validation error, by 10–50 %,
+        // docs/factorization.md).
+        let coarse = factor(
+            source,
+            &Options {
+                size: (n / 2).max(COARSEST),
+                pairs: 0,
+                ..*opt
+            },
+        )?;
+        spans.mark(&format!("coarse {}²", coarse.size));
+        (
+            upsample(&coarse, n),
+            solver::Outcome {
+                iterations: 0,
+                relative_residual: 0.0,
+            },
+        )
+    } else {
+        solve(&samples, opt, &mut spans, monitor)
+    };
+    // One validation set per level, drawn from the start's densities.
+    let check = if opt.refine > 0 {
+        Some(error::PairSet::draw(
+            source,
+            &unscaled(&x, n),
+            VALIDATION_PAIRS,
+            VALIDATION_SEED,
+        ))
+    } else {
+        None
+    };
+    let validation = |x: &[f64]| {
+        check
+            .as_ref()
+            .map_or(0.0, |c| c.error(&unscaled(x, n)).value)
+    };
     for _ in 0..opt.refine {
-        if !refine_step(&mut x, &samples, &f, &cos, opt, &mut spans) {
+        if validation(&x) < REFINE_EXACT {
             break;
+        }
+        match refine_step(&mut x, &samples, &f, &cos, opt, &mut spans, &validation) {
+            Some((step, gain)) => {
+                o.iterations += step.iterations;
+                o.relative_residual = o.relative_residual.max(step.relative_residual);
+                if gain < REFINE_GAIN {
+                    break;
+                }
+            }
+            None => break,
         }
     }
     let (mut ln_p, mut ln_q) = (x[..nn].to_vec(), x[nn..].to_vec());
@@ -510,6 +597,32 @@ pub fn factor_monitored(
     Ok(fact)
 }
 
+/// Sizes at or below this are fitted from the log fit alone; larger refined fits start
+/// from the refined fit at half the size ([`Options::refine`]).
+pub const COARSEST: usize = 8;
+
+/// The map size at which [`Options::smoothness`] is the plain weight; at size N it is
+/// scaled by ((N − 1)/(`SMOOTHNESS_REFERENCE` − 1))².
+pub const SMOOTHNESS_REFERENCE: usize = 8;
+
+/// `fact` as x = [ln p | ln q] (α = 1: ln α split over the two p's) on a size-`n` grid,
+/// by bilinear interpolation of its ln maps at the new vertices.
+fn upsample(fact: &Factorization, n: usize) -> Vec<f64> {
+    let m = (n - 1) as f64;
+    let at = |v: &[f64], k: usize| {
+        let c = DVec2::new(
+            -1.0 + 2.0 * (k % n) as f64 / m,
+            -1.0 + 2.0 * (k / n) as f64 / m,
+        );
+        param::cell(c, fact.size).lerp(fact.size, v)
+    };
+    let nn = n * n;
+    (0..nn)
+        .map(|k| at(&fact.ln_p, k) + 0.5 * fact.ln_alpha)
+        .chain((0..nn).map(|k| at(&fact.ln_q, k)))
+        .collect()
+}
+
 /// The density of [`fit_pairs`]' pairs per dωi dωo (up to a constant): the mixture of
 /// ωi, ωo uniform over the square and of ωo, ωh uniform with ωi the mirror, each square
 /// point of solid-angle density 1/(2 s³) (dω = ½ s³ dc), the mirror's Jacobian 4 ωo·ωh.
@@ -530,19 +643,35 @@ fn ln_fit(x: &[f64], n: usize, s: &Sample) -> f64 {
     param::lookup(p, n, s.wi) + param::lookup(p, n, s.wo) + param::lookup(q, n, s.h)
 }
 
-/// Σ c (f̃ − f)² over the samples, the linear error the refinement lowers.
-fn linear_objective(x: &[f64], n: usize, samples: &[Sample], f: &[f64], cos: &[f64]) -> f64 {
-    samples
-        .par_iter()
-        .zip(f.par_iter().zip(cos.par_iter()))
-        .map(|(s, (&fv, &c))| c * (ln_fit(x, n, s).exp() - fv).powi(2))
-        .sum()
+/// Pairs of the refinement's validation error: the error [`error::estimate`] measures,
+/// on a [`error::PairSet`] independent of the fitting pairs and of the reported error's,
+/// drawn once per level from the start's densities. The refinement accepts a step only
+/// when it lowers this, so it cannot fit the fitting pairs' noise (its Gauss–Newton
+/// objective, over the fitting pairs, is heavy-tailed for models that grow towards
+/// grazing: without the check Ward–GMD's and Ashikhmin–Shirley's error rose with the
+/// steps, docs/factorization.md).
+pub const VALIDATION_PAIRS: usize = 1 << 18;
+/// Seed of the validation pairs (not that of [`error::estimate`]).
+const VALIDATION_SEED: u32 = 0x7a11d;
+
+/// x = [ln p | ln q] on a size-`n` grid as a [`Factorization`] with α = 1.
+fn unscaled(x: &[f64], n: usize) -> Factorization {
+    let nn = n * n;
+    Factorization {
+        size: n,
+        ln_alpha: 0.0,
+        ln_p: x[..nn].to_vec(),
+        ln_q: x[nn..].to_vec(),
+        iterations: 0,
+        residual: 0.0,
+    }
 }
 
-/// One Gauss–Newton step on Σ c (f̃ − f)²: with f̃(x + δ) ≈ f̃ (1 + A δ), the step
+/// One Gauss–Newton step on Σ c (f̃ − f)²/ρ: with f̃(x + δ) ≈ f̃ (1 + A δ), the step
 /// solves the weighted least squares A δ ≈ r, r = (f − f̃)/f̃ clamped to [−1, 1], with
-/// weights c f̃², by the same solver; halved up to three times until the objective
-/// falls. Returns whether a step was taken.
+/// weights c f̃²/ρ, by the same solver; halved up to three times until the `validation`
+/// error (independent pairs, [`VALIDATION_PAIRS`]) falls. Returns whether a step was
+/// taken: CG's outcome and the relative fall of the validation error.
 fn refine_step(
     x: &mut Vec<f64>,
     samples: &[Sample],
@@ -550,7 +679,8 @@ fn refine_step(
     cos: &[f64],
     opt: &Options,
     spans: &mut Spans,
-) -> bool {
+    validation: &dyn Fn(&[f64]) -> f64,
+) -> Option<(solver::Outcome, f64)> {
     let n = opt.size;
     let mut step: Vec<Sample> = samples
         .par_iter()
@@ -568,26 +698,41 @@ fn refine_step(
         .collect();
     let w_mean = step.iter().map(|r| r.w).sum::<f64>() / step.len() as f64;
     if !(w_mean > 0.0 && w_mean.is_finite()) {
-        return false;
+        return None;
     }
     step.iter_mut().for_each(|r| r.w /= w_mean);
-    let (delta, _) = solve(&step, opt, spans, &mut |_, _, _| {});
-    let e0 = linear_objective(x, n, samples, f, cos);
+    let (delta, outcome) = solve(&step, opt, spans, &mut |_, _, _| {});
+    let e0 = validation(x);
     let mut t = 1.0;
     for _ in 0..4 {
         let xt: Vec<f64> = x.iter().zip(&delta).map(|(a, d)| a + t * d).collect();
-        let e = linear_objective(&xt, n, samples, f, cos);
-        if e < e0 && xt.iter().all(|v| v.is_finite()) {
+        if !xt.iter().all(|v| v.is_finite()) {
+            t *= 0.5;
+            continue;
+        }
+        let e = validation(&xt);
+        if e < e0 {
             *x = xt;
             spans.mark(&format!(
-                "refinement step ×{t}: objective {e0:.4e} → {e:.4e}"
+                "refinement step ×{t}: validation error {e0:.4e} → {e:.4e}"
             ));
-            return true;
+            return Some((outcome, 1.0 - e / e0));
         }
         t *= 0.5;
     }
-    false
+    None
 }
+
+/// The refinement stops after a step that lowers the validation error by less than this
+/// fraction (an exact form, or a converged fit).
+pub const REFINE_GAIN: f64 = 1e-3;
+
+/// No refinement step is taken from a fit whose validation error is below this (an exact
+/// form, to CG's tolerance).
+pub const REFINE_EXACT: f64 = 1e-5;
+
+/// Refinement steps by default ([`Options::refine`]; docs/factorization.md).
+pub const DEFAULT_REFINE: usize = 3;
 
 /// The most refinement steps [`Options::refine`] accepts (each is a full solve).
 pub const MAX_REFINE: usize = 8;
@@ -611,8 +756,12 @@ fn solve(
         .collect();
     spans.mark("rows");
     let smooth_terms = 4 * n * n.saturating_sub(2);
+    // ((N − 1)/7)²: the discrete Δ² of a smooth map shrinks as 1/(N − 1)², so this keeps
+    // the penalty's pull on the *function* the same at every size (module docs).
+    let smoothness =
+        opt.smoothness * ((n.max(2) - 1) as f64 / (SMOOTHNESS_REFERENCE - 1) as f64).powi(2);
     let lambda = if smooth_terms > 0 {
-        opt.smoothness * rows.len() as f64 / smooth_terms as f64
+        smoothness * rows.len() as f64 / smooth_terms as f64
     } else {
         0.0
     };
@@ -668,7 +817,7 @@ fn solve(
             },
             || {
                 let t = Instant::now();
-                let c = Coarse::new(samples, n, opt.smoothness);
+                let c = Coarse::new(samples, n, smoothness);
                 (c, t.elapsed().as_secs_f64())
             },
         );
@@ -972,33 +1121,6 @@ fn smooth_diag(diag: &mut [f64], n: usize, lambda: f64) {
     }
 }
 
-/// The relative, cosine-weighted L2 error of f̃ against f,
-/// √(∫∫ (f̃ − f)² cos θi cos θo dωi dωo / ∫∫ f² cos θi cos θo dωi dωo),
-/// estimated with `pairs` pairs of independently cosine-distributed directions (a fixed
-/// point set, independent of the fitting pairs).
-pub fn relative_error(source: &dyn Source, fact: &Factorization, pairs: usize) -> f64 {
-    let (num, den) = (0..pairs as u32)
-        .into_par_iter()
-        .map(|k| {
-            let dir = |d: u32| {
-                let (u1, u2) = (uniform(k, d, 0xe44), uniform(k, d + 1, 0xe44));
-                let r = u1.sqrt();
-                let phi = std::f64::consts::TAU * u2;
-                DVec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).sqrt())
-            };
-            let (wi, wo) = (dir(0), dir(2));
-            let f = source.eval(wi, wo);
-            let g = fact.eval(wi, wo);
-            ((g - f) * (g - f), f * f)
-        })
-        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-    if den > 0.0 {
-        (num / den).sqrt()
-    } else {
-        f64::INFINITY
-    }
-}
-
 /// Pairs [`relative_error`] uses by default.
 pub const ERROR_PAIRS: usize = 1 << 18;
 
@@ -1006,7 +1128,9 @@ pub const ERROR_PAIRS: usize = 1 << 18;
 // so a cache written by the Jacobi-preconditioned one is not reused. 03: p's band two
 // mirror rows wide and the product summed per cell (again another iterate).
 // 04: CG stops at the relative residual 10⁻⁷ (was 10⁻⁸) and the rows are f32.
-const MAGIC: &[u8; 8] = b"BRNFAC04";
+// 05: smoothness scaled with the resolution, three validated Gauss–Newton steps from a
+// coarse start by default.
+const MAGIC: &[u8; 8] = b"BRNFAC05";
 
 /// The cache file of `source` under `opt` (`None` without a
 /// [`cache_dir`]).
