@@ -133,6 +133,7 @@ fn a_tiny_suite_writes_every_output() {
         "memory_random_g",
         "image_load_g",
         "image_store_g",
+        "invocation_g",
         "calibration",
     ] {
         let v = roofline["ceilings"][k].as_f64().unwrap();

@@ -235,11 +235,17 @@ fn lookup_ceilings_are_measured_and_their_loops_count_what_the_shaders_say() {
     assert_eq!(l.image_store.per_iteration.image_stores, 1.0);
     assert_eq!(l.image_store.per_iteration.image_loads, 0.0);
     assert_eq!(l.image_store.per_iteration.loads, 0.0);
+    // The invocation benchmark: one store per invocation, no loop, no buffer read.
+    assert_eq!(l.invocation.per_iteration.image_stores, 1.0);
+    assert_eq!(l.invocation.per_iteration.image_loads, 0.0);
+    assert_eq!(l.invocation.per_iteration.loads, 0.0);
+    assert_eq!(l.invocation.run_ms.len(), l.image_store.run_ms.len());
     let c = l.ceilings(&r, gpu.device_name());
     c.validate().unwrap();
     assert_eq!(c.gflops, r.gflops);
     assert_eq!(c.image_load_g, l.image_load.g_per_s);
     assert_eq!(c.image_store_g, l.image_store.g_per_s);
+    assert_eq!(c.invocation_g, l.invocation.g_per_s);
     assert_eq!(c.integer_g, l.integer.g_per_s);
     assert_eq!(c.memory_random_g, l.memory_random.g_per_s);
 }
@@ -275,6 +281,20 @@ fn image_store_benchmark_layout_by_hand() {
     assert_eq!(
         u64::from(roofline::LOOKUP_INVOCATIONS) * roofline::LOOKUP_ITERATIONS,
         u64::from(roofline::IMAGE_SIZE * roofline::IMAGE_SIZE)
+    );
+}
+
+#[test]
+fn invocation_benchmark_layout_by_hand() {
+    // Texel (x, y) holds (x, y, its 8×8 workgroup's index, 1): (9, 0) is in group 1,
+    // (0, 8) in group 128 (a row of 1024/8 groups above it), the last texel in the last.
+    assert_eq!(roofline::invocation_expected(0, 0), [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(roofline::invocation_expected(9, 0), [9.0, 0.0, 1.0, 1.0]);
+    assert_eq!(roofline::invocation_expected(0, 8), [0.0, 8.0, 128.0, 1.0]);
+    let last = roofline::IMAGE_SIZE - 1;
+    assert_eq!(
+        roofline::invocation_expected(last, last),
+        [last as f32, last as f32, 128.0 * 128.0 - 1.0, 1.0]
     );
 }
 
@@ -384,6 +404,7 @@ mod cost {
             texture0_g: 0.2,
             image_load_g: 0.25,
             image_store_g: 0.125,
+            invocation_g: 0.5,
             calibration: 1.0,
         }
     }
@@ -449,8 +470,9 @@ mod cost {
         assert_eq!(c.binding(&store_bound), (Ceiling::ImageStore, 80.0));
         // A pass over the whole image also pays its background pixels' path: two
         // material-id loads and one store, 2 / 0.25 + 1 / 0.125 = 16 ns each.
-        assert!((c.predict_pass_ns(&ops, 10, 5) - (10.0 * 40.0 + 5.0 * 16.0)).abs() < 1e-9);
-        assert!((c.predict_pass_ns(&ops, 10, 0) - 400.0).abs() < 1e-9);
+        // Each pixel also pays its invocation's launch, 1/0.5 = 2 ns.
+        assert!((c.predict_pass_ns(&ops, 10, 5) - (10.0 * 42.0 + 5.0 * 18.0)).abs() < 1e-9);
+        assert!((c.predict_pass_ns(&ops, 10, 0) - 420.0).abs() < 1e-9);
     }
 
     #[test]

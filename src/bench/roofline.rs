@@ -228,6 +228,9 @@ pub const IMAGE_LOAD_SHADER: &str = "bench/roofline_image_load.comp";
 /// The storage-image store microbenchmark: `imageStore`s to an RGBA32F image in the
 /// output's pattern.
 pub const IMAGE_STORE_SHADER: &str = "bench/roofline_image_store.comp";
+/// The invocation microbenchmark: one `imageStore` per invocation, 8×8 workgroups over
+/// an [`IMAGE_SIZE`]² image, as the shading passes are dispatched.
+pub const INVOCATION_SHADER: &str = "bench/roofline_invocation.comp";
 /// The image benchmarks' image: LOOKUP_ITERATIONS 8×8 blocks per workgroup over
 /// LOOKUP_INVOCATIONS / 64 workgroups cover it once, the suite's 1024² G-buffer.
 pub const IMAGE_SIZE: u32 = 1024;
@@ -288,6 +291,8 @@ pub struct Lookups {
     pub image_load: LookupRate,
     /// Storage-image stores (RGBA32F).
     pub image_store: LookupRate,
+    /// Invocations of a pass-shaped dispatch, their one store taken out.
+    pub invocation: LookupRate,
 }
 
 impl Lookups {
@@ -305,6 +310,7 @@ impl Lookups {
             memory_random_g: self.memory_random.g_per_s,
             image_load_g: self.image_load.g_per_s,
             image_store_g: self.image_store.g_per_s,
+            invocation_g: self.invocation.g_per_s,
             calibration: 1.0,
         }
     }
@@ -328,6 +334,7 @@ impl Lookups {
             "integer": one(&self.integer),
             "image_load": one(&self.image_load),
             "image_store": one(&self.image_store),
+            "invocation": one(&self.invocation),
         })
     }
 }
@@ -343,6 +350,8 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
         gflops: roofline.gflops,
         integer_g: integer.g_per_s,
     };
+    // The invocation benchmark takes its one store off at the store rate.
+    let image_store = measure_image_store(ctx, &rates)?;
     Ok(Lookups {
         texture: measure_texture(ctx, &rates, 2.5, 1.0)?,
         texture_lod0: measure_texture(ctx, &rates, 0.0, 0.0)?,
@@ -351,7 +360,8 @@ pub fn measure_lookups(ctx: &Context, roofline: &Roofline) -> Result<Lookups> {
         transcendental: measure_transcendental(ctx, &rates)?,
         integer,
         image_load: measure_image_load(ctx, &rates)?,
-        image_store: measure_image_store(ctx, &rates)?,
+        invocation: measure_invocation(ctx, &rates, image_store.g_per_s)?,
+        image_store,
     })
 }
 
@@ -405,7 +415,8 @@ fn lookup_rate(
     let result = (|| {
         let mut all = vec![Binding::Buffer(&out)];
         all.extend(slots.iter().map(|(_, b)| *b));
-        let run_ms = time_dispatches(ctx, &pipeline, &all, push, LOOKUP_INVOCATIONS)?;
+        let groups = [LOOKUP_INVOCATIONS.div_ceil(64), 1, 1];
+        let run_ms = time_dispatches(ctx, &pipeline, &all, push, groups)?;
         let mut output = out.read::<[f32; 4]>()?;
         output.truncate(LOOKUP_INVOCATIONS as usize);
         check(&output)?;
@@ -430,17 +441,16 @@ fn lookup_rate(
     result
 }
 
-/// One warm-up and [`RUNS`] timed dispatches of `invocations` (groups of 64); the
-/// GPU time of each timed one, ms.
+/// One warm-up and [`RUNS`] timed dispatches of `groups` workgroups; the GPU time of
+/// each timed one, ms.
 fn time_dispatches(
     ctx: &Context,
     pipeline: &ComputePipeline,
     bindings: &[Binding],
     push: &[u8],
-    invocations: u32,
+    groups: [u32; 3],
 ) -> Result<Vec<f64>> {
     let timer = GpuTimer::new(ctx, 2, "roofline.lookup_timer")?;
-    let groups = [invocations.div_ceil(64), 1, 1];
     let result = (|| {
         let mut run_ms = Vec::with_capacity(RUNS);
         for run in 0..=RUNS {
@@ -745,6 +755,83 @@ fn measure_image_store(ctx: &Context, rates: &OverheadRates) -> Result<LookupRat
         Ok(r)
     })();
     image.destroy(ctx);
+    result
+}
+
+/// What the invocation benchmark leaves in texel (`x`, `y`): (x, y, its 8×8 workgroup's
+/// index, 1), see `shaders/bench/roofline_invocation.comp`.
+pub fn invocation_expected(x: u32, y: u32) -> [f32; 4] {
+    let group = x / 8 + (y / 8) * (IMAGE_SIZE / 8);
+    [x as f32, y as f32, group as f32, 1.0]
+}
+
+/// Invocations per second of [`INVOCATION_SHADER`] with their one store (at
+/// `image_store_g`) and their counted arithmetic and integer work taken out: the launch
+/// cost of an invocation (floored, like the others, at a tenth of the time).
+fn measure_invocation(
+    ctx: &Context,
+    rates: &OverheadRates,
+    image_store_g: f64,
+) -> Result<LookupRate> {
+    let ops = pass_ops(INVOCATION_SHADER, &Variant::default())?;
+    let per_invocation = ops.fixed;
+    let pipeline = ComputePipeline::new(
+        ctx,
+        INVOCATION_SHADER,
+        &shader::compile(INVOCATION_SHADER, &Variant::default())?,
+        shader::compile::ENTRY,
+        &[BindingKind::StorageImage],
+        0,
+        &[],
+    )?;
+    let image = match bench_image(ctx, "roofline.invocation") {
+        Ok(i) => i,
+        Err(e) => {
+            pipeline.destroy(ctx);
+            return Err(e);
+        }
+    };
+    let result = (|| {
+        image.clear(ctx)?;
+        let side = IMAGE_SIZE / 8;
+        let run_ms = time_dispatches(
+            ctx,
+            &pipeline,
+            &[Binding::Image(&image)],
+            &[],
+            [side, side, 1],
+        )?;
+        let texels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&image.download(ctx)?);
+        if texels.len() != (IMAGE_SIZE * IMAGE_SIZE) as usize {
+            return Err(Error::InvalidArgument(format!(
+                "roofline: {} texels read back from the invocation benchmark's image",
+                texels.len()
+            )));
+        }
+        for (k, got) in texels.iter().enumerate() {
+            let (x, y) = (k as u32 % IMAGE_SIZE, k as u32 / IMAGE_SIZE);
+            let want = invocation_expected(x, y);
+            if *got != want {
+                return Err(skipped(INVOCATION_SHADER, k, *got, want));
+            }
+        }
+        let invocations = f64::from(IMAGE_SIZE * IMAGE_SIZE);
+        let median_s = super::metrics::Stats::of(&run_ms).median * 1e-3;
+        let work_s = invocations
+            * (per_invocation.image_stores / image_store_g
+                + per_invocation.arith / rates.gflops
+                + per_invocation.int_ops / rates.integer_g)
+            * 1e-9;
+        let own_s = (median_s - work_s).max(0.1 * median_s);
+        Ok(LookupRate {
+            shader: INVOCATION_SHADER,
+            g_per_s: invocations / own_s * 1e-9,
+            run_ms,
+            per_iteration: per_invocation,
+        })
+    })();
+    image.destroy(ctx);
+    pipeline.destroy(ctx);
     result
 }
 

@@ -633,6 +633,7 @@ fn run_command(cmd: BenchCommand) -> anyhow::Result<()> {
                 ("independent memory reads", &l.memory_random),
                 ("storage-image loads (rgba32f)", &l.image_load),
                 ("storage-image stores (rgba32f)", &l.image_store),
+                ("invocations (launch, one store taken out)", &l.invocation),
             ] {
                 println!(
                     "{:.3} G {what}/s ({}, median of {} dispatches, runs {:.2?} ms)",

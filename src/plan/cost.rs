@@ -7,7 +7,7 @@
 //! transcendentals / transcendental rate + texture samples / texture rate + chained
 //! (bisection) memory reads / dependent-read rate + other memory reads /
 //! independent-read rate + storage-image loads / image-load rate + storage-image
-//! stores / image-store rate, each rate measured
+//! stores / image-store rate + one invocation's launch / invocation rate, each rate measured
 //! by its own microbenchmark with that benchmark's own arithmetic taken out. The terms
 //! add: on lavapipe every one of them is instructions on the same CPU cores, so they
 //! do not overlap. (On a GPU, whose texture units and ALUs run side by side, the sum is
@@ -77,6 +77,12 @@ pub struct Ceilings {
     /// `imageStore`s to an RGBA32F storage image in the same pattern (the output), G/s.
     #[serde(default)]
     pub image_store_g: f64,
+    /// Invocations of a pass-shaped dispatch (one per pixel, 8×8 workgroups over a
+    /// 1024² image) per second, their one store taken out: the launch cost of an
+    /// invocation, which the other microbenchmarks amortize over their loops and a
+    /// shading pass pays once per dispatched pixel, G/s.
+    #[serde(default)]
+    pub invocation_g: f64,
     /// Measured over predicted time, the median over the modelled cases of the last
     /// `burnish bench` suite run on this device (1 when none ran): what the model
     /// leaves out (stores, control flow, the load of a shared machine between the
@@ -166,12 +172,23 @@ impl Ceilings {
         self.terms_ns(ops).iter().sum()
     }
 
+    /// Nanoseconds of launching one invocation ([`Ceilings::invocation_g`]).
+    pub fn invocation_ns(&self) -> f64 {
+        1.0 / self.invocation_g
+    }
+
+    /// Predicted nanoseconds of one pixel of a pass: its invocation's launch and `ops`.
+    pub fn pixel_ns(&self, ops: &OpCounts) -> f64 {
+        self.invocation_ns() + self.predict_ns(ops)
+    }
+
     /// Predicted nanoseconds of a pass over `covered` pixels that run `ops` and
     /// `background` pixels that take the background path ([`BACKGROUND_PIXEL_OPS`];
-    /// 0 for a pass over tiles, which are dispatched for covered tiles only).
+    /// 0 for a pass over tiles, which are dispatched for covered tiles only), each
+    /// pixel one invocation.
     pub fn predict_pass_ns(&self, ops: &OpCounts, covered: u64, background: u64) -> f64 {
-        self.predict_ns(ops) * covered as f64
-            + self.predict_ns(&BACKGROUND_PIXEL_OPS) * background as f64
+        self.pixel_ns(ops) * covered as f64
+            + self.pixel_ns(&BACKGROUND_PIXEL_OPS) * background as f64
     }
 
     /// The ceiling that binds `ops` (its largest term) and that term, ns.
@@ -203,6 +220,7 @@ impl Ceilings {
             memory_random_g: m(self.memory_random_g, other.memory_random_g),
             image_load_g: m(self.image_load_g, other.image_load_g),
             image_store_g: m(self.image_store_g, other.image_store_g),
+            invocation_g: m(self.invocation_g, other.invocation_g),
             calibration: self.calibration,
         }
     }
@@ -219,6 +237,7 @@ impl Ceilings {
             ("memory_random_g", self.memory_random_g),
             ("image_load_g", self.image_load_g),
             ("image_store_g", self.image_store_g),
+            ("invocation_g", self.invocation_g),
             ("calibration", self.calibration),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -290,8 +309,8 @@ pub fn explain(
         "predicted GPU time for {pixels} shaded pixels (upper bound: every pixel covered), \
          ceilings of {} measured {}: {:.1} GFLOP/s FMA, {:.2} G transcendentals/s, \
          {:.1} G integer ops/s, {:.3} G texture samples/s ({:.3} at level 0), {:.3} G dependent and {:.3} G independent \
-         memory reads/s, {:.3} G image loads/s, {:.3} G image stores/s, × {:.2} (calibration: measured / predicted \
-         of the last suite run)\n",
+         memory reads/s, {:.3} G image loads/s, {:.3} G image stores/s, {:.3} G invocations/s, × {:.2} (calibration: \
+         measured / predicted of the last suite run)\n",
         c.device,
         c.date,
         c.gflops,
@@ -303,6 +322,7 @@ pub fn explain(
         c.memory_random_g,
         c.image_load_g,
         c.image_store_g,
+        c.invocation_g,
         c.calibration
     );
     let predicted = plan.predict_ms(&c, pixels, lights)?;
@@ -316,7 +336,7 @@ pub fn explain(
                  {:.0} integer ops, {:.0} transcendentals, {:.0} texture samples, {:.0} memory reads ({:.0} chained), \
                  {:.0} image loads, {:.0} image stores; bound by {})",
                 i + 1,
-                c.predict_ns(&ops) * c.calibration,
+                c.pixel_ns(&ops) * c.calibration,
                 ops.arith,
                 ops.int_ops,
                 ops.transcendental,

@@ -363,7 +363,7 @@ impl FramePlan {
             .iter()
             .map(|p| {
                 Ok(p.pixel_ops(lights)?
-                    .map(|ops| ceilings.predict_ns(&ops) * pixels as f64 * 1e-6))
+                    .map(|ops| ceilings.pixel_ns(&ops) * pixels as f64 * 1e-6))
             })
             .collect()
     }

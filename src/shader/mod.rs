@@ -49,6 +49,7 @@ pub const PASSES: &[&str] = &[
     "bench/roofline_integer.comp",
     "bench/roofline_image_load.comp",
     "bench/roofline_image_store.comp",
+    "bench/roofline_invocation.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",
     "pass/gbuffer_raster_geometry.frag",

@@ -64,6 +64,7 @@ shader_table!(
     "bench/roofline_integer.comp",
     "bench/roofline_image_load.comp",
     "bench/roofline_image_store.comp",
+    "bench/roofline_invocation.comp",
     "pass/roofline_fma.comp",
     "pass/gbuffer_raster.vert",
     "pass/gbuffer_raster.frag",

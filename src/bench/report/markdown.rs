@@ -42,9 +42,10 @@ pub fn method(results: &Results) -> String {
             .and_then(|c| serde_json::from_value::<crate::plan::cost::Ceilings>(c.clone()).ok())
             .map_or("not measured".into(), |c| format!(
                 "{:.2} G transcendentals/s, {:.2} G integer ops/s, {:.3} G trilinear texture samples/s, {:.3} G level-0 texture samples/s, \
-                 {:.3} G dependent and {:.3} G independent memory reads/s, {:.3} G storage-image loads/s, {:.3} G storage-image stores/s; \
+                 {:.3} G dependent and {:.3} G independent memory reads/s, {:.3} G storage-image loads/s, {:.3} G storage-image stores/s, {:.3} G invocations/s; \
                  calibration {:.2}",
                 c.transcendental_g, c.integer_g, c.texture_g, c.texture0_g, c.memory_g, c.memory_random_g, c.image_load_g, c.image_store_g,
+                c.invocation_g,
                 c.calibration
             ))
     )
