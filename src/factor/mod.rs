@@ -522,8 +522,8 @@ pub fn factor_monitored(
     let (mut x, mut o) = if opt.refine > 0 && n > COARSEST {
         // Coarse to fine: the refined fit at about half the size, interpolated onto this
         // grid, starts the refinement, so a finer map starts from (nearly) the coarser
-        // one's error; the log fit is solved at the coarsest level only (at every larger
-        // size the interpolated refined fit had the lower validation error, by 10–50 %,
+        // one's error; the log fit is solved at the coarsest level only (where both were
+        // tried, the interpolated refined fit had the lower validation error: see
         // docs/factorization.md).
         let coarse = factor(
             source,
