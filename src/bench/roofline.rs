@@ -738,24 +738,35 @@ fn measure_image_store(ctx: &Context, rates: &OverheadRates) -> Result<LookupRat
             &check,
         )?;
         // Every texel holds what its one store wrote (the image was cleared first).
-        let texels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&image.download(ctx)?);
-        if texels.len() != (IMAGE_SIZE * IMAGE_SIZE) as usize {
-            return Err(Error::InvalidArgument(format!(
-                "roofline: {} texels read back from the store benchmark's image",
-                texels.len()
-            )));
-        }
-        for (k, got) in texels.iter().enumerate() {
-            let (x, y) = (k as u32 % IMAGE_SIZE, k as u32 / IMAGE_SIZE);
-            let want = image_store_expected(x, y);
-            if *got != want {
-                return Err(skipped(IMAGE_STORE_SHADER, k, *got, want));
-            }
-        }
+        check_texels(ctx, &image, IMAGE_STORE_SHADER, image_store_expected)?;
         Ok(r)
     })();
     image.destroy(ctx);
     result
+}
+
+/// Reads `image` (an [`IMAGE_SIZE`]² benchmark image) back and checks that texel (x, y)
+/// holds `expected(x, y)`: every store `shader` is credited with was made.
+fn check_texels(
+    ctx: &Context,
+    image: &crate::vk::Image,
+    shader: &str,
+    expected: fn(u32, u32) -> [f32; 4],
+) -> Result<()> {
+    let texels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&image.download(ctx)?);
+    if texels.len() != (IMAGE_SIZE * IMAGE_SIZE) as usize {
+        return Err(Error::InvalidArgument(format!(
+            "roofline: {} texels read back from {shader}'s image",
+            texels.len()
+        )));
+    }
+    for (k, got) in texels.iter().enumerate() {
+        let want = expected(k as u32 % IMAGE_SIZE, k as u32 / IMAGE_SIZE);
+        if *got != want {
+            return Err(skipped(shader, k, *got, want));
+        }
+    }
+    Ok(())
 }
 
 /// What the invocation benchmark leaves in texel (`x`, `y`): (x, y, its 8×8 workgroup's
@@ -801,20 +812,7 @@ fn measure_invocation(
             &[],
             [side, side, 1],
         )?;
-        let texels: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&image.download(ctx)?);
-        if texels.len() != (IMAGE_SIZE * IMAGE_SIZE) as usize {
-            return Err(Error::InvalidArgument(format!(
-                "roofline: {} texels read back from the invocation benchmark's image",
-                texels.len()
-            )));
-        }
-        for (k, got) in texels.iter().enumerate() {
-            let (x, y) = (k as u32 % IMAGE_SIZE, k as u32 / IMAGE_SIZE);
-            let want = invocation_expected(x, y);
-            if *got != want {
-                return Err(skipped(INVOCATION_SHADER, k, *got, want));
-            }
-        }
+        check_texels(ctx, &image, INVOCATION_SHADER, invocation_expected)?;
         let invocations = f64::from(IMAGE_SIZE * IMAGE_SIZE);
         let median_s = super::metrics::Stats::of(&run_ms).median * 1e-3;
         let work_s = invocations

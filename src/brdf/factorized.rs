@@ -283,14 +283,10 @@ impl FactorTable {
         if h.z.is_nan() || h.z <= 0.0 {
             return 0.0;
         }
-        let m = self.size - 1;
-        let c = param::to_square(h);
-        let g = (c + DVec2::ONE) * (0.5 * m as f64);
-        let i = (g.x.floor().max(0.0) as usize).min(m - 1);
-        let j = (g.y.floor().max(0.0) as usize).min(m - 1);
+        let k = param::cell_index(param::to_square(h), self.size - 1);
         let h = h.normalize();
         let s = h.x.abs() + h.y.abs() + h.z;
-        2.0 * self.cell_pdf[j * m + i] as f64 / (s * s * s)
+        2.0 * self.cell_pdf[k] as f64 / (s * s * s)
     }
 
     /// The solid-angle density of [`FactorTable::sample`] at ωi, both above the horizon.

@@ -30,6 +30,7 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
 use super::{param, uniform, Factorization, Source};
+use crate::brdf::warp::{cosine_hemisphere as cosine, cosine_pdf, reflect};
 
 /// The error estimate and its standard error (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,8 +63,7 @@ impl SquareDensity {
         let w: Vec<f64> = (0..m * m)
             .map(|k| {
                 let d = param::from_square(param::cell_centre(k % m, k / m, m));
-                let s = d.x.abs() + d.y.abs() + d.z;
-                let x = weight(d) * 0.5 * s * s * s * area;
+                let x = weight(d) * param::solid_angle_per_area(d) * area;
                 if x.is_finite() && x > 0.0 {
                     x
                 } else {
@@ -115,30 +115,9 @@ impl SquareDensity {
         if w.z.is_nan() || w.z <= 0.0 {
             return 0.0;
         }
-        let c = param::to_square(w);
-        let g = (c + DVec2::ONE) * (0.5 * self.m as f64);
-        let i = (g.x.floor().max(0.0) as usize).min(self.m - 1);
-        let j = (g.y.floor().max(0.0) as usize).min(self.m - 1);
-        let w = w.normalize();
-        let s = w.x.abs() + w.y.abs() + w.z;
-        self.density[j * self.m + i] / (0.5 * s * s * s)
+        let k = param::cell_index(param::to_square(w), self.m);
+        self.density[k] / param::solid_angle_per_area(w.normalize())
     }
-}
-
-fn cosine(u: DVec2) -> DVec3 {
-    let r = u.x.sqrt();
-    let phi = std::f64::consts::TAU * u.y;
-    DVec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.x).max(0.0).sqrt())
-}
-
-fn cosine_pdf(w: DVec3) -> f64 {
-    w.z.max(0.0) / std::f64::consts::PI
-}
-
-/// Reflection of ωo about ωh (None when ωo·ωh ≤ 0), and the Jacobian 1/(4 ωo·ωh).
-fn reflect(wo: DVec3, h: DVec3) -> Option<(DVec3, f64)> {
-    let hw = h.dot(wo);
-    (hw > 0.0).then(|| (2.0 * hw * h - wo, 0.25 / hw))
 }
 
 /// [`estimate`]'s value alone.
@@ -220,7 +199,7 @@ impl PairSet {
             let pick = ((u(3) * strategies as f64) as usize).min(strategies - 1);
             let ui = u2(4);
             let from_half = |d: &Option<SquareDensity>| match d {
-                Some(d) => reflect(wo, d.sample(ui)).map(|r| r.0),
+                Some(d) => reflect(wo, d.sample(ui)),
                 None => Some(cosine(ui)),
             };
             let wi = match pick {

@@ -560,14 +560,17 @@ pub fn factor_monitored(
             .as_ref()
             .map_or(0.0, |c| c.error(&unscaled(x, n)).value)
     };
+    let mut e = if opt.refine > 0 { validation(&x) } else { 0.0 };
     for _ in 0..opt.refine {
-        if validation(&x) < REFINE_EXACT {
+        if e < REFINE_EXACT {
             break;
         }
-        match refine_step(&mut x, &samples, &f, &cos, opt, &mut spans, &validation) {
-            Some((step, gain)) => {
+        match refine_step(&mut x, e, &samples, &f, &cos, opt, &mut spans, &validation) {
+            Some((step, e_new)) => {
                 o.iterations += step.iterations;
                 o.relative_residual = o.relative_residual.max(step.relative_residual);
+                let gain = 1.0 - e_new / e;
+                e = e_new;
                 if gain < REFINE_GAIN {
                     break;
                 }
@@ -671,9 +674,11 @@ fn unscaled(x: &[f64], n: usize) -> Factorization {
 /// solves the weighted least squares A δ ≈ r, r = (f − f̃)/f̃ clamped to [−1, 1], with
 /// weights c f̃²/ρ, by the same solver; halved up to three times until the `validation`
 /// error (independent pairs, [`VALIDATION_PAIRS`]) falls. Returns whether a step was
-/// taken: CG's outcome and the relative fall of the validation error.
+/// taken: CG's outcome and the new validation error (`e0` the current one).
+#[allow(clippy::too_many_arguments)]
 fn refine_step(
     x: &mut Vec<f64>,
+    e0: f64,
     samples: &[Sample],
     f: &[f64],
     cos: &[f64],
@@ -702,7 +707,6 @@ fn refine_step(
     }
     step.iter_mut().for_each(|r| r.w /= w_mean);
     let (delta, outcome) = solve(&step, opt, spans, &mut |_, _, _| {});
-    let e0 = validation(x);
     let mut t = 1.0;
     for _ in 0..4 {
         let xt: Vec<f64> = x.iter().zip(&delta).map(|(a, d)| a + t * d).collect();
@@ -716,7 +720,7 @@ fn refine_step(
             spans.mark(&format!(
                 "refinement step ×{t}: validation error {e0:.4e} → {e:.4e}"
             ));
-            return Some((outcome, 1.0 - e / e0));
+            return Some((outcome, e));
         }
         t *= 0.5;
     }

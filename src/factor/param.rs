@@ -94,6 +94,22 @@ pub fn cell_centre(i: usize, j: usize, cells: usize) -> DVec2 {
     DVec2::new(-1.0 + (2 * i + 1) as f64 / m, -1.0 + (2 * j + 1) as f64 / m)
 }
 
+/// The index j·m + i of the cell holding c when the square is cut into `m` × `m`
+/// equal cells (the cells of a size-`m + 1` grid; c on an edge goes to the cell below).
+pub fn cell_index(c: DVec2, m: usize) -> usize {
+    let g = (c + DVec2::ONE) * (0.5 * m as f64);
+    let i = (g.x.floor().max(0.0) as usize).min(m - 1);
+    let j = (g.y.floor().max(0.0) as usize).min(m - 1);
+    j * m + i
+}
+
+/// dω/dc of the map at unit ω: ½ s³, s = |x| + |y| + z (the tabulated densities over
+/// the square, [`crate::brdf::factorized`]).
+pub fn solid_angle_per_area(w: DVec3) -> f64 {
+    let s = w.x.abs() + w.y.abs() + w.z;
+    0.5 * s * s * s
+}
+
 /// The direction of vertex (i, j) of a size-`n` grid.
 pub fn vertex(i: usize, j: usize, n: usize) -> DVec3 {
     let m = (n - 1) as f64;
