@@ -58,9 +58,11 @@ pub struct Rendered {
 ///
 /// Each frame runs the passes of its [`FramePlan`] through the renderer's
 /// [`ShadingPass`]: a variant is compiled the first time a frame needs it, and never
-/// again ([`Renderer::compilations`]). A frame allocates its G-buffer, output, tables
-/// and tile bins and frees them when it is read back, so between frames the renderer
-/// holds only its pipelines and timer.
+/// again ([`Renderer::compilations`]). A frame allocates its tables and tile bins and
+/// frees them when it is read back; its G-buffer and output image are kept for the
+/// next frame of the same size (`FrameImage`), as a host renderer keeps its
+/// images, so between frames the renderer holds its pipelines, its timer and those
+/// images ([`Renderer::release_images`] frees them).
 pub struct Renderer {
     /// Plan, pipelines and recording; configured for each frame.
     pass: RefCell<ShadingPass>,
@@ -70,6 +72,73 @@ pub struct Renderer {
     /// The strategy of the environment pass the renderer was built with.
     strategy: Option<Strategy>,
     timer: GpuTimer,
+    /// The last frame's G-buffer (frames that generate or upload theirs).
+    gbuffer: RefCell<FrameImage<GBuffer>>,
+    /// The last frame's output image.
+    output: RefCell<FrameImage<Image>>,
+}
+
+/// The frame images a renderer keeps: a frame of the same size reuses them, one of
+/// another size replaces them.
+///
+/// Why they are kept: on lavapipe, freshly allocated memory costs at its first touch,
+/// inside the timed pass that touches it. Page faults, and where a page was read
+/// before it is written (its first read maps the shared zero page), a copy-on-write
+/// whose TLB shootdown interrupts the other worker thread; in a virtual machine each
+/// such IPI is a VM exit. A 1024×1024 direct-light frame that allocated its images
+/// took about twice its steady time (docs/roofline.md, "Fresh memory"); a host
+/// renderer keeps its images and never pays that, so neither does this wrapper.
+struct FrameImage<T>(Option<T>);
+
+/// An image a [`FrameImage`] can hold.
+trait FrameResource {
+    fn size(&self) -> (u32, u32);
+    fn destroy_image(self, ctx: &Context);
+}
+
+impl FrameResource for Image {
+    fn size(&self) -> (u32, u32) {
+        (self.width(), self.height())
+    }
+    fn destroy_image(self, ctx: &Context) {
+        self.destroy(ctx);
+    }
+}
+
+impl FrameResource for GBuffer {
+    fn size(&self) -> (u32, u32) {
+        (self.width(), self.height())
+    }
+    fn destroy_image(self, ctx: &Context) {
+        self.destroy(ctx);
+    }
+}
+
+impl<T: FrameResource> FrameImage<T> {
+    /// The kept image if it is `w`×`h`, else a new one from `make` (the old one destroyed:
+    /// every frame that used it has completed, since frames wait for their read-back).
+    fn get(
+        &mut self,
+        ctx: &Context,
+        (w, h): (u32, u32),
+        make: impl FnOnce() -> Result<T>,
+    ) -> Result<&T> {
+        if self.0.as_ref().is_some_and(|i| i.size() != (w, h)) {
+            self.release(ctx);
+        }
+        if self.0.is_none() {
+            self.0 = Some(make()?);
+        }
+        self.0
+            .as_ref()
+            .ok_or_else(|| crate::Error::InvalidArgument("no frame image".into()))
+    }
+
+    fn release(&mut self, ctx: &Context) {
+        if let Some(i) = self.0.take() {
+            i.destroy_image(ctx);
+        }
+    }
 }
 
 impl Renderer {
@@ -143,6 +212,8 @@ impl Renderer {
             uber_variant: Variant::default(),
             strategy: None,
             timer,
+            gbuffer: RefCell::new(FrameImage(None)),
+            output: RefCell::new(FrameImage(None)),
         })
     }
 
@@ -255,21 +326,21 @@ impl Renderer {
             self.check_environment(e)?;
         }
         check_device_limits(ctx, scene.width, scene.height)?;
-        let gbuffer = GBuffer::new(ctx, scene.width, scene.height)?;
-        let result = self.render_into(ctx, scene, &gbuffer, true, env);
-        gbuffer.destroy(ctx);
-        result
+        let mut kept = self.gbuffer.borrow_mut();
+        let size = (scene.width, scene.height);
+        let gbuffer = kept.get(ctx, size, || GBuffer::new(ctx, size.0, size.1))?;
+        self.render_into(ctx, scene, gbuffer, true, env)
     }
 
     /// Shades a G-buffer supplied by the caller (uploaded or rendered elsewhere) with
     /// the scene's materials, lights and camera; the scene's primitives are ignored.
     pub fn shade(&self, ctx: &Context, scene: &Scene, cpu: &CpuGBuffer) -> Result<Frame> {
-        let gbuffer = GBuffer::new(ctx, cpu.width, cpu.height)?;
-        let result = gbuffer
-            .upload(ctx, cpu)
-            .and_then(|_| self.render_into(ctx, scene, &gbuffer, false, None));
-        gbuffer.destroy(ctx);
-        result.map(|r| r.frame)
+        let mut kept = self.gbuffer.borrow_mut();
+        let size = (cpu.width, cpu.height);
+        let gbuffer = kept.get(ctx, size, || GBuffer::new(ctx, size.0, size.1))?;
+        gbuffer.upload(ctx, cpu)?;
+        self.render_into(ctx, scene, gbuffer, false, None)
+            .map(|r| r.frame)
     }
 
     /// Shades a G-buffer already on the device (e.g. drawn by
@@ -318,6 +389,16 @@ impl Renderer {
             env.map(|e| e.settings),
             Some(gbuffer),
         )?;
+        let mut kept = self.output.borrow_mut();
+        let output = kept.get(ctx, (w, h), || {
+            Image::new_2d(
+                ctx,
+                w,
+                h,
+                raw::Format::R32G32B32A32_SFLOAT,
+                "frame.radiance",
+            )
+        })?;
         let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
@@ -330,24 +411,8 @@ impl Renderer {
                 return Err(e);
             }
         };
-        let output = match Image::new_2d(
-            ctx,
-            w,
-            h,
-            raw::Format::R32G32B32A32_SFLOAT,
-            "frame.radiance",
-        ) {
-            Ok(i) => i,
-            Err(e) => {
-                if let Some(g) = geometry {
-                    g.destroy(ctx);
-                }
-                slot.destroy(ctx);
-                return Err(e);
-            }
-        };
         let result = (|| {
-            let targets = FrameTargets::of_images(gbuffer, &output);
+            let targets = FrameTargets::of_images(gbuffer, output);
             ctx.one_shot("frame", |cmd| {
                 pass.record_slot(
                     ctx,
@@ -391,7 +456,6 @@ impl Renderer {
                 stage_ns,
             })
         })();
-        output.destroy(ctx);
         if let Some(g) = geometry {
             g.destroy(ctx);
         }
@@ -487,52 +551,30 @@ impl Renderer {
                 )));
             }
         }
+        // Without a G-buffer given, the analytic one is generated into the renderer's own.
+        let mut kept_gbuffer = self.gbuffer.borrow_mut();
+        let gbuffer = match source {
+            Some(g) => g,
+            None => kept_gbuffer.get(ctx, (w, h), || GBuffer::new(ctx, w, h))?,
+        };
+        let mut kept_output = self.output.borrow_mut();
+        let output = kept_output.get(ctx, (w, h), || {
+            Image::new_2d(
+                ctx,
+                w,
+                h,
+                raw::Format::R32G32B32A32_SFLOAT,
+                "frame.radiance",
+            )
+        })?;
         let slot = Slot::new(ctx, scene, false)?;
-        // Without a G-buffer given, the analytic one is generated into a G-buffer of our own.
-        let owned = match source
+        let geometry = match source
             .is_none()
-            .then(|| GBuffer::new(ctx, w, h))
+            .then(|| AnalyticGeometry::new(ctx, scene))
             .transpose()
         {
             Ok(g) => g,
             Err(e) => {
-                slot.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let geometry = match owned
-            .as_ref()
-            .map(|_| AnalyticGeometry::new(ctx, scene))
-            .transpose()
-        {
-            Ok(g) => g,
-            Err(e) => {
-                if let Some(g) = owned {
-                    g.destroy(ctx);
-                }
-                slot.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let Some(gbuffer) = owned.as_ref().or(source) else {
-            slot.destroy(ctx);
-            return Err(crate::Error::InvalidArgument("no G-buffer".into()));
-        };
-        let output = match Image::new_2d(
-            ctx,
-            w,
-            h,
-            raw::Format::R32G32B32A32_SFLOAT,
-            "reference.batch",
-        ) {
-            Ok(i) => i,
-            Err(e) => {
-                if let Some(g) = geometry {
-                    g.destroy(ctx);
-                }
-                if let Some(g) = owned {
-                    g.destroy(ctx);
-                }
                 slot.destroy(ctx);
                 return Err(e);
             }
@@ -547,7 +589,7 @@ impl Renderer {
                 tables: &slot.tables,
                 tiles: &slot.tiles,
                 view: &view,
-                output: &output,
+                output,
                 env: Some(environment),
                 geometry: geometry.as_ref(),
             };
@@ -613,11 +655,7 @@ impl Renderer {
                 stderr,
             ))
         })();
-        output.destroy(ctx);
         if let Some(g) = geometry {
-            g.destroy(ctx);
-        }
-        if let Some(g) = owned {
             g.destroy(ctx);
         }
         slot.destroy(ctx);
@@ -664,8 +702,16 @@ impl Renderer {
         }
     }
 
-    /// Destroys the timer and the pass's pipelines, in reverse creation order.
+    /// Frees the kept frame images ([`FrameImage`]); the next frame makes new ones.
+    pub fn release_images(&self, ctx: &Context) {
+        self.output.borrow_mut().release(ctx);
+        self.gbuffer.borrow_mut().release(ctx);
+    }
+
+    /// Destroys the kept frame images, the timer and the pass's pipelines, in reverse
+    /// creation order.
     pub fn destroy(self, ctx: &Context) {
+        self.release_images(ctx);
         self.timer.destroy(ctx);
         self.pass.into_inner().destroy(ctx);
     }

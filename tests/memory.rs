@@ -38,23 +38,46 @@ fn a_frame_beyond_the_memory_budget_fails_typed_leaks_nothing_and_the_next_frame
     let renderer = Renderer::new(&gpu).unwrap();
     let small = scene(64, 32);
     let first = renderer.render(&gpu, &small).unwrap().frame;
+    // The renderer keeps a frame's G-buffer and output for the next frame of that size
+    // (a frame of the same size allocates no more of them), and frees them on request.
+    let kept = (gpu.live_resources(), gpu.memory_in_use());
+    renderer.render(&gpu, &small).unwrap();
+    assert_eq!((gpu.live_resources(), gpu.memory_in_use()), kept);
+    renderer.release_images(&gpu);
     let (live, held) = (gpu.live_resources(), gpu.memory_in_use());
-    // What one 256x128 frame allocates on top of what the renderer holds.
+    assert!(
+        live < kept.0 && held < kept.1,
+        "release_images freed nothing"
+    );
+    // What one 256x128 frame allocates on top of what the renderer holds without them.
     let big = scene(256, 128);
     renderer.render(&gpu, &big).unwrap();
+    renderer.release_images(&gpu);
     assert_eq!((gpu.live_resources(), gpu.memory_in_use()), (live, held));
     // Budgets from nothing up to 4 MiB more than the renderer holds, geometric then
     // linear: each fails at a later
     // allocation of the frame, until one fits it.
     let mut need = 0u64;
     let mut failures = std::collections::BTreeSet::new();
-    // The G-buffer comes first, so budgets just above it fail in the tables after it.
+    // The G-buffer comes first, then the output, so budgets just above them fail in
+    // the tables after them.
     let gbuffer = burnish::gbuffer::GBuffer::new(&gpu, big.width, big.height).unwrap();
     let gbuffer_bytes = gpu.memory_in_use() - held;
+    let output = burnish::vk::Image::new_2d(
+        &gpu,
+        big.width,
+        big.height,
+        raw::Format::R32G32B32A32_SFLOAT,
+        "output",
+    )
+    .unwrap();
+    let images_bytes = gpu.memory_in_use() - held;
+    output.destroy(&gpu);
     gbuffer.destroy(&gpu);
     let budgets = std::iter::once(0)
         .chain((8..22).map(|k| 1u64 << k))
         .chain((0..16).map(|k| gbuffer_bytes + (1u64 << k)))
+        .chain((0..16).map(|k| images_bytes + (1u64 << k)))
         .chain((1..=16).map(|k| (1u64 << 22) * k / 16));
     for extra in budgets {
         gpu.set_memory_budget(Some(held + extra));
@@ -67,6 +90,8 @@ fn a_frame_beyond_the_memory_budget_fails_typed_leaks_nothing_and_the_next_frame
                 failures.insert(what.split('\'').nth(1).unwrap_or("").to_string());
             }
         }
+        // Whatever the frame kept is the renderer's; everything else must be gone.
+        renderer.release_images(&gpu);
         assert_eq!(
             (gpu.live_resources(), gpu.memory_in_use()),
             (live, held),

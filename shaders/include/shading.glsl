@@ -116,6 +116,31 @@ GpuMaterial pixel_material(ShadingPoint s, ivec2 px) {
     return with_pixel_parameters(materials[s.material], px);
 }
 
+// Table reads llvmpipe can broadcast. llvmpipe (Mesa 22.3, emit_load_mem) loads a
+// buffer value once per SIMD group and broadcasts it only where its index is uniform by
+// construction (a constant, a push constant) and no lane can be inactive, i.e. outside
+// all control flow; anywhere else (a pixel's material id, a loop's index) it loads
+// each component lane by lane, a branch per lane (docs/roofline.md). So a pass reads
+// material 0 (the table holds at least MIN_TABLE_ENTRIES, src/gpu.rs) at the top of
+// main() with preload_material0 and takes a pixel's material from
+// pixel_material_preloaded: a one-material frame never reads the table lane by lane.
+GpuMaterial preload_material0() {
+    return materials[0];
+}
+
+// pixel_material of material id (< material_count) at pixel px, m0 = materials[0] as
+// read by preload_material0.
+GpuMaterial pixel_material_preloaded(uint id, ivec2 px, GpuMaterial m0) {
+    // An if, not ?: (glslang types a buffer struct and a local one differently there).
+    GpuMaterial m;
+    if (id == 0u) {
+        m = m0;
+    } else {
+        m = materials[id];
+    }
+    return with_pixel_parameters(m, px);
+}
+
 // Environment (indirect) radiance l at pixel px times the pixel's occlusion (glTF 2.0
 // occlusionTexture: it applies to indirect light only, so the direct pass does not
 // call this). l unchanged without per-pixel parameters.

@@ -20,14 +20,11 @@ layout(push_constant) uniform Push { GpuView view; } pc;
 const float MIN_LIGHT_DIST2 = 1.0e-12;
 
 // The kernel since issue 16 (BASELINE_KERNELS = 0) reads the tables' first entries
-// before any branch. llvmpipe (Mesa 22.3, emit_load_mem) loads a buffer value once
-// per SIMD group and broadcasts it only where its index is uniform by construction
-// (constants, push constants) and no lane can be inactive, i.e. outside all control
-// flow; anywhere else (the light loop's index, a pixel's material id) it loads each
-// component lane by lane, a branch per lane. So lights 0 to PRELOADED - 1 and
-// material 0 are read at the top of main(), at constant indices (the tables hold at
-// least MIN_TABLE_ENTRIES, src/gpu.rs), and picked from there by selects; only later
-// lights and other materials come from the tables. More preloaded materials were
+// before any branch, where llvmpipe loads them once per SIMD group rather than lane by
+// lane (shaders/include/shading.glsl, preload_material0): lights 0 to PRELOADED - 1
+// and material 0 are read at the top of main(), at constant indices (the tables hold
+// at least MIN_TABLE_ENTRIES, src/gpu.rs), and picked from there by selects; only
+// later lights and other materials come from the tables. More preloaded materials were
 // slower (measured, docs/roofline.md): each value is a SIMD register kept live.
 const uint PRELOADED = MIN_TABLE_ENTRIES;
 
@@ -45,7 +42,7 @@ Preloaded preload_tables() {
     p.l1 = lights[1];
     p.l2 = lights[2];
     p.l3 = lights[3];
-    p.m0 = materials[0];
+    p.m0 = preload_material0();
     return p;
 }
 
@@ -58,19 +55,6 @@ GpuLight preloaded_light(uint i, Preloaded p) {
         return p.l1;
     }
     return i == 2u ? p.l2 : p.l3;
-}
-
-// The table entry of material id (< material_count), material 0 preloaded, with the
-// per-pixel parameters of pixel px applied (pixel_material).
-GpuMaterial material_of(uint id, ivec2 px, Preloaded p) {
-    // An if, not ?: (glslang types a buffer struct and a local one differently there).
-    GpuMaterial m;
-    if (id == 0u) {
-        m = p.m0;
-    } else {
-        m = materials[id];
-    }
-    return with_pixel_parameters(m, px);
 }
 
 // Light's contribution to the radiance towards s.wo (both kernels' arithmetic).
@@ -151,7 +135,7 @@ void main() {
         return;
     }
     ShadingPoint s = shading_point_of(px, id, pc.view.eye, pc.view.material_count);
-    vec4 value = s.state == SHADE_OK ? vec4(shade(s, material_of(s.material, px, tables), tables), 1.0) : unshaded_value(s);
+    vec4 value = s.state == SHADE_OK ? vec4(shade(s, pixel_material_preloaded(s.material, px, tables.m0), tables), 1.0) : unshaded_value(s);
     if (pc.view.accumulate != 0u && s.state == SHADE_OK) {
         value.rgb += imageLoad(out_radiance, px).rgb;
     }
