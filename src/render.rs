@@ -90,6 +90,17 @@ pub struct Renderer {
 /// renderer keeps its images and never pays that, so neither does this wrapper.
 struct FrameImage<T>(Option<T>);
 
+/// A frame's output image: linear radiance, RGBA32F.
+fn output_image(ctx: &Context, w: u32, h: u32) -> Result<Image> {
+    Image::new_2d(
+        ctx,
+        w,
+        h,
+        raw::Format::R32G32B32A32_SFLOAT,
+        "frame.radiance",
+    )
+}
+
 /// An image a [`FrameImage`] can hold.
 trait FrameResource {
     fn size(&self) -> (u32, u32);
@@ -390,15 +401,7 @@ impl Renderer {
             Some(gbuffer),
         )?;
         let mut kept = self.output.borrow_mut();
-        let output = kept.get(ctx, (w, h), || {
-            Image::new_2d(
-                ctx,
-                w,
-                h,
-                raw::Format::R32G32B32A32_SFLOAT,
-                "frame.radiance",
-            )
-        })?;
+        let output = kept.get(ctx, (w, h), || output_image(ctx, w, h))?;
         let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
@@ -558,15 +561,7 @@ impl Renderer {
             None => kept_gbuffer.get(ctx, (w, h), || GBuffer::new(ctx, w, h))?,
         };
         let mut kept_output = self.output.borrow_mut();
-        let output = kept_output.get(ctx, (w, h), || {
-            Image::new_2d(
-                ctx,
-                w,
-                h,
-                raw::Format::R32G32B32A32_SFLOAT,
-                "frame.radiance",
-            )
-        })?;
+        let output = kept_output.get(ctx, (w, h), || output_image(ctx, w, h))?;
         let slot = Slot::new(ctx, scene, false)?;
         let geometry = match source
             .is_none()
@@ -702,7 +697,8 @@ impl Renderer {
         }
     }
 
-    /// Frees the kept frame images ([`FrameImage`]); the next frame makes new ones.
+    /// Frees the kept frame images (the G-buffer and output a frame leaves for the next
+    /// of its size); the next frame makes new ones.
     pub fn release_images(&self, ctx: &Context) {
         self.output.borrow_mut().release(ctx);
         self.gbuffer.borrow_mut().release(ctx);
