@@ -342,3 +342,46 @@ fn default_scene_renders_every_brdf_visibly() {
         "timestamps measured the shading pass"
     );
 }
+
+#[test]
+fn frames_over_kept_images_match_a_fresh_renderer_bit_for_bit() {
+    // The renderer keeps a frame's G-buffer and output for the next frame of its size,
+    // so every plan must write every pixel of both: a bright lit frame first, then a
+    // frame whose plan writes least (no lights, no environment: black surfaces), then a
+    // supplied G-buffer, each against a renderer that has drawn nothing before.
+    let gpu = Gpu::new();
+    let sized = |name: &str| {
+        let mut s = Scene::builtin(name, None).unwrap();
+        (s.width, s.height) = (96, 64);
+        s
+    };
+    let lit = sized("default");
+    let mut dark = sized("sphere");
+    dark.lights.clear();
+    let kept = Renderer::new(&gpu).unwrap();
+    let first = kept.render(&gpu, &lit).unwrap();
+    let fresh = |f: &dyn Fn(&Renderer) -> Vec<[f32; 4]>| {
+        let r = Renderer::new(&gpu).unwrap();
+        let pixels = f(&r);
+        r.destroy(&gpu);
+        pixels
+    };
+    let dark_kept = kept.render(&gpu, &dark).unwrap();
+    let dark_fresh = Renderer::new(&gpu).unwrap();
+    let dark_alone = dark_fresh.render(&gpu, &dark).unwrap();
+    dark_fresh.destroy(&gpu);
+    assert_eq!(
+        dark_kept.frame.pixels, dark_alone.frame.pixels,
+        "unlit frame"
+    );
+    assert_eq!(dark_kept.gbuffer.material, dark_alone.gbuffer.material);
+    assert_eq!(dark_kept.gbuffer.position, dark_alone.gbuffer.position);
+    // A supplied G-buffer (the lit scene's) shaded by the dark scene's lights: none.
+    let shaded = kept.shade(&gpu, &dark, &first.gbuffer).unwrap().pixels;
+    let shaded_alone = fresh(&|r| r.shade(&gpu, &dark, &first.gbuffer).unwrap().pixels);
+    assert_eq!(shaded, shaded_alone, "supplied G-buffer");
+    let again = kept.render(&gpu, &lit).unwrap();
+    assert_eq!(again.frame.pixels, first.frame.pixels, "lit frame again");
+    assert!(gpu.validation_messages().is_empty());
+    kept.destroy(&gpu);
+}
