@@ -38,8 +38,13 @@ bool fis_set_fits() {
     return pc.p.samples <= FIS_SET_CAPACITY / max(pc.p.material_count, 1u);
 }
 
+// The kinds whose sampler does not depend on wo, so the set can hold their points. A
+// macro, so that a test of the specialization constant (FIS_SET_VIEW_INDEPENDENT(
+// BRDF_ONLY) in pass/env_fis.comp) stays a constant expression the op counter folds.
+#define FIS_SET_VIEW_INDEPENDENT(kind) ((kind) == BRDF_LAMBERT || (kind) == BRDF_BLINN_PHONG || (kind) == BRDF_WARD || (kind) == BRDF_WARD_GMD)
+
 bool fis_set_view_independent(uint kind) {
-    return kind == BRDF_LAMBERT || kind == BRDF_BLINN_PHONG || kind == BRDF_WARD || kind == BRDF_WARD_GMD;
+    return FIS_SET_VIEW_INDEPENDENT(kind);
 }
 
 // Whether this pixel's material reads the set.

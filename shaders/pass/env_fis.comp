@@ -22,10 +22,11 @@ void main() {
     }
     GpuMaterial m = pixel_material(s, px);
     uint kind = BRDF_ONLY == BRDF_ALL ? m.kind : BRDF_ONLY;
-    // The first test is on the specialization constant alone, so the variants
-    // without the set are counted (src/shader/ops.rs) without its branch.
+    // The first test is on the specialization constants alone, so the variants
+    // without the set, and those specialized to a kind the set never holds, are
+    // counted (src/shader/ops.rs) without its branch.
     vec3 sum;
-    if ((FIS_VARIANT & FIS_SET) == 0u) {
+    if ((FIS_VARIANT & FIS_SET) == 0u || (BRDF_ONLY != BRDF_ALL && !FIS_SET_VIEW_INDEPENDENT(BRDF_ONLY))) {
         sum = sum_brdf_samples(s, m, px, 0u, pc.p.samples, pc.p.samples, true);
     } else if (fis_set_used(kind) && !pixel_material_varies(px)) {
         // The set holds the table's parameters (pass/fis_set.comp): a pixel with its
