@@ -90,24 +90,25 @@ pub struct Renderer {
 /// renderer keeps its images and never pays that, so neither does this wrapper.
 struct FrameImage<T>(Option<T>);
 
-/// A frame's output image: linear radiance, RGBA32F.
-fn output_image(ctx: &Context, w: u32, h: u32) -> Result<Image> {
-    Image::new_2d(
-        ctx,
-        w,
-        h,
-        raw::Format::R32G32B32A32_SFLOAT,
-        "frame.radiance",
-    )
-}
-
 /// An image a [`FrameImage`] can hold.
-trait FrameResource {
+trait FrameResource: Sized {
+    /// A new one, `w`×`h`.
+    fn create(ctx: &Context, w: u32, h: u32) -> Result<Self>;
     fn size(&self) -> (u32, u32);
     fn destroy_image(self, ctx: &Context);
 }
 
+/// The output: linear radiance, RGBA32F.
 impl FrameResource for Image {
+    fn create(ctx: &Context, w: u32, h: u32) -> Result<Self> {
+        Image::new_2d(
+            ctx,
+            w,
+            h,
+            raw::Format::R32G32B32A32_SFLOAT,
+            "frame.radiance",
+        )
+    }
     fn size(&self) -> (u32, u32) {
         (self.width(), self.height())
     }
@@ -117,6 +118,9 @@ impl FrameResource for Image {
 }
 
 impl FrameResource for GBuffer {
+    fn create(ctx: &Context, w: u32, h: u32) -> Result<Self> {
+        GBuffer::new(ctx, w, h)
+    }
     fn size(&self) -> (u32, u32) {
         (self.width(), self.height())
     }
@@ -126,23 +130,19 @@ impl FrameResource for GBuffer {
 }
 
 impl<T: FrameResource> FrameImage<T> {
-    /// The kept image if it is `w`×`h`, else a new one from `make` (the old one destroyed:
-    /// every frame that used it has completed, since frames wait for their read-back).
-    fn get(
-        &mut self,
-        ctx: &Context,
-        (w, h): (u32, u32),
-        make: impl FnOnce() -> Result<T>,
-    ) -> Result<&T> {
-        if self.0.as_ref().is_some_and(|i| i.size() != (w, h)) {
-            self.release(ctx);
-        }
-        if self.0.is_none() {
-            self.0 = Some(make()?);
-        }
-        self.0
-            .as_ref()
-            .ok_or_else(|| crate::Error::InvalidArgument("no frame image".into()))
+    /// The kept image if it is `w`×`h`, else a new one (the old one destroyed: every
+    /// frame that used it has completed, since frames wait for their read-back).
+    fn get(&mut self, ctx: &Context, (w, h): (u32, u32)) -> Result<&T> {
+        let image = match self.0.take() {
+            Some(i) if i.size() == (w, h) => i,
+            old => {
+                if let Some(o) = old {
+                    o.destroy_image(ctx);
+                }
+                T::create(ctx, w, h)?
+            }
+        };
+        Ok(self.0.insert(image))
     }
 
     fn release(&mut self, ctx: &Context) {
@@ -339,7 +339,7 @@ impl Renderer {
         check_device_limits(ctx, scene.width, scene.height)?;
         let mut kept = self.gbuffer.borrow_mut();
         let size = (scene.width, scene.height);
-        let gbuffer = kept.get(ctx, size, || GBuffer::new(ctx, size.0, size.1))?;
+        let gbuffer = kept.get(ctx, size)?;
         self.render_into(ctx, scene, gbuffer, true, env)
     }
 
@@ -348,7 +348,7 @@ impl Renderer {
     pub fn shade(&self, ctx: &Context, scene: &Scene, cpu: &CpuGBuffer) -> Result<Frame> {
         let mut kept = self.gbuffer.borrow_mut();
         let size = (cpu.width, cpu.height);
-        let gbuffer = kept.get(ctx, size, || GBuffer::new(ctx, size.0, size.1))?;
+        let gbuffer = kept.get(ctx, size)?;
         gbuffer.upload(ctx, cpu)?;
         self.render_into(ctx, scene, gbuffer, false, None)
             .map(|r| r.frame)
@@ -401,7 +401,7 @@ impl Renderer {
             Some(gbuffer),
         )?;
         let mut kept = self.output.borrow_mut();
-        let output = kept.get(ctx, (w, h), || output_image(ctx, w, h))?;
+        let output = kept.get(ctx, (w, h))?;
         let slot = Slot::new(ctx, &sized, false)?;
         // A G-buffer filled elsewhere needs no analytic geometry (the scene may have none).
         let geometry = match generate
@@ -558,10 +558,10 @@ impl Renderer {
         let mut kept_gbuffer = self.gbuffer.borrow_mut();
         let gbuffer = match source {
             Some(g) => g,
-            None => kept_gbuffer.get(ctx, (w, h), || GBuffer::new(ctx, w, h))?,
+            None => kept_gbuffer.get(ctx, (w, h))?,
         };
         let mut kept_output = self.output.borrow_mut();
-        let output = kept_output.get(ctx, (w, h), || output_image(ctx, w, h))?;
+        let output = kept_output.get(ctx, (w, h))?;
         let slot = Slot::new(ctx, scene, false)?;
         let geometry = match source
             .is_none()

@@ -126,37 +126,16 @@ Lobe lobe_of(GpuMaterial m, float nv) {
     return l;
 }
 
-// The SH9 coefficients, read at the top of main() (constant indices outside all
-// control flow: once per SIMD group on llvmpipe, shaders/include/shading.glsl).
-struct Sh9 {
-    vec3 k[9];
-};
-
-Sh9 preload_sh() {
-    Sh9 c;
-    c.k[0] = sh[0].rgb;
-    c.k[1] = sh[1].rgb;
-    c.k[2] = sh[2].rgb;
-    c.k[3] = sh[3].rgb;
-    c.k[4] = sh[4].rgb;
-    c.k[5] = sh[5].rgb;
-    c.k[6] = sh[6].rgb;
-    c.k[7] = sh[7].rgb;
-    c.k[8] = sh[8].rgb;
-    return c;
-}
-
-vec3 irradiance(vec3 n, Sh9 c) {
-    vec3 e = c.k[0] + c.k[1] * n.x + c.k[2] * n.y + c.k[3] * n.z
-        + c.k[4] * (n.x * n.y) + c.k[5] * (n.y * n.z) + c.k[6] * (n.x * n.z)
-        + c.k[7] * (3.0 * n.y * n.y - 1.0) + c.k[8] * (n.x * n.x - n.z * n.z);
+vec3 irradiance(vec3 n) {
+    vec3 e = sh[0].rgb + sh[1].rgb * n.x + sh[2].rgb * n.y + sh[3].rgb * n.z
+        + sh[4].rgb * (n.x * n.y) + sh[5].rgb * (n.y * n.z) + sh[6].rgb * (n.x * n.z)
+        + sh[7].rgb * (3.0 * n.y * n.y - 1.0) + sh[8].rgb * (n.x * n.x - n.z * n.z);
     // Nine coefficients ring (go negative) opposite a strong sun; light is not negative.
     return max(e, vec3(0.0));
 }
 
 void main() {
     GpuMaterial m0 = preload_material0();
-    Sh9 sh9 = preload_sh();
     uint id;
     ivec2 px = shading_pixel_and_id(pc.p.width, pc.p.height, pc.p.material_count, true, id);
     if (px.x < 0) {
@@ -207,6 +186,6 @@ void main() {
         // The tabulated directional albedo (the whole BRDF's: lobe and diffuse part).
         spec = pre * factorized_albedo(m.factor, s.wo);
     }
-    vec3 diffuse = l.diffuse * irradiance(n, sh9) * INV_PI;
+    vec3 diffuse = l.diffuse * irradiance(n) * INV_PI;
     imageStore(out_radiance, px, vec4(occluded(spec + diffuse, px), 1.0));
 }

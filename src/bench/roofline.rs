@@ -9,6 +9,7 @@
 
 use crate::brdf::BrdfKind;
 use crate::pass::environment::Strategy;
+use crate::shader::kernel::load_pipeline;
 use crate::shader::{self, Variant};
 use crate::vk::MemoryLocation;
 use crate::vk::{raw, Binding, BindingKind, Buffer, ComputePipeline, Context, GpuTimer};
@@ -93,14 +94,12 @@ fn push_constants(count: u32) -> Vec<u8> {
 /// with GPU timestamps; the median is reported. Fails if the shader's output is not
 /// exactly what the chains compute (so the counted work was really done).
 pub fn measure(ctx: &Context) -> Result<Roofline> {
-    let pipeline = ComputePipeline::new(
+    let pipeline = load_pipeline(
         ctx,
         SHADER,
-        &shader::compile(SHADER, &Variant::default())?,
-        shader::compile::ENTRY,
+        &Variant::default(),
         &[BindingKind::StorageBuffer],
         36,
-        &[],
     )?;
     let result = with_pipeline(ctx, &pipeline);
     pipeline.destroy(ctx);
@@ -390,14 +389,12 @@ fn lookup_rate(
     let per_iteration = ops.in_loops;
     let mut all_kinds = vec![BindingKind::StorageBuffer];
     all_kinds.extend(slots.iter().map(|(k, _)| *k));
-    let pipeline = ComputePipeline::new(
+    let pipeline = load_pipeline(
         ctx,
         shader,
-        &shader::compile(shader, &Variant::default())?,
-        shader::compile::ENTRY,
+        &Variant::default(),
         &all_kinds,
         push.len() as u32,
-        &[],
     )?;
     let out = match Buffer::new(
         ctx,
@@ -786,14 +783,12 @@ fn measure_invocation(
 ) -> Result<LookupRate> {
     let ops = pass_ops(INVOCATION_SHADER, &Variant::default())?;
     let per_invocation = ops.fixed;
-    let pipeline = ComputePipeline::new(
+    let pipeline = load_pipeline(
         ctx,
         INVOCATION_SHADER,
-        &shader::compile(INVOCATION_SHADER, &Variant::default())?,
-        shader::compile::ENTRY,
+        &Variant::default(),
         &[BindingKind::StorageImage],
         0,
-        &[],
     )?;
     let image = match bench_image(ctx, "roofline.invocation") {
         Ok(i) => i,
