@@ -276,8 +276,10 @@ gpu_struct! {
         /// `split`: 2 (per-pixel light sampler) or 1 (the lights' table) when the map was
         /// split into lights and a residual, else 0 (the pass is then plain `fis`).
         split_lights: u32 => "uint",
-        /// Padding.
-        pad0: u32 => "uint",
+        /// `split` with `split_lights` = 2: the per-pixel sampler's blocks
+        /// (`crate::env::split::LightCells`, at most `SPLIT_MAX_CELLS`), else 0. Pushed
+        /// (it is also in the light table) so the cost model sees the loop's trip count.
+        split_cells: u32 => "uint",
         /// Padding.
         pad1: u32 => "uint",
     }

@@ -595,3 +595,70 @@ fn the_flop_table_in_the_docs_matches_the_counter() {
         path.display()
     );
 }
+
+/// With the push constants the plan knows (RunValues), `split` counts the estimator
+/// that runs, its two loops each by its own share of N, and its cell loop by the cells.
+#[test]
+fn split_counts_the_estimator_that_runs_and_each_loop_by_its_trips() {
+    use burnish::plan::shading_variant;
+    use burnish::shader::ops::{pass_ops_with, OpCounts, RunValues};
+    let v = |s: Strategy| s.specialize(shading_variant(Some(BrdfKind::GgxAniso), false));
+    let run = |lights: u64, kind: u64, cells: u64| RunValues {
+        push_constants: vec![
+            ("samples", 40),
+            ("heuristic", 0),
+            ("light_samples", lights),
+            ("split_lights", kind),
+            ("split_cells", cells),
+        ],
+        loop_count: 40,
+    };
+    let split = |r: &RunValues| {
+        pass_ops_with(Strategy::Split.shader(), &v(Strategy::Split), r)
+            .unwrap()
+            .in_loops
+    };
+    // split_lights = 0 runs the fis estimator: counted as env_fis.comp's is.
+    let fis = roofline::pass_ops(Strategy::Fis.shader(), &v(Strategy::Fis)).unwrap();
+    assert_eq!(split(&run(0, 0, 0)), fis.in_loops);
+    // Without the values every estimator counts, each loop once per sample.
+    let unknown = roofline::pass_ops(Strategy::Split.shader(), &v(Strategy::Split)).unwrap();
+    assert!(
+        unknown.in_loops.arith > 3.0 * fis.in_loops.arith,
+        "{unknown:?}"
+    );
+    let close = |a: OpCounts, b: OpCounts| {
+        let (a, b) = (
+            serde_json::to_value(a).unwrap(),
+            serde_json::to_value(b).unwrap(),
+        );
+        for (k, x) in a.as_object().unwrap() {
+            let (x, y) = (x.as_f64().unwrap(), b[k].as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{k}: {x} vs {y}");
+        }
+    };
+    for kind in [1, 2] {
+        // By hand: a BRDF sample reads the residual (FIS, its own level) and the
+        // lights (level 0), a light sample the lights: 30 and 10 of N = 40.
+        let c = split(&run(10, kind, 4));
+        assert_eq!(
+            c.texture_samples,
+            (30.0 * 2.0 + 10.0) / 40.0,
+            "{kind}: {c:?}"
+        );
+        assert_eq!(c.texture_lod0, (30.0 + 10.0) / 40.0, "{kind}: {c:?}");
+        // The loops weigh n_b / N and n_l / N: with B = the counts of 40 BRDF samples
+        // and L found from 20 + 20, 30 + 10 is ¾ B + ¼ L.
+        let b = split(&run(0, kind, 4));
+        let l = split(&run(20, kind, 4)).scaled(2.0).plus_times(-1.0, b);
+        close(c, b.scaled(0.75).plus_times(0.25, l));
+    }
+    // The product sampler's cell loop runs once per cell of the pushed count.
+    let (c0, c8, c16) = (
+        split(&run(10, 2, 0)),
+        split(&run(10, 2, 8)),
+        split(&run(10, 2, 16)),
+    );
+    assert!(c8.arith > c0.arith, "{c0:?} {c8:?}");
+    close(c16, c8.scaled(2.0).plus_times(-1.0, c0));
+}

@@ -253,7 +253,19 @@ fn split_on_the_sun_maps_is_bounded() {
     ] {
         let peak = map.texels().iter().map(|t| t[0]).fold(0.0f32, f32::max) as f64;
         let env = GpuEnvironment::upload(&gpu, &map).unwrap();
-        assert!(env.split.is_some());
+        // The uploaded split divides N as the plan's resolve_split says (the bench
+        // plans from the first, `render --explain` from the second).
+        let gs = env.split.as_ref().unwrap();
+        for strategy in [Strategy::Split, Strategy::SplitTable] {
+            let (_, _, shape) =
+                burnish::plan::resolve_split(EnvSettings::new(strategy, 40), &map).unwrap();
+            assert_eq!(
+                strategy.split_shape(gs.light_fraction, gs.compact_cells),
+                shape,
+                "{}",
+                strategy.name()
+            );
+        }
         let mut m = Material::new(BrdfKind::Lambert);
         m.params.kd = DVec3::splat(0.9);
         for n in [1, 4, 40] {
@@ -346,7 +358,7 @@ fn plan_picks_split_only_with_bright_regions() {
     let scene = sphere(ggx(0.05, 0.3), 16);
     let asked = EnvSettings::new(Strategy::Split, 40);
     let flat = EnvMap::constant([1.0; 3], 64, 32).unwrap();
-    let (s, note) = burnish::plan::resolve_split(asked, &flat).unwrap();
+    let (s, note, _) = burnish::plan::resolve_split(asked, &flat).unwrap();
     let note = note.unwrap();
     assert_eq!(s, EnvSettings::new(Strategy::Fis, 40));
     assert!(
@@ -363,9 +375,13 @@ fn plan_picks_split_only_with_bright_regions() {
     );
 
     let sun = EnvMap::synthetic_sun_sky().unwrap();
-    let (s, note) = burnish::plan::resolve_split(asked, &sun).unwrap();
+    let (s, note, shape) = burnish::plan::resolve_split(asked, &sun).unwrap();
     let note = note.unwrap();
     assert_eq!(s, asked);
+    // The shape the cost model counts with says what the note says.
+    let shape = shape.unwrap();
+    assert!(shape.per_pixel && shape.cells == 18, "{shape:?}");
+    assert_eq!(shape.sample_counts(40), (10, 30));
     assert!(
         note.contains("1 light(s)")
             && note.contains("10 BRDF sample(s)")
@@ -382,16 +398,23 @@ fn plan_picks_split_only_with_bright_regions() {
     );
     // The table estimator, kept as `split_table`: the per-map split of N.
     let table = EnvSettings::new(Strategy::SplitTable, 40);
-    let (s, note) = burnish::plan::resolve_split(table, &sun).unwrap();
+    let (s, note, table_shape) = burnish::plan::resolve_split(table, &sun).unwrap();
     let note = note.unwrap();
     assert_eq!(s, table);
+    let table_shape = table_shape.unwrap();
+    assert!(
+        !table_shape.per_pixel && table_shape.cells == 0,
+        "{table_shape:?}"
+    );
+    assert_eq!(table_shape.sample_counts(40), (5, 35));
     assert!(
         note.contains("5 BRDF sample(s)")
             && note.contains("35 light sample(s); light samples from the lights' table"),
         "{note}"
     );
-    let (s, note) = burnish::plan::resolve_split(table, &flat).unwrap();
+    let (s, note, none) = burnish::plan::resolve_split(table, &flat).unwrap();
     assert_eq!(s, EnvSettings::new(Strategy::Fis, 40));
+    assert_eq!(none, None);
     assert!(note
         .unwrap()
         .contains("'split_table' asked for, plain 'fis' runs"));
@@ -399,7 +422,7 @@ fn plan_picks_split_only_with_bright_regions() {
     let mis = EnvSettings::new(Strategy::Mis, 40);
     assert_eq!(
         burnish::plan::resolve_split(mis, &sun).unwrap(),
-        (mis, None)
+        (mis, None, None)
     );
 }
 

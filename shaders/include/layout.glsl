@@ -163,7 +163,7 @@ struct GpuEnvParams {
     uint heuristic;
     uint light_samples;
     uint split_lights;
-    uint pad0;
+    uint split_cells;
     uint pad1;
 };
 

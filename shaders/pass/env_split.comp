@@ -71,7 +71,9 @@ vec3 split_product_estimate(ShadingPoint s, GpuMaterial m, ivec2 px) {
     uint seed_brdf = pixel_seed(px);
     uint seed_light = pcg_hash(seed_brdf ^ 0x68BC21EBu);
     uint cb = split_cells_base();
-    uint count = min(uint(env_table[cb]), SPLIT_MAX_CELLS);
+    // The cells' count, also in the table, pushed so the op counter sees the loop's
+    // trip count (RunValues in src/shader/ops.rs).
+    uint count = min(pc.p.split_cells, SPLIT_MAX_CELLS);
     uint block = uint(env_table[cb + 1u]);
     float inv_total = env_table[cb + 2u];
     // The pixel's weights P_B f_B of the blocks, and their sum Q.
@@ -112,7 +114,12 @@ vec3 split_product_estimate(ShadingPoint s, GpuMaterial m, ivec2 px) {
     if (count > 0u) {
         pk = q > 0.0 ? (1.0 - SPLIT_DEFENSIVE) * wt[0] / q + SPLIT_DEFENSIVE * env_table[cb + 5u] : env_table[cb + 5u];
     }
-    for (uint i = 0u; i < n_l && count > 0u; i++) {
+    for (uint i = 0u; i < n_l; i++) {
+        // Nothing to draw from without cells (tested apart from the bound, so the op
+        // counter sees the loop's trip count: RunValues in src/shader/ops.rs).
+        if (count == 0u) {
+            break;
+        }
         float u = (float(i) + xi) / float(n_l);
         while (k + 1u < count && acc + pk <= u) {
             acc += pk;

@@ -778,7 +778,14 @@ fn run_case(
     let pixels = covered.iter().filter(|&&c| c).count() as u64;
     // The renderer's own plan, so the counts are of the kernels it ran (its
     // `set_direct_baseline` included).
-    let plan = renderer.plan(&scene, lit.as_ref().map(|l| &l.settings));
+    let plan = renderer
+        .plan(&scene, lit.as_ref().map(|l| &l.settings))
+        .with_split(lit.as_ref().and_then(|l| {
+            let s = l.map.split.as_ref()?;
+            l.settings
+                .strategy
+                .split_shape(s.light_fraction, s.compact_cells)
+        }));
     let pass = if point {
         plan.direct()
     } else {

@@ -158,10 +158,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mode = PlanMode::from_name(&args.plan)?;
     if args.explain {
         let env = env_map.as_ref().map(|_| &settings);
-        let mut plan = FramePlan::with_mode(&scene, env, mode);
-        if let Some(note) = &split_note {
-            plan.note_environment(note);
-        }
+        let plan = split_note.apply(FramePlan::with_mode(&scene, env, mode));
         print!("{plan}");
         let pixels = u64::from(scene.width) * u64::from(scene.height);
         let dir = crate::cli::cache_dir();
@@ -253,16 +250,34 @@ fn factored_material(spec: &str, params: &[String], size: usize) -> anyhow::Resu
 fn load_environment(
     args: &RenderArgs,
     settings: EnvSettings,
-) -> anyhow::Result<(Option<EnvMap>, EnvSettings, Option<String>)> {
+) -> anyhow::Result<(Option<EnvMap>, EnvSettings, SplitNote)> {
     let Some(path) = &args.env else {
-        return Ok((None, settings, None));
+        return Ok((None, settings, SplitNote::default()));
     };
     let (map, report) = EnvMap::load(path)?;
     if let Some(w) = report.warning(&path.display().to_string()) {
         eprintln!("{w}");
     }
-    let (settings, note) = crate::plan::resolve_split(settings, &map)?;
-    Ok((Some(map), settings, note))
+    let (settings, note, shape) = crate::plan::resolve_split(settings, &map)?;
+    Ok((Some(map), settings, SplitNote { note, shape }))
+}
+
+/// What [`crate::plan::resolve_split`] found, for `--explain`.
+#[derive(Default)]
+struct SplitNote {
+    note: Option<String>,
+    shape: Option<crate::env::split::SplitShape>,
+}
+
+impl SplitNote {
+    /// `plan` with the split's shape and note.
+    fn apply(&self, plan: FramePlan) -> FramePlan {
+        let mut plan = plan.with_split(self.shape);
+        if let Some(note) = &self.note {
+            plan.note_environment(note);
+        }
+        plan
+    }
 }
 
 /// The environment settings of `args`, checked, and the sample count (the
@@ -359,12 +374,10 @@ fn run_gltf(args: &RenderArgs, file: &std::path::Path) -> anyhow::Result<()> {
     if args.explain {
         let env = env_map.as_ref().map(|_| &settings);
         let pixel = loaded.mesh.needs_pixel_material();
-        let mut plan = FramePlan::with_mode(&scene, env, mode).with_pixel_material(pixel);
+        let mut plan =
+            split_note.apply(FramePlan::with_mode(&scene, env, mode).with_pixel_material(pixel));
         plan.passes
             .retain(|p| p.kind != crate::plan::PassKind::AnalyticGBuffer);
-        if let Some(note) = &split_note {
-            plan.note_environment(note);
-        }
         println!(
             "raster G-buffer (pass/gbuffer_raster.vert + {}): {} triangles in {} draws, \
              {} materials, through {}; {}",

@@ -182,9 +182,9 @@ pub struct GpuSplit {
     pub light_fraction: f64,
     /// Number of lights.
     pub light_count: usize,
-    /// Whether the lights fit the per-pixel product sampler
-    /// ([`super::split::LightCells::is_compact`]).
-    pub per_pixel: bool,
+    /// The per-pixel product sampler's blocks where the lights fit it
+    /// ([`super::split::LightCells::is_compact`]), else `None`.
+    pub compact_cells: Option<u32>,
 }
 
 /// The light table's buffer: [`super::EnvSampling::upload`]'s header and table, then
@@ -230,7 +230,7 @@ impl GpuSplit {
                 light_sampling,
                 light_fraction: split.light_fraction,
                 light_count: split.lights.len(),
-                per_pixel: cells.is_compact(),
+                compact_cells: cells.compact_cells(),
             }),
             Err(e) => {
                 lights.destroy(ctx);

@@ -119,6 +119,42 @@ pub fn sample_counts_per_pixel(samples: u32, light_fraction: f64) -> (u32, u32) 
     split_counts(samples, light_fraction, MIN_BRDF_FRACTION_PER_PIXEL)
 }
 
+/// How a `split` pass divides a pixel's samples and which light technique it runs: the
+/// one place the pass ([`crate::pass::environment`]), the frame plan and its cost model
+/// read them from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitShape {
+    /// Fraction of the map's power in the lights ([`EnvSplit::light_fraction`]).
+    pub light_fraction: f64,
+    /// Whether the per-pixel product sampler runs ([`LightCells::is_compact`], and the
+    /// strategy allows it), else the lights' table.
+    pub per_pixel: bool,
+    /// The per-pixel sampler's blocks ([`LightCells::cells`]; 0 for the lights' table).
+    pub cells: u32,
+}
+
+impl SplitShape {
+    /// (BRDF samples, light samples) of `samples`: [`sample_counts_per_pixel`] or
+    /// [`sample_counts`].
+    pub fn sample_counts(self, samples: u32) -> (u32, u32) {
+        if self.per_pixel {
+            sample_counts_per_pixel(samples, self.light_fraction)
+        } else {
+            sample_counts(samples, self.light_fraction)
+        }
+    }
+
+    /// The pass's `split_lights` push constant: 2 the per-pixel product sampler, 1 the
+    /// lights' table (0, no lights, is a pass without a shape).
+    pub fn split_lights(self) -> u32 {
+        if self.per_pixel {
+            2
+        } else {
+            1
+        }
+    }
+}
+
 fn split_counts(samples: u32, light_fraction: f64, min_brdf_fraction: f64) -> (u32, u32) {
     let n = f64::from(samples);
     let min_brdf = ((n * min_brdf_fraction).ceil() as u32).max(1).min(samples);
@@ -419,6 +455,12 @@ impl LightCells {
     /// the first or last row; otherwise the pass samples the lights' table.
     pub fn is_compact(&self) -> bool {
         self.interior && self.block <= MAX_BLOCK && self.total > 0.0
+    }
+
+    /// The number of blocks where the lights fit the per-pixel sampler
+    /// ([`Self::is_compact`]), else `None`.
+    pub fn compact_cells(&self) -> Option<u32> {
+        self.is_compact().then_some(self.cells.len() as u32)
     }
 
     /// The values appended to the light table's buffer (`split_lights.glsl`), f32:

@@ -102,6 +102,26 @@ impl Strategy {
         Named::parse(s)
     }
 
+    /// How this strategy divides its samples over a map whose split has
+    /// `light_fraction` of its power in the lights, `compact_cells` the per-pixel
+    /// sampler's blocks where the lights fit it
+    /// ([`crate::env::split::LightCells::is_compact`]); `None` for the strategies that
+    /// do not split.
+    pub fn split_shape(
+        self,
+        light_fraction: f64,
+        compact_cells: Option<u32>,
+    ) -> Option<crate::env::split::SplitShape> {
+        let cells = compact_cells.filter(|_| self == Strategy::Split);
+        matches!(self, Strategy::Split | Strategy::SplitTable).then_some(
+            crate::env::split::SplitShape {
+                light_fraction,
+                per_pixel: cells.is_some(),
+                cells: cells.unwrap_or(0),
+            },
+        )
+    }
+
     /// The pass's shader file.
     pub fn shader(self) -> &'static str {
         match self {
@@ -281,6 +301,16 @@ pub enum Heuristic {
     Balance,
     /// w = p_a² / (p_a² + p_b²): better where one technique is much better.
     Power,
+}
+
+impl Heuristic {
+    /// The passes' `heuristic` push constant.
+    pub fn push_constant(self) -> u32 {
+        match self {
+            Heuristic::Balance => 0,
+            Heuristic::Power => 1,
+        }
+    }
 }
 
 /// Most samples per pixel one dispatch may take. lavapipe (gallivm) ends any shader
@@ -649,14 +679,8 @@ impl EnvironmentPass {
             .split
             .as_ref()
             .filter(|_| matches!(self.strategy, Strategy::Split | Strategy::SplitTable));
-        let per_pixel = split.is_some_and(|s| s.per_pixel) && self.strategy == Strategy::Split;
-        let light_samples = split.map_or(0, |s| {
-            if per_pixel {
-                crate::env::split::sample_counts_per_pixel(settings.samples, s.light_fraction).1
-            } else {
-                crate::env::split::sample_counts(settings.samples, s.light_fraction).1
-            }
-        });
+        let shape =
+            split.and_then(|s| self.strategy.split_shape(s.light_fraction, s.compact_cells));
         let params = GpuEnvParams {
             eye,
             width: gbuffer.width(),
@@ -670,18 +694,10 @@ impl EnvironmentPass {
             env_width: env.map.size.0,
             env_height: env.map.size.1,
             env_levels: env.map.levels,
-            heuristic: match settings.heuristic {
-                Heuristic::Balance => 0,
-                Heuristic::Power => 1,
-            },
-            light_samples,
-            // 2: the per-pixel product sampler, 1: the lights' table, 0: no lights.
-            split_lights: match (split, per_pixel) {
-                (None, _) => 0,
-                (Some(_), false) => 1,
-                (Some(_), true) => 2,
-            },
-            pad0: 0,
+            heuristic: settings.heuristic.push_constant(),
+            light_samples: shape.map_or(0, |s| s.sample_counts(settings.samples).1),
+            split_lights: shape.map_or(0, |s| s.split_lights()),
+            split_cells: shape.map_or(0, |s| s.cells),
             pad1: 0,
         };
         let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);

@@ -34,6 +34,7 @@ use crate::pass::environment::EnvSettings;
 use crate::scene::Scene;
 use crate::shader::{Variant, TANGENT_CONSTANT_ID};
 
+use crate::env::split::SplitShape;
 /// The pipeline cache the plan's executor looks variants up in (in the shader layer,
 /// which the passes use too).
 pub use crate::shader::VariantCache;
@@ -113,6 +114,32 @@ pub struct PlannedPass {
     pub brdfs: Vec<BrdfKind>,
     /// Why it runs, for people.
     pub reason: String,
+    /// For a `split` environment pass, what it runs, where known
+    /// ([`FramePlan::with_split`]): the cost model then counts the estimator that runs
+    /// and each of its loops by its own trip count.
+    pub split: SplitLights,
+}
+
+impl SplitLights {
+    /// The per-pixel sampler's blocks (0 unless it runs).
+    fn cells(self) -> u32 {
+        match self {
+            SplitLights::Shape(s) => s.cells,
+            _ => 0,
+        }
+    }
+}
+
+/// What a plan knows of its `split` pass's lights.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum SplitLights {
+    /// Not known (a plan made without the map): the cost model counts every estimator.
+    #[default]
+    Unknown,
+    /// The map has no bright regions: the pass runs the fis estimator on the map.
+    Absent,
+    /// The lights, and how the pass divides its samples.
+    Shape(SplitShape),
 }
 
 /// The passes a frame runs, in order.
@@ -145,6 +172,38 @@ impl PlannedPass {
         }
     }
 
+    /// The push constants the plan knows the pass runs with
+    /// ([`crate::shader::ops::RunValues`]): an environment pass's sample count and
+    /// heuristic, and how `split` divides its samples (unknown, so not given, for a
+    /// `split` pass without [`PlannedPass::split`]). `loop_count`: [`Self::loop_count`].
+    fn run_values(&self, loop_count: f64) -> crate::shader::ops::RunValues {
+        use crate::pass::environment::Strategy;
+        let mut push_constants = Vec::new();
+        if let PassKind::Environment(e) = self.kind {
+            push_constants.push(("samples", u64::from(e.samples)));
+            push_constants.push(("heuristic", u64::from(e.heuristic.push_constant())));
+            let (light_samples, split_lights) = match (
+                matches!(e.strategy, Strategy::Split | Strategy::SplitTable),
+                self.split,
+            ) {
+                (false, _) | (true, SplitLights::Absent) => (Some(0), Some(0)),
+                (true, SplitLights::Shape(s)) => {
+                    (Some(s.sample_counts(e.samples).1), Some(s.split_lights()))
+                }
+                (true, SplitLights::Unknown) => (None, None),
+            };
+            if let (Some(l), Some(k)) = (light_samples, split_lights) {
+                push_constants.push(("light_samples", u64::from(l)));
+                push_constants.push(("split_lights", u64::from(k)));
+                push_constants.push(("split_cells", u64::from(self.split.cells())));
+            }
+        }
+        crate::shader::ops::RunValues {
+            push_constants,
+            loop_count: loop_count as u64,
+        }
+    }
+
     /// Operations per shaded pixel ([`crate::shader::ops`]: fixed + loop count ×
     /// in-loop counts of each dispatch's variant, averaged over the dispatches, as if
     /// each BRDF kind covered an equal share); `None` for the G-buffer and binning
@@ -153,9 +212,10 @@ impl PlannedPass {
         let Some(n) = self.loop_count(lights) else {
             return Ok(None);
         };
+        let run = self.run_values(n);
         let mut sum = crate::shader::ops::OpCounts::default();
         for d in &self.dispatches {
-            let ops = crate::shader::ops::pass_ops(d.shader, &d.variant)?;
+            let ops = crate::shader::ops::pass_ops_with(d.shader, &d.variant, &run)?;
             sum = sum.plus_times(1.0, ops.fixed.plus_times(n, ops.in_loops));
         }
         Ok(Some(sum.scaled(1.0 / self.dispatches.len().max(1) as f64)))
@@ -240,6 +300,7 @@ impl FramePlan {
                 "ray-casts the {} analytic primitive(s) into the G-buffer",
                 scene.primitives.len()
             ),
+            split: SplitLights::Unknown,
         }];
         if binned {
             use crate::pass::tiles::{CLASSIFY_SHADER, COMPACT_SHADER};
@@ -254,6 +315,7 @@ impl FramePlan {
                      output (the background) and writes the error colour for unknown material ids",
                     brdfs.len()
                 ),
+                split: SplitLights::Unknown,
             });
         }
         if let Some(e) = env {
@@ -277,6 +339,7 @@ impl FramePlan {
                         .map(|x| format!("; lod bias {}; {x}", e.lod_bias))
                         .unwrap_or_default()
                 ),
+                split: SplitLights::Unknown,
             });
         }
         let direct_reason = if !scene.lights.is_empty() {
@@ -293,6 +356,7 @@ impl FramePlan {
                 dispatches: shading(crate::pass::direct::SHADER, true),
                 brdfs: brdfs.clone(),
                 reason,
+                split: SplitLights::Unknown,
             });
         }
         FramePlan {
@@ -315,6 +379,22 @@ impl FramePlan {
             {
                 for d in &mut p.dispatches {
                     d.variant = crate::pass::pixel_variant(d.variant.clone(), true);
+                }
+            }
+        }
+        self
+    }
+
+    /// This plan with its `split` environment pass dividing its samples as `shape`
+    /// says (from [`resolve_split`] or the uploaded map's
+    /// [`crate::env::gpu::GpuSplit`]), or, with `None`, over a map without bright
+    /// regions (it runs the fis estimator); other plans unchanged.
+    pub fn with_split(mut self, shape: Option<SplitShape>) -> FramePlan {
+        use crate::pass::environment::Strategy;
+        for p in &mut self.passes {
+            if let PassKind::Environment(e) = p.kind {
+                if matches!(e.strategy, Strategy::Split | Strategy::SplitTable) {
+                    p.split = shape.map_or(SplitLights::Absent, SplitLights::Shape);
                 }
             }
         }
@@ -385,26 +465,26 @@ impl FramePlan {
 /// The frame plan's rule for `split` (docs/split.md): it runs only where `map` has
 /// bright regions ([`crate::env::EnvSplit::build`]); otherwise the settings become
 /// plain `fis` (same N, lod bias, seed). Returns the settings to plan with and, for
-/// `split` requested, a note for `--explain` saying what was found or why `fis` runs.
+/// `split` requested, a note for `--explain` saying what was found or why `fis` runs,
+/// and how the pass divides its samples ([`FramePlan::with_split`]).
 pub fn resolve_split(
     settings: EnvSettings,
     map: &crate::env::EnvMap,
-) -> crate::Result<(EnvSettings, Option<String>)> {
+) -> crate::Result<(EnvSettings, Option<String>, Option<SplitShape>)> {
     use crate::pass::environment::Strategy;
     if !matches!(settings.strategy, Strategy::Split | Strategy::SplitTable) {
-        return Ok((settings, None));
+        return Ok((settings, None, None));
     }
     let split = crate::env::EnvSplit::build(map)?;
     let what = crate::env::split::describe(map, split.as_ref());
     Ok(match split {
         Some(s) => {
             let cells = crate::env::split::LightCells::build(&s.light_map);
-            let per_pixel = settings.strategy == Strategy::Split && cells.is_compact();
-            let (b, l) = if per_pixel {
-                crate::env::split::sample_counts_per_pixel(settings.samples, s.light_fraction)
-            } else {
-                crate::env::split::sample_counts(settings.samples, s.light_fraction)
-            };
+            let shape = settings
+                .strategy
+                .split_shape(s.light_fraction, cells.compact_cells());
+            let per_pixel = shape.is_some_and(|s| s.per_pixel);
+            let (b, l) = shape.map_or((settings.samples, 0), |s| s.sample_counts(settings.samples));
             let how = if per_pixel {
                 format!(
                     "light samples drawn per pixel in proportion to the lobe at {} block(s) of {}² bilinear patches × their power",
@@ -422,6 +502,7 @@ pub fn resolve_split(
                     "{}: {what}; per pixel {b} BRDF sample(s) (FIS on the residual, MIS on the lights) + {l} light sample(s); {how}",
                     settings.strategy.name()
                 )),
+                shape,
             )
         }
         None => (
@@ -433,6 +514,7 @@ pub fn resolve_split(
                 "'{}' asked for, plain 'fis' runs: {what}",
                 settings.strategy.name()
             )),
+            None,
         ),
     })
 }

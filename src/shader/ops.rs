@@ -135,8 +135,41 @@ pub struct PassOps {
     pub in_loops: OpCounts,
 }
 
+/// What is known, when a pass is planned, of the values it runs with beyond its
+/// variant: push-constant members by name (`samples`, `light_samples`, …), and the
+/// loop count the caller multiplies [`PassOps::in_loops`] by.
+///
+/// With them a branch on a push constant counts the arm that runs (`split`'s
+/// `if (pc.p.split_lights == 2u)` picks one of its three estimators), and a loop
+/// outside every loop whose trip count they fix (`for (i = 0; i < n_b; i++)` with
+/// `n_b = pc.p.samples - pc.p.light_samples`) is weighed by its trip count over
+/// `loop_count`, so two loops dividing N between them add up to N. Without them (the
+/// default) every such loop counts once per `loop_count`, as each of the environment
+/// passes' sample loops runs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunValues {
+    /// Push-constant members (the last member name of `pc.p.samples`) and their values.
+    pub push_constants: Vec<(&'static str, u64)>,
+    /// The loop count of [`PassOps::in_loops`]: the samples of an environment pass.
+    pub loop_count: u64,
+}
+
+impl RunValues {
+    fn push_constant(&self, name: &str) -> Option<u64> {
+        self.push_constants
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| *v)
+    }
+}
+
 /// Counts the operations of a pass's entry point, for the given variant.
 pub fn pass_ops(pass: &str, variant: &Variant) -> Result<PassOps> {
+    pass_ops_with(pass, variant, &RunValues::default())
+}
+
+/// [`pass_ops`] with the run-time values the plan knows ([`RunValues`]).
+pub fn pass_ops_with(pass: &str, variant: &Variant, run: &RunValues) -> Result<PassOps> {
     let (module, info) = shader::compile::module(pass, variant)?;
     let ep = module
         .entry_points
@@ -149,6 +182,7 @@ pub fn pass_ops(pass: &str, variant: &Variant) -> Result<PassOps> {
     let counter = Counter {
         module: &module,
         info: &info,
+        run,
     };
     let f = &module.entry_points[ep].function;
     let frame = Frame::new(f, info.get_entry_point(ep), Vec::new());
@@ -163,6 +197,7 @@ const MAX_CALL_DEPTH: usize = 64;
 struct Counter<'a> {
     module: &'a naga::Module,
     info: &'a naga::valid::ModuleInfo,
+    run: &'a RunValues,
 }
 
 /// One function being walked, with the arguments of the call that reached it where
@@ -232,7 +267,7 @@ impl Counter<'_> {
         depth: usize,
     ) -> bool {
         use naga::Statement as S;
-        for stmt in block.iter() {
+        for (at, stmt) in block.iter().enumerate() {
             match stmt {
                 // The rest of the function does not run after a return reached on
                 // every path (`if (constant) { return …; }` in a specialized variant).
@@ -337,6 +372,19 @@ impl Counter<'_> {
                 }
                 S::Loop {
                     body, continuing, ..
+                } if !in_loop && self.run.loop_count > 0 => {
+                    let mut inner = PassOps::default();
+                    self.block(fr, body, true, &mut inner, depth);
+                    self.block(fr, continuing, true, &mut inner, depth);
+                    // A loop of the pass's own: weighed by its trips over the loop
+                    // count where the run-time values fix them (RunValues), else once.
+                    let weight = self
+                        .run_trip_count(fr, &block[..at], body)
+                        .map_or(1.0, |t| t as f64 / self.run.loop_count as f64);
+                    ops.in_loops.add(inner.in_loops.scaled(weight));
+                }
+                S::Loop {
+                    body, continuing, ..
                 } => match in_loop.then(|| self.trip_count(fr, body)).flatten() {
                     // Nested in the sample loop with a constant trip count (the
                     // bisections, the FIS probes): every trip runs.
@@ -382,6 +430,57 @@ impl Counter<'_> {
     /// variable is taken to start at 0 (its declared initializer, when it has one, must
     /// be 0), as in every constant-count loop under `shaders/`.
     fn trip_count(&self, fr: &Frame, body: &naga::Block) -> Option<u64> {
+        use naga::Expression as E;
+        let (lv, right) = self.loop_bound(fr, body)?;
+        if let Some(init) = fr.f.local_variables[lv].init {
+            if self.eval(fr, init, 0) != Some(0) {
+                return None;
+            }
+        }
+        let n = match &fr.f.expressions[right] {
+            E::Constant(c) => self.eval_global(self.module.constants[*c].init, 0),
+            e => literal(e),
+        }?;
+        // Beyond lavapipe's loop limit nothing is constant-count in practice.
+        (n <= 65_535).then_some(n)
+    }
+
+    /// The trip count of a `for (k = a; k < b; k++)` loop whose `a` and `b` the
+    /// variant and the run-time values ([`RunValues`]) fix: `a` from the loop
+    /// variable's last store before the loop in `preceding` (or its initializer).
+    fn run_trip_count(
+        &self,
+        fr: &Frame,
+        preceding: &[naga::Statement],
+        body: &naga::Block,
+    ) -> Option<u64> {
+        let (lv, right) = self.loop_bound(fr, body)?;
+        let start = preceding
+            .iter()
+            .rev()
+            .find_map(|st| match st {
+                naga::Statement::Store { pointer, value }
+                    if matches!(fr.f.expressions[*pointer], naga::Expression::LocalVariable(l) if l == lv) =>
+                {
+                    Some(*value)
+                }
+                _ => None,
+            })
+            .or(fr.f.local_variables[lv].init)?;
+        let (a, b) = (self.eval(fr, start, 0)?, self.eval(fr, right, 0)?);
+        Some(b.saturating_sub(a))
+    }
+
+    /// The loop variable and bound of a loop whose body opens, as the GLSL front end
+    /// writes a `for`, with `if (!(k < bound)) break;`.
+    fn loop_bound(
+        &self,
+        fr: &Frame,
+        body: &naga::Block,
+    ) -> Option<(
+        naga::Handle<naga::LocalVariable>,
+        naga::Handle<naga::Expression>,
+    )> {
         use naga::{Expression as E, Statement as S};
         let cond = body.iter().find_map(|st| match st {
             S::If {
@@ -412,17 +511,7 @@ impl Counter<'_> {
         let E::LocalVariable(lv) = fr.f.expressions[pointer] else {
             return None;
         };
-        if let Some(init) = fr.f.local_variables[lv].init {
-            if self.eval(fr, init, 0) != Some(0) {
-                return None;
-            }
-        }
-        let n = match &fr.f.expressions[right] {
-            E::Constant(c) => self.eval_global(self.module.constants[*c].init, 0),
-            e => literal(e),
-        }?;
-        // Beyond lavapipe's loop limit nothing is constant-count in practice.
-        (n <= 65_535).then_some(n)
+        Some((lv, right))
     }
 
     /// The value of an expression that is constant in this variant and call (bools as
@@ -478,7 +567,7 @@ impl Counter<'_> {
             // copies arguments into locals.
             E::Load { pointer } => {
                 let E::LocalVariable(lv) = fr.f.expressions[*pointer] else {
-                    return None;
+                    return self.push_constant(fr, h);
                 };
                 if let Some(v) = fr.locals.borrow().get(&lv) {
                     if v.is_none() && fr.pending.borrow().contains(&lv) {
@@ -509,8 +598,66 @@ impl Counter<'_> {
                 }
                 v
             }
+            E::AccessIndex { .. } => self.push_constant(fr, h),
+            E::Math {
+                fun: fun @ (naga::MathFunction::Min | naga::MathFunction::Max),
+                arg,
+                arg1: Some(arg1),
+                ..
+            } => {
+                let (a, b) = (self.eval(fr, *arg, d)?, self.eval(fr, *arg1, d)?);
+                // Ordered as u32 and i32 alike only below 2³¹ (see `binary`).
+                (a <= i32::MAX as u64 && b <= i32::MAX as u64).then(|| {
+                    if *fun == naga::MathFunction::Min {
+                        a.min(b)
+                    } else {
+                        a.max(b)
+                    }
+                })
+            }
             e => literal(e),
         }
+    }
+
+    /// The value of a push-constant member in [`RunValues`], where `h` reads one:
+    /// `pc.p.samples`, which the GLSL front end writes as member accesses of the loaded
+    /// block (or as a load through member pointers).
+    fn push_constant(&self, fr: &Frame, h: naga::Handle<naga::Expression>) -> Option<u64> {
+        self.push_constant_member(fr, h)
+            .and_then(|name| self.run.push_constant(name))
+    }
+
+    /// The member name of a push-constant access (`pc.p.samples` → `samples`).
+    fn push_constant_member(
+        &self,
+        fr: &Frame,
+        mut h: naga::Handle<naga::Expression>,
+    ) -> Option<&str> {
+        use naga::Expression as E;
+        let mut path = Vec::new();
+        let global = loop {
+            match fr.f.expressions[h] {
+                E::AccessIndex { base, index } => {
+                    path.push(index);
+                    h = base;
+                }
+                E::Load { pointer } => h = pointer,
+                E::GlobalVariable(g) => break &self.module.global_variables[g],
+                _ => return None,
+            }
+        };
+        if global.space != naga::AddressSpace::Immediate {
+            return None;
+        }
+        let (mut ty, mut name) = (global.ty, None);
+        for &i in path.iter().rev() {
+            let naga::TypeInner::Struct { members, .. } = &self.module.types[ty].inner else {
+                return None;
+            };
+            let m = members.get(i as usize)?;
+            (ty, name) = (m.ty, m.name.as_deref());
+        }
+        name
     }
 
     fn eval_global(&self, h: naga::Handle<naga::Expression>, depth: usize) -> Option<u64> {
@@ -767,11 +914,26 @@ fn literal(e: &naga::Expression) -> Option<u64> {
 
 fn binary(op: naga::BinaryOperator, l: u64, r: u64) -> Option<u64> {
     use naga::BinaryOperator as B;
+    // Arithmetic and order only between values that read the same as i32 and u32 (a
+    // negative i32 literal is sign-extended), with results that stay so: sample
+    // counts, loop bounds.
+    let small = |v: &u64| *v <= i32::MAX as u64;
+    let ordered = small(&l) && small(&r);
     match op {
         B::Equal => Some(u64::from(l == r)),
         B::NotEqual => Some(u64::from(l != r)),
         B::LogicalAnd => Some(u64::from(l != 0 && r != 0)),
         B::LogicalOr => Some(u64::from(l != 0 || r != 0)),
+        _ if !ordered => None,
+        B::Less => Some(u64::from(l < r)),
+        B::LessEqual => Some(u64::from(l <= r)),
+        B::Greater => Some(u64::from(l > r)),
+        B::GreaterEqual => Some(u64::from(l >= r)),
+        B::Add => Some(l + r).filter(small),
+        B::Subtract => l.checked_sub(r),
+        B::Multiply => Some(l * r).filter(small),
+        B::Divide => l.checked_div(r),
+        B::Modulo => l.checked_rem(r),
         _ => None,
     }
 }
