@@ -396,6 +396,22 @@ fn plan_picks_split_only_with_bright_regions() {
         text.contains("env_split.comp") && text.contains("30 light sample(s)"),
         "{text}"
     );
+    // The cost model counts what the shape says runs: without it every estimator.
+    let ops =
+        |plan: burnish::plan::FramePlan| plan.environment().unwrap().pixel_ops(0).unwrap().unwrap();
+    let unknown = ops(burnish::plan::FramePlan::new(&scene, Some(&s)));
+    let known = ops(burnish::plan::FramePlan::new(&scene, Some(&s)).with_split(Some(shape)));
+    assert!(known.arith < 0.5 * unknown.arith, "{known:?} {unknown:?}");
+    // Over a map without lights split is the fis estimator, and counted as fis is.
+    let absent = ops(burnish::plan::FramePlan::new(&scene, Some(&asked)).with_split(None));
+    let fis = ops(burnish::plan::FramePlan::new(
+        &scene,
+        Some(&EnvSettings::new(Strategy::Fis, 40)),
+    ));
+    assert_eq!(
+        (absent.arith, absent.texture_samples, absent.transcendental),
+        (fis.arith, fis.texture_samples, fis.transcendental)
+    );
     // The table estimator, kept as `split_table`: the per-map split of N.
     let table = EnvSettings::new(Strategy::SplitTable, 40);
     let (s, note, table_shape) = burnish::plan::resolve_split(table, &sun).unwrap();

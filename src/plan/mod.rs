@@ -29,12 +29,12 @@ pub mod cost;
 use std::fmt;
 
 use crate::brdf::BrdfKind;
+use crate::env::split::SplitShape;
 use crate::names::Named;
 use crate::pass::environment::EnvSettings;
 use crate::scene::Scene;
 use crate::shader::{Variant, TANGENT_CONSTANT_ID};
 
-use crate::env::split::SplitShape;
 /// The pipeline cache the plan's executor looks variants up in (in the shader layer,
 /// which the passes use too).
 pub use crate::shader::VariantCache;
@@ -120,16 +120,6 @@ pub struct PlannedPass {
     pub split: SplitLights,
 }
 
-impl SplitLights {
-    /// The per-pixel sampler's blocks (0 unless it runs).
-    fn cells(self) -> u32 {
-        match self {
-            SplitLights::Shape(s) => s.cells,
-            _ => 0,
-        }
-    }
-}
-
 /// What a plan knows of its `split` pass's lights.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum SplitLights {
@@ -182,20 +172,21 @@ impl PlannedPass {
         if let PassKind::Environment(e) = self.kind {
             push_constants.push(("samples", u64::from(e.samples)));
             push_constants.push(("heuristic", u64::from(e.heuristic.push_constant())));
-            let (light_samples, split_lights) = match (
+            // (light_samples, split_lights, split_cells), as the pass pushes them.
+            let split = match (
                 matches!(e.strategy, Strategy::Split | Strategy::SplitTable),
                 self.split,
             ) {
-                (false, _) | (true, SplitLights::Absent) => (Some(0), Some(0)),
+                (false, _) | (true, SplitLights::Absent) => Some((0, 0, 0)),
                 (true, SplitLights::Shape(s)) => {
-                    (Some(s.sample_counts(e.samples).1), Some(s.split_lights()))
+                    Some((s.sample_counts(e.samples).1, s.split_lights(), s.cells))
                 }
-                (true, SplitLights::Unknown) => (None, None),
+                (true, SplitLights::Unknown) => None,
             };
-            if let (Some(l), Some(k)) = (light_samples, split_lights) {
+            if let Some((l, k, c)) = split {
                 push_constants.push(("light_samples", u64::from(l)));
                 push_constants.push(("split_lights", u64::from(k)));
-                push_constants.push(("split_cells", u64::from(self.split.cells())));
+                push_constants.push(("split_cells", u64::from(c)));
             }
         }
         crate::shader::ops::RunValues {

@@ -131,7 +131,8 @@ pub struct PassOps {
     /// passes, whose loops run once per sample (per light for the direct pass). A loop
     /// nested in the sample loop with a constant trip count (the 24-step bisections of
     /// `sequence.glsl` and `env_sampling.glsl`, the FIS probes) counts every trip;
-    /// other nested loops (the row loop of `grid`) count once per sample.
+    /// other nested loops (the row loop of `grid`) count once per sample. With
+    /// [`RunValues`], a loop outside every loop counts its trips / their `loop_count`.
     pub in_loops: OpCounts,
 }
 
