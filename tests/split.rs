@@ -255,16 +255,11 @@ fn split_on_the_sun_maps_is_bounded() {
         let env = GpuEnvironment::upload(&gpu, &map).unwrap();
         // The uploaded split divides N as the plan's resolve_split says (the bench
         // plans from the first, `render --explain` from the second).
-        let gs = env.split.as_ref().unwrap();
         for strategy in [Strategy::Split, Strategy::SplitTable] {
             let (_, _, shape) =
                 burnish::plan::resolve_split(EnvSettings::new(strategy, 40), &map).unwrap();
-            assert_eq!(
-                strategy.split_shape(gs.light_fraction, gs.compact_cells),
-                shape,
-                "{}",
-                strategy.name()
-            );
+            assert!(shape.is_some());
+            assert_eq!(strategy.split_shape_on(&env), shape, "{}", strategy.name());
         }
         let mut m = Material::new(BrdfKind::Lambert);
         m.params.kd = DVec3::splat(0.9);

@@ -780,12 +780,10 @@ fn run_case(
     // `set_direct_baseline` included).
     let plan = renderer
         .plan(&scene, lit.as_ref().map(|l| &l.settings))
-        .with_split(lit.as_ref().and_then(|l| {
-            let s = l.map.split.as_ref()?;
-            l.settings
-                .strategy
-                .split_shape(s.light_fraction, s.compact_cells)
-        }));
+        .with_split(
+            lit.as_ref()
+                .and_then(|l| l.settings.strategy.split_shape_on(l.map)),
+        );
     let pass = if point {
         plan.direct()
     } else {

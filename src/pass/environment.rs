@@ -122,6 +122,13 @@ impl Strategy {
         )
     }
 
+    /// [`Strategy::split_shape`] over an uploaded map's split (`None` also for a map
+    /// without bright regions): what the pass pushes, and what the bench plans with.
+    pub fn split_shape_on(self, env: &GpuEnvironment) -> Option<crate::env::split::SplitShape> {
+        let s = env.split.as_ref()?;
+        self.split_shape(s.light_fraction, s.compact_cells)
+    }
+
     /// The pass's shader file.
     pub fn shader(self) -> &'static str {
         match self {
@@ -679,8 +686,7 @@ impl EnvironmentPass {
             .split
             .as_ref()
             .filter(|_| matches!(self.strategy, Strategy::Split | Strategy::SplitTable));
-        let shape =
-            split.and_then(|s| self.strategy.split_shape(s.light_fraction, s.compact_cells));
+        let shape = self.strategy.split_shape_on(env);
         let params = GpuEnvParams {
             eye,
             width: gbuffer.width(),
