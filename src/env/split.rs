@@ -153,6 +153,15 @@ impl SplitShape {
             1
         }
     }
+
+    /// The pass's (`light_samples`, `split_lights`, `split_cells`) push constants for
+    /// `samples` per pixel, from its shape; all 0 without one (no lights, or not
+    /// `split`): what the pass pushes and what the cost model counts it with.
+    pub fn push_constants(shape: Option<SplitShape>, samples: u32) -> (u32, u32, u32) {
+        shape.map_or((0, 0, 0), |s| {
+            (s.sample_counts(samples).1, s.split_lights(), s.cells)
+        })
+    }
 }
 
 fn split_counts(samples: u32, light_fraction: f64, min_brdf_fraction: f64) -> (u32, u32) {

@@ -686,7 +686,11 @@ impl EnvironmentPass {
             .split
             .as_ref()
             .filter(|_| matches!(self.strategy, Strategy::Split | Strategy::SplitTable));
-        let shape = self.strategy.split_shape_on(env);
+        let (light_samples, split_lights, split_cells) =
+            crate::env::split::SplitShape::push_constants(
+                self.strategy.split_shape_on(env),
+                settings.samples,
+            );
         let params = GpuEnvParams {
             eye,
             width: gbuffer.width(),
@@ -701,9 +705,9 @@ impl EnvironmentPass {
             env_height: env.map.size.1,
             env_levels: env.map.levels,
             heuristic: settings.heuristic.push_constant(),
-            light_samples: shape.map_or(0, |s| s.sample_counts(settings.samples).1),
-            split_lights: shape.map_or(0, |s| s.split_lights()),
-            split_cells: shape.map_or(0, |s| s.cells),
+            light_samples,
+            split_lights,
+            split_cells,
             pad1: 0,
         };
         let mut bindings = super::shading_bindings(gbuffer, tables, tiles, output);

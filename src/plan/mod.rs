@@ -177,12 +177,11 @@ impl PlannedPass {
                 matches!(e.strategy, Strategy::Split | Strategy::SplitTable),
                 self.split,
             ) {
-                (false, _) | (true, SplitLights::Absent) => Some((0, 0, 0)),
-                (true, SplitLights::Shape(s)) => {
-                    Some((s.sample_counts(e.samples).1, s.split_lights(), s.cells))
-                }
+                (false, _) | (true, SplitLights::Absent) => Some(None),
+                (true, SplitLights::Shape(s)) => Some(Some(s)),
                 (true, SplitLights::Unknown) => None,
-            };
+            }
+            .map(|shape| SplitShape::push_constants(shape, e.samples));
             if let Some((l, k, c)) = split {
                 push_constants.push(("light_samples", u64::from(l)));
                 push_constants.push(("split_lights", u64::from(k)));
